@@ -1,0 +1,28 @@
+# p5: the two commands a new user needs are `make reproduce` and `make test`.
+# Both set up .venv first when it is missing or older than pyproject.toml.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: setup test reproduce bench clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+test: setup
+	$(BIN)/pytest -q
+
+reproduce: setup
+	$(BIN)/p5 reproduce --out results
+
+bench: setup
+	$(BIN)/python benchmarks/bench_plant.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,157 @@
+"""The ``p5`` command line: parse, call, print.  The work lives in the modules it calls."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import click
+import numpy as np
+
+from . import __version__
+from .kinematics import UnreachableError, check_joint_limits, home_joints
+from .plant.spec import SpecError, load_spec
+
+#: Errors a user can cause; shown as one line, exit code 1, no traceback (unless --debug).
+_USER_ERRORS = (UnreachableError, SpecError, FileNotFoundError, PermissionError, IsADirectoryError)
+
+
+class P5Group(click.Group):
+    """A click group that turns the project's known errors into one-line messages."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except _USER_ERRORS as exc:
+            if ctx.obj and ctx.obj.get("debug"):
+                raise
+            raise click.ClickException(str(exc)) from None
+
+
+def _floats(text: str, n: int, what: str) -> list[float]:
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        raise click.BadParameter(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise click.BadParameter(f"{what} must be {n} comma-separated finite numbers, got {text!r}")
+    return vals
+
+
+def _xy_option(ctx, param, value):
+    return None if value is None else tuple(_floats(value, 2, "X,Y (cm)"))
+
+
+def _joints_option(ctx, param, value):
+    if value is None:
+        return None
+    q = np.radians(_floats(value, 5, "TH1,...,TH5 (degrees)"))
+    try:
+        check_joint_limits(q)
+    except UnreachableError as exc:
+        raise click.BadParameter(str(exc)) from None
+    return q
+
+
+def _out_dir(path: str, force: bool) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise click.BadParameter(f"{out} exists and is not a folder", param_hint="--out")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise click.BadParameter(f"{out} already holds results; pass --force to overwrite them",
+                                 param_hint="--out")
+    out.mkdir(parents=True, exist_ok=True)
+    if not os.access(out, os.W_OK):
+        raise click.BadParameter(f"{out} is not writable", param_hint="--out")
+    return out
+
+
+def _write_json_atomic(path: Path, data) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+@click.group(cls=P5Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="p5")
+@click.option("--debug", is_flag=True, help="Show full tracebacks for errors.")
+@click.pass_context
+def cli(ctx, debug):
+    """p5: the 1985 vision-guided GE P-5 robot, rebuilt in PyBullet, and its experiments."""
+    ctx.ensure_object(dict)
+    ctx.obj["debug"] = debug
+
+
+def _snapshot(out: Path, joints, object_xy, seed: int, settle_s: float, plant_file) -> dict:
+    from .plant import Plant, Static
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.image as mpimg
+
+    spec = load_spec(plant_file)
+    t_wall = time.perf_counter()
+    with Plant(seed=seed, spec=spec) as plant:
+        q = home_joints() if joints is None else joints
+        plant.set_joints(q)
+        xy = tuple(spec.geometry.home_xyz_cm[:2]) if object_xy is None else object_xy
+        plant.place_object(Static(*xy))
+        plant.step(settle_s)
+        frame = plant.snap()
+        mpimg.imsave(out / "grey.png", frame.grey, cmap="gray", vmin=0, vmax=255)
+        mpimg.imsave(out / "binary.png", frame.binary.astype(np.uint8) * 255, cmap="gray", vmin=0, vmax=255)
+        info = {
+            "seed": seed,
+            "t_s": frame.t_s,
+            "joints_deg": np.degrees(plant.joints()).round(4).tolist(),
+            "T_base_link5_cm": frame.T_base_link5.round(5).tolist(),
+            "object_xy_cm": list(xy),
+            "image_size_px": list(frame.grey.shape[::-1]),
+            "object_pixels": int(frame.binary.sum()),
+            "plant_file": spec.source,
+            "wall_s": round(time.perf_counter() - t_wall, 3),
+            "version": __version__,
+        }
+    _write_json_atomic(out / "snapshot.json", info)
+    return info
+
+
+@cli.command()
+@click.option("--out", "out", required=True, type=click.Path(file_okay=False), help="Folder for grey.png, binary.png, snapshot.json.")
+@click.option("--joints", callback=_joints_option, metavar="TH1,...,TH5", help="Arm joint angles in degrees (default: the home pose over (90, 0) cm).")
+@click.option("--object", "object_xy", callback=_xy_option, metavar="X,Y", help="Disk centre on the table, base cm (default: under the home pose).")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Plant seed (noise and disturbances).")
+@click.option("--settle", "settle_s", default=0.5, show_default=True, type=click.FloatRange(min=0.0, max=600.0), help="Sim seconds to hold the pose before the snap.")
+@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), help="Plant parameter file (default: experiments/plant.toml).")
+@click.option("--force", is_flag=True, help="Overwrite an output folder that already holds files.")
+def snapshot(out, joints, object_xy, seed, settle_s, plant_file, force):
+    """Write what the wrist camera sees: the zoomed grey and binary frames as PNG."""
+    out_dir = _out_dir(out, force)
+    info = _snapshot(out_dir, joints, object_xy, seed, settle_s, plant_file)
+    click.echo(f"wrote {out_dir}/grey.png, binary.png, snapshot.json "
+               f"({info['object_pixels']} object pixels at t = {info['t_s']:.3f} s)")
+
+
+@cli.command()
+@click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False), help="Folder for every experiment's results.")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
+def reproduce(out, seed):
+    """Run every experiment that exists so far (today: the home-pose snapshot)."""
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    snap_dir = _out_dir(str(root / "snapshot"), force=True)
+    info = _snapshot(snap_dir, None, None, seed, 0.5, None)
+    click.echo(f"snapshot: {snap_dir} ({info['object_pixels']} object pixels)")
+
+
+def main(argv=None) -> None:
+    """Console-script entry point."""
+    cli.main(args=argv, prog_name="p5")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main(sys.argv[1:])

@@ -1,0 +1,195 @@
+"""The P-5's drives and the CAMAC front end (thesis pp. 59-62), plus the compliant mount.
+
+Two loops, as on the real arm:
+
+1. The CAMAC loop, every ``controller.tick_s``: joint targets are encoder counts
+   (zero at Table 3.1's home angles).  With e_i the count error of joint i and
+   E = max_i |e_i|, every joint is sent the velocity
+
+       v_i = v_max * (e_i / E) * min(1, E / E_ramp)
+
+   so all joints arrive together (the ratio law of p. 60).  The min(1, E/E_ramp) slow-
+   down zone is this project's addition (see ``plant.toml``).  A move is complete when
+   E <= ``tolerance_counts``; inside the tolerance the CAMAC commands zero velocity.
+   While holding, a joint that creeps out of the tolerance is driven back until
+   E <= ``hold_tolerance_counts`` (a deadband with hysteresis).
+2. The analogue drive, every physics step: a tachometer velocity loop with integral
+   action, torque clipped at the motor's limit,
+
+       tau_i = Kp_i (v_i - (qdot_i + b_i)) + Ki_i * integral(...)
+
+   with gains set from each joint's inertia at home so every joint has the same
+   bandwidth.  b_i is the tachometer's slowly wandering offset: when the CAMAC commands
+   zero the joint creeps at -b_i until its count error leaves the tolerance and the
+   CAMAC pulls it back (servo hunting).
+
+The camera bracket hangs on two revolute joints driven as a spring-damper about a
+slowly drifting rest angle, shaken by broadband motor vibration:
+
+    tau_m = -k (q_m - q_rest(t)) - c qdot_m + I_m * a_vib(t)
+
+PyBullet integrates everything; nothing here sets a position except ``teleport``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._quiet import quiet_fds
+
+with quiet_fds():
+    import pybullet as pb
+
+from ..kinematics import Q_ENCODER_ZERO_RAD, home_joints
+from .spec import PlantSpec
+
+
+@dataclass
+class MoveResult:
+    """Outcome of ``Plant.move_to``: sim seconds taken, whether it settled, and (if asked)
+    a trace with one row per CAMAC tick: (t since start, q1..q5)."""
+
+    duration_s: float
+    settled: bool
+    trace: np.ndarray | None = None
+
+
+class OU:
+    """Ornstein-Uhlenbeck process sampled exactly at a fixed step (std ``sigma``, time
+    constant ``tau_s``), started from its stationary distribution."""
+
+    def __init__(self, rng: np.random.Generator, sigma, tau_s: float, dt_s: float, size: int):
+        self.rng, self.sigma = rng, np.broadcast_to(np.asarray(sigma, dtype=float), (size,)).copy()
+        self.a = math.exp(-dt_s / tau_s)
+        self.b = math.sqrt(1.0 - self.a * self.a)
+        self.x = self.sigma * rng.standard_normal(size)
+
+    def step(self) -> np.ndarray:
+        self.x = self.a * self.x + self.b * self.sigma * self.rng.standard_normal(self.x.shape)
+        return self.x
+
+
+class CamacDrive:
+    """Joint drives + CAMAC coordinated-velocity loop + compliant camera mount."""
+
+    def __init__(self, bc, robot: int, arm_idx: list[int], mount_idx: list[int], spec: PlantSpec,
+                 rng: np.random.Generator, dt_s: float):
+        self.bc, self.robot = bc, robot
+        self.arm_idx, self.mount_idx = list(arm_idx), list(mount_idx)
+        self.all_idx = self.arm_idx + self.mount_idx
+        self.dt = dt_s
+        c, d, m = spec.controller, spec.disturbance, spec.mount
+        tick = c.tick_s / dt_s
+        if abs(tick - round(tick)) > 1e-6:
+            raise ValueError("controller.tick_s must be a whole number of physics steps")
+        self.tick_steps = int(round(tick))
+        self.tick_s = self.tick_steps * dt_s
+        self.cpr = float(c.counts_per_rad)
+        self.tol = int(c.tolerance_counts)
+        self.hold_tol = int(c.hold_tolerance_counts)
+        self._correcting = False
+        self.v_max = float(c.v_max_rad_s)
+        self.ramp_counts = float(c.ramp_rad) * self.cpr
+        self.tau_max = np.asarray(c.torque_limit_Nm, dtype=float)
+        # switch off PyBullet's default velocity motors: torques are ours
+        bc.setJointMotorControlArray(robot, self.all_idx, pb.VELOCITY_CONTROL, forces=[0.0] * len(self.all_idx))
+        # gains from the joint-space inertia at home (mass-matrix diagonal)
+        q_home = list(home_joints()) + [0.0, 0.0]
+        M = np.array(bc.calculateMassMatrix(robot, q_home))
+        inertia = np.diag(M)
+        w_v = 2 * math.pi * float(c.velocity_loop_hz)
+        w_i = 2 * math.pi * float(c.velocity_integral_hz)
+        self.kp = inertia[:5] * w_v
+        self.ki = self.kp * w_i
+        w_m = 2 * math.pi * float(m.natural_hz)
+        self.mount_inertia = inertia[5:]
+        self.k_mount = self.mount_inertia * w_m * w_m
+        self.c_mount = 2 * float(m.damping_ratio) * w_m * self.mount_inertia
+        # disturbances, updated every CAMAC tick
+        self.tach_bias = OU(rng, d.tach_bias_std_rad_s, d.tach_bias_tau_s, self.tick_s, 5)
+        self.mount_rest = OU(rng, d.mount_drift_std_rad, d.mount_drift_tau_s, self.tick_s, 2)
+        self.vib_std = float(d.vibration_accel_std_rad_s2)
+        self.rng = rng
+        self.vib = np.zeros(2)
+        # controller state
+        self.target_counts = np.zeros(5, dtype=np.int64)
+        self.v_cmd = np.zeros(5)
+        self.integral = np.zeros(5)
+        self.settled = True
+        self.max_abs_torque = np.zeros(5)
+
+    # ----------------------------------------------------------- encoders
+    def counts_of(self, q) -> np.ndarray:
+        """Encoder counts of joint angles (zero at Table 3.1's home; counters truncate)."""
+        return np.floor((np.asarray(q, dtype=float) - Q_ENCODER_ZERO_RAD) * self.cpr).astype(np.int64)
+
+    def arm_positions(self) -> np.ndarray:
+        return np.array([s[0] for s in self.bc.getJointStates(self.robot, self.arm_idx)])
+
+    # ------------------------------------------------------------ commands
+    def command(self, q) -> None:
+        """A new move command: five angles, converted to target counts (p. 60)."""
+        self.target_counts = self.counts_of(q)
+        self.settled = False
+
+    def teleport(self, q) -> None:
+        """Put the arm at rest at ``q`` with the drives already holding it there."""
+        q = np.asarray(q, dtype=float)
+        for j, v in zip(self.arm_idx, q):
+            self.bc.resetJointState(self.robot, j, float(v), 0.0)
+        for j, v in zip(self.mount_idx, self.mount_rest.x):
+            self.bc.resetJointState(self.robot, j, float(v), 0.0)
+        self.target_counts = self.counts_of(q)
+        self.v_cmd[:] = 0.0
+        # preload the integrators with the gravity torque so the hold starts balanced
+        full = list(q) + [float(v) for v in self.mount_rest.x]
+        tau_g = np.array(self.bc.calculateInverseDynamics(self.robot, full, [0.0] * 7, [0.0] * 7))
+        self.integral = tau_g[:5] / self.ki
+        self.settled = True
+        self._correcting = False
+
+    # ---------------------------------------------------------------- loops
+    def _camac_tick(self, q_arm: np.ndarray) -> None:
+        err = self.target_counts - self.counts_of(q_arm)
+        E = int(np.max(np.abs(err)))
+        if not self.settled:  # a move in progress: complete once inside the tolerance
+            drive = E > self.tol
+            self.settled = not drive
+        else:  # holding: correct when the hunting leaves the tolerance, back to within hold_tol
+            if E > self.tol:
+                self._correcting = True
+            elif E <= self.hold_tol:
+                self._correcting = False
+            drive = self._correcting
+        if drive:
+            self.v_cmd = self.v_max * min(1.0, E / self.ramp_counts) * err / E
+        else:
+            self.v_cmd[:] = 0.0
+        self.tach_bias.step()
+        self.mount_rest.step()
+        self.vib = self.vib_std * self.rng.standard_normal(2)
+
+    def physics_step(self, step_index: int) -> None:
+        """One physics step: the CAMAC tick when due, the analogue loops, then PyBullet."""
+        states = self.bc.getJointStates(self.robot, self.all_idx)
+        q = np.array([s[0] for s in states])
+        qd = np.array([s[1] for s in states])
+        if step_index % self.tick_steps == 0:
+            self._camac_tick(q[:5])
+        # tachometer loop with integral action; integrate only when not saturated
+        ev = self.v_cmd - (qd[:5] + self.tach_bias.x)
+        integ = self.integral + ev * self.dt
+        tau = self.kp * ev + self.ki * integ
+        sat = np.abs(tau) > self.tau_max
+        self.integral = np.where(sat, self.integral, integ)
+        tau = np.clip(tau, -self.tau_max, self.tau_max)
+        np.maximum(self.max_abs_torque, np.abs(tau), out=self.max_abs_torque)
+        # compliant mount
+        tau_m = (-self.k_mount * (q[5:] - self.mount_rest.x) - self.c_mount * qd[5:]
+                 + self.mount_inertia * self.vib)
+        self.bc.setJointMotorControlArray(self.robot, self.all_idx, pb.TORQUE_CONTROL,
+                                          forces=np.concatenate([tau, tau_m]).tolist())
+        self.bc.stepSimulation()

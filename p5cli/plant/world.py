@@ -1,0 +1,303 @@
+"""The PyBullet world: the P-5 on its pedestal, the black table, the white disk, the laser.
+
+The arm moves only because PyBullet integrates its dynamics under the torques of the
+drive model (``p5cli.plant.arm``); the camera sees what PyBullet's CPU renderer draws
+from the bracket's pose at the instant of the snap; the laser spot is where a PyBullet
+ray from the laser meets the scene.  Sim time belongs to the plant: it advances only
+through ``step``, ``move_to`` and ``snap``.
+
+World frame = the thesis's base frame 0, in metres inside PyBullet and in cm at this
+class's API.  The table top is the plane z = 0 (the thesis places objects at z = 0).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._quiet import quiet_fds
+
+with quiet_fds():
+    import pybullet as pb
+    from pybullet_utils.bullet_client import BulletClient
+
+from ..kinematics import check_joint_limits, home_joints
+from .arm import CamacDrive, MoveResult
+from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
+from .spec import PlantSpec, load_spec
+from .targets import Static
+from .urdf import ARM_JOINTS, BRACKET_NAME, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
+
+M_PER_CM = 0.01
+CM_PER_M = 100.0
+
+
+@dataclass
+class Frame:
+    """One camera frame as the system acquires it (zoomed, 256 x 240).
+
+    ``grey``: uint8 grey levels after vidicon noise; ``binary``: the input-LUT output
+    (True = object); ``t_s``: sim time of exposure (a video frame boundary);
+    ``T_base_link5``: the arm's link-5 pose at exposure, cm.
+    """
+
+    grey: np.ndarray
+    binary: np.ndarray
+    t_s: float
+    index: int
+    T_base_link5: np.ndarray
+    laser_on: bool = True
+    meta: dict = field(default_factory=dict)
+
+
+def _pose_matrix(pos, quat, scale: float = 1.0) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+    T[:3, 3] = np.asarray(pos) * scale
+    return T
+
+
+def _quat_z_to(normal) -> list[float]:
+    """Quaternion turning +z onto ``normal``."""
+    n = np.asarray(normal, dtype=float)
+    n /= np.linalg.norm(n)
+    axis = np.cross([0.0, 0.0, 1.0], n)
+    s = np.linalg.norm(axis)
+    if s < 1e-12:
+        return [0.0, 0.0, 0.0, 1.0] if n[2] > 0 else [1.0, 0.0, 0.0, 0.0]
+    ang = math.atan2(s, n[2])
+    axis /= s
+    return [*(axis * math.sin(ang / 2)), math.cos(ang / 2)]
+
+
+class Plant:
+    """The simulated P-5 system.  ``Plant(seed)``; use as a context manager.
+
+    ``seed`` fixes every random process of the plant (camera noise, disturbances): the
+    same seed and the same calls give the same frames, byte for byte.
+    """
+
+    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0):
+        self.spec = spec if spec is not None else load_spec()
+        self.seed = int(seed)
+        cam_ss, dist_ss = np.random.SeedSequence(self.seed).spawn(2)
+        self.intrinsics = Intrinsics.from_spec(self.spec)
+        self.vidicon = Vidicon(self.spec, np.random.default_rng(cam_ss))
+        with quiet_fds():
+            self._bc = BulletClient(connection_mode=pb.DIRECT)
+        self._closed = False
+        phys = self.spec.physics
+        self.dt = float(phys.dt_s)
+        self._bc.setTimeStep(self.dt)
+        self._bc.setGravity(0.0, 0.0, -float(phys.gravity_m_s2))
+        self._steps = 0
+        self._frames = 0
+        frame_steps = (1.0 / self.spec.camera.fps) / self.dt
+        if abs(frame_steps - round(frame_steps)) > 1e-6:
+            raise ValueError("physics.dt_s must divide the video frame period 1/fps exactly")
+        self._frame_steps = int(round(frame_steps))
+        with quiet_fds():
+            self._build_world(d5_cm)
+        self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
+                                np.random.default_rng(dist_ss), self.dt)
+        self.target = Static(*self.spec.geometry.home_xyz_cm[:2])
+        self.laser_on = True
+        self.set_joints(home_joints())
+        self.place_object(self.target)
+
+    # ----------------------------------------------------------------- world
+    def _build_world(self, d5_cm: float) -> None:
+        bc, spec = self._bc, self.spec
+        geo = spec.geometry
+        floor_z = geo.floor_z_cm * M_PER_CM
+        plane = bc.createCollisionShape(pb.GEOM_PLANE)
+        plane_vis = -1
+        bc.createMultiBody(0, plane, plane_vis, basePosition=[0, 0, floor_z])
+        # the table: a black box whose top is the plane z = 0
+        sx, sy = (v * M_PER_CM / 2 for v in geo.table_size_cm)
+        half = [sx, sy, -floor_z / 2]
+        tcx, tcy = (v * M_PER_CM for v in geo.table_centre_xy_cm)
+        self.table = bc.createMultiBody(
+            0, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
+            bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[*spec.table.rgb, 1]),
+            basePosition=[tcx, tcy, floor_z / 2])
+        # the robot, from a URDF generated from the DH table
+        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
+        os.close(fd)
+        try:
+            write_p5_urdf(spec, path, d5_cm)
+            self.robot = bc.loadURDF(path, [0, 0, 0], useFixedBase=True,
+                                     flags=pb.URDF_USE_INERTIA_FROM_FILE)
+        finally:
+            os.unlink(path)
+        names = {bc.getJointInfo(self.robot, j)[1].decode(): j for j in range(bc.getNumJoints(self.robot))}
+        self._arm_idx = [names[n] for n in ARM_JOINTS]
+        self._mount_idx = [names[n] for n in MOUNT_JOINTS]
+        links = {bc.getJointInfo(self.robot, j)[12].decode(): j for j in range(bc.getNumJoints(self.robot))}
+        self._link5_idx = links[LINK5_NAME]
+        self._bracket_idx = links[BRACKET_NAME]
+        # the white disk (kinematic: moved by the target motion, massless to the solver)
+        obj = spec.object
+        r, th = obj.radius_cm * M_PER_CM, obj.thickness_cm * M_PER_CM
+        self._obj_half_h = th / 2
+        self.object = bc.createMultiBody(
+            0, bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=th),
+            bc.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=th, rgbaColor=[*obj.rgb, 1]),
+            basePosition=[0, 0, th / 2])
+        # the laser spot: a visual-only thin disk, placed where the laser ray hits
+        las = spec.laser
+        self._spot_h = 0.0004
+        self.spot = bc.createMultiBody(
+            0, -1, bc.createVisualShape(pb.GEOM_CYLINDER, radius=las.spot_radius_cm * M_PER_CM,
+                                        length=self._spot_h, rgbaColor=[*las.rgb, 1]),
+            basePosition=[0, 0, -10])
+        self._laser_offset_m = np.array([*las.offset_cm, spec.mount.drop_cm]) * M_PER_CM
+
+    # ----------------------------------------------------------------- state
+    @property
+    def now(self) -> float:
+        """Sim time in seconds."""
+        return self._steps * self.dt
+
+    def joints(self) -> np.ndarray:
+        """The five arm joint angles, rad (PyBullet's state)."""
+        return self.drive.arm_positions()
+
+    def link5_pose(self) -> np.ndarray:
+        """T_base_link5 read back from PyBullet, cm."""
+        st = self._bc.getLinkState(self.robot, self._link5_idx, computeForwardKinematics=True)
+        return _pose_matrix(st[4], st[5], CM_PER_M)
+
+    def bracket_pose_m(self) -> np.ndarray:
+        """T_world_bracket (the camera's mount frame after the compliant tilts), metres."""
+        st = self._bc.getLinkState(self.robot, self._bracket_idx, computeForwardKinematics=True)
+        return _pose_matrix(st[4], st[5])
+
+    def camera_pose(self) -> np.ndarray:
+        """T_base_cam of the optical frame (x, y as link 5; z down the optical axis), cm."""
+        T = self.bracket_pose_m()
+        T[:3, 3] = T[:3, 3] + T[:3, 2] * self.spec.mount.drop_cm * M_PER_CM
+        T[:3, 3] *= CM_PER_M
+        return T
+
+    def object_xy(self) -> tuple[float, float]:
+        """The disk centre in base cm, now."""
+        return self.target.xy_cm(self.now)
+
+    # --------------------------------------------------------------- actions
+    def set_joints(self, q) -> None:
+        """Teleport the arm to ``q`` (rad) at rest and hold it there (tests and setup only)."""
+        q = np.asarray(q, dtype=float).reshape(5)
+        check_joint_limits(q)
+        self.drive.teleport(q)
+
+    def place_object(self, target) -> None:
+        """Give the disk a motion (``targets.Static``/``Linear``/``Circular``), from now."""
+        self.target = target
+        self._update_object()
+
+    def _update_object(self) -> None:
+        x, y = self.target.xy_cm(self.now)
+        self._bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM, self._obj_half_h],
+                                                 [0, 0, 0, 1])
+
+    def _advance(self, n_steps: int) -> None:
+        moving = getattr(self.target, "moving", False)
+        for _ in range(n_steps):
+            self.drive.physics_step(self._steps)
+            self._steps += 1
+            if moving:
+                self._update_object()
+
+    def step(self, seconds: float) -> None:
+        """Advance sim time by ``seconds`` (rounded to whole physics steps), holding the arm."""
+        if seconds < 0:
+            raise ValueError("cannot step backwards in time")
+        self._advance(int(round(seconds / self.dt)))
+
+    def move_to(self, q, timeout_s: float | None = None, trace: bool = False) -> MoveResult:
+        """A real move to ``q`` (rad) through the CAMAC drive; returns its sim duration and
+        whether every joint came within the count tolerance before the timeout."""
+        q = np.asarray(q, dtype=float).reshape(5)
+        check_joint_limits(q)
+        timeout = float(self.spec.controller.move_timeout_s if timeout_s is None else timeout_s)
+        t0 = self.now
+        self.drive.command(q)
+        tick = self.drive.tick_steps
+        rows = []
+        while True:
+            # advance to just past the next control tick, where settling is decided
+            self._advance(tick - (self._steps % tick) if self._steps % tick else tick)
+            if trace:
+                rows.append((self.now - t0, *self.drive.arm_positions()))
+            if self.drive.settled:
+                return MoveResult(self.now - t0, True, np.array(rows) if trace else None)
+            if self.now - t0 >= timeout:
+                return MoveResult(self.now - t0, False, np.array(rows) if trace else None)
+
+    # ---------------------------------------------------------------- camera
+    def _place_laser_spot(self) -> None:
+        if not self.laser_on:
+            self._bc.resetBasePositionAndOrientation(self.spot, [0, 0, -10], [0, 0, 0, 1])
+            return
+        T = self.bracket_pose_m()
+        origin = T[:3, :3] @ self._laser_offset_m + T[:3, 3]
+        end = origin + T[:3, 2] * 3.0
+        hit = self._bc.rayTest(origin.tolist(), end.tolist())[0]
+        if hit[0] < 0:
+            self._bc.resetBasePositionAndOrientation(self.spot, [0, 0, -10], [0, 0, 0, 1])
+            return
+        pos, normal = np.array(hit[3]), np.array(hit[4])
+        self._bc.resetBasePositionAndOrientation(self.spot, (pos + normal * self._spot_h).tolist(),
+                                                 _quat_z_to(normal))
+
+    def render_clean(self) -> np.ndarray:
+        """The noiseless grey image (float 0-255) PyBullet renders right now, zoomed size."""
+        self._place_laser_spot()
+        cam = self.spec.camera
+        w, h = self.intrinsics.zoom_size
+        T_world_cam_m = self.camera_pose()
+        T_world_cam_m[:3, 3] *= M_PER_CM
+        img = self._bc.getCameraImage(
+            w, h, viewMatrix=gl_view(T_world_cam_m), projectionMatrix=self.intrinsics.gl_projection(),
+            renderer=pb.ER_TINY_RENDERER, shadow=0, lightDirection=[0.0, 0.0, 1.0],
+            lightAmbientCoeff=cam.light_ambient, lightDiffuseCoeff=cam.light_diffuse,
+            lightSpecularCoeff=0.0, flags=pb.ER_NO_SEGMENTATION_MASK)
+        rgba = np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4)
+        return rgb_to_grey(rgba)
+
+    def snap(self) -> Frame:
+        """Acquire a zoomed frame: wait for the next video frame boundary (30 frames/s),
+        expose there, then spend the readout frame(s) digitising it."""
+        fs = self._frame_steps
+        wait = (-self._steps) % fs
+        self._advance(wait)
+        t_exp = self.now
+        T05 = self.link5_pose()
+        grey = self.vidicon.expose(self.render_clean())
+        frame = Frame(grey, self.vidicon.binarise(grey), t_exp, self._frames, T05, self.laser_on)
+        self._frames += 1
+        self._advance(fs * int(self.spec.camera.readout_frames))
+        return frame
+
+    # -------------------------------------------------------------- lifetime
+    def close(self) -> None:
+        if not self._closed:
+            self._bc.disconnect()
+            self._closed = True
+
+    def __enter__(self) -> "Plant":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass

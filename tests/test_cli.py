@@ -1,0 +1,84 @@
+"""The p5 command line, end to end (click's runner, no subprocess)."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from matplotlib import image as mpimg
+from scipy import ndimage
+
+from p5cli.cli import cli
+
+
+@pytest.fixture
+def run():
+    runner = CliRunner()
+    return lambda *args: runner.invoke(cli, list(args))
+
+
+def test_snapshot_writes_frames(run, tmp_path):
+    out = tmp_path / "snap"
+    res = run("snapshot", "--out", str(out), "--object", "95,5", "--seed", "2")
+    assert res.exit_code == 0, res.output
+    grey = mpimg.imread(out / "grey.png")
+    binary = mpimg.imread(out / "binary.png")
+    assert grey.shape[:2] == (240, 256) and binary.shape[:2] == (240, 256)
+    info = json.loads((out / "snapshot.json").read_text())
+    assert info["object_xy_cm"] == [95.0, 5.0]
+    # the disk (radius ~10 zoomed px) is the biggest blob, 5 cm right of and 5 cm above the
+    # image centre (image y runs along base -y), at ~8 zoomed px per cm
+    lab, n = ndimage.label(binary[..., 0] > 0.5)
+    sizes = ndimage.sum_labels(np.ones_like(lab), lab, range(1, n + 1))
+    big = 1 + int(np.argmax(sizes))
+    cy, cx = ndimage.center_of_mass(lab == big)
+    assert 250 < sizes.max() < 450
+    assert abs(cx - (127.5 + 40.2)) < 1.5 and abs(cy - (119.5 - 40.2)) < 1.5
+
+
+def test_snapshot_with_joints(run, tmp_path):
+    res = run("snapshot", "--out", str(tmp_path / "s"), "--joints", "5,57.3,-101.3,43.9,5")
+    assert res.exit_code == 0, res.output
+    info = json.loads((tmp_path / "s" / "snapshot.json").read_text())
+    assert abs(info["joints_deg"][0] - 5.0) < 0.1
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--object", "1,2,3"], "X,Y"),
+    (["--object", "a,b"], "X,Y"),
+    (["--joints", "0,0,0"], "TH1"),
+    (["--joints", "0,0,0,200,0"], "joint 4"),
+    (["--seed", "-1"], "seed"),
+    (["--settle", "-2"], "settle"),
+])
+def test_snapshot_bad_input_is_a_usage_error(run, tmp_path, args, needle):
+    out = tmp_path / "bad"
+    res = run("snapshot", "--out", str(out), *args)
+    assert res.exit_code == 2
+    assert needle in res.output and "Traceback" not in res.output
+    assert not (out / "grey.png").exists()
+
+
+def test_snapshot_refuses_full_folder_without_force(run, tmp_path):
+    out = tmp_path / "o"
+    assert run("snapshot", "--out", str(out)).exit_code == 0
+    res = run("snapshot", "--out", str(out))
+    assert res.exit_code == 2 and "--force" in res.output
+    assert run("snapshot", "--out", str(out), "--force").exit_code == 0
+
+
+def test_missing_plant_file_is_one_line_error(run, tmp_path):
+    res = run("snapshot", "--out", str(tmp_path / "x"), "--plant", str(tmp_path / "none.toml"))
+    assert res.exit_code == 1
+    assert "not found" in res.output and "Traceback" not in res.output
+
+
+def test_reproduce_runs_what_exists(run, tmp_path):
+    res = run("reproduce", "--out", str(tmp_path / "results"))
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "results" / "snapshot" / "grey.png").exists()
+
+
+def test_help_lists_commands(run):
+    res = run("--help")
+    assert res.exit_code == 0 and "snapshot" in res.output and "reproduce" in res.output

@@ -1,0 +1,173 @@
+"""The PyBullet plant: URDF frames, the CAMAC drive, camera geometry, seeding."""
+
+import math
+
+import numpy as np
+import pytest
+
+from p5cli.kinematics import JOINT_LIMITS_RAD, fk, home_joints, working_joints
+from p5cli.plant import Plant, Static
+from p5cli.plant.camera import rgb_to_grey
+
+
+def _bright_centroid(grey, mask=None):
+    sel = grey > 128 if mask is None else (grey > 128) & mask
+    ys, xs = np.nonzero(sel)
+    return np.array([xs.mean(), ys.mean()]), len(xs)
+
+
+def test_link5_pose_matches_fk(plant):
+    rng = np.random.default_rng(7)
+    lo, hi = JOINT_LIMITS_RAD[:, 0], JOINT_LIMITS_RAD[:, 1]
+    for _ in range(25):
+        q = lo + (hi - lo) * rng.random(5)
+        plant.set_joints(q)
+        assert np.allclose(plant.joints(), q, atol=1e-12)
+        assert np.allclose(plant.link5_pose(), fk(q), atol=1e-4)
+
+
+def test_move_settles_within_tolerance(plant):
+    q1 = working_joints(110.0, -15.0)
+    res = plant.move_to(q1)
+    assert res.settled and 0.2 < res.duration_s < plant.spec.controller.move_timeout_s
+    err = plant.drive.target_counts - plant.drive.counts_of(plant.joints())
+    assert np.max(np.abs(err)) <= plant.spec.controller.tolerance_counts
+    # the arm really moved: link 5 is over the target within ~1 mm
+    assert np.allclose(plant.link5_pose()[:2, 3], [110.0, -15.0], atol=0.15)
+
+
+def _arrivals(trace, q0, q1, share=0.9):
+    d = q1 - q0
+    big = np.abs(d) >= 0.2 * np.max(np.abs(d))
+    t = []
+    for i in np.nonzero(big)[0]:
+        frac = (trace[:, 1 + i] - q0[i]) / d[i]
+        t.append(trace[np.argmax(frac >= share), 0])
+    return np.array(t)
+
+
+@pytest.mark.parametrize("goal", [(60.0, 30.0), (120.0, -40.0), (130.0, 10.0)])
+def test_joints_arrive_together(plant, goal):
+    q0, q1 = plant.joints(), working_joints(*goal)
+    res = plant.move_to(q1, trace=True)
+    assert res.settled
+    arr = _arrivals(res.trace, q0, q1)
+    assert len(arr) >= 2
+    assert (arr.max() - arr.min()) <= 0.10 * arr.max(), arr
+
+
+def test_longer_move_takes_longer(plant):
+    home = home_joints()
+    durations = []
+    for dx in (3.0, 15.0, 45.0):
+        plant.set_joints(home)
+        durations.append(plant.move_to(working_joints(90.0 - dx, dx / 2)).duration_s)
+    assert durations[0] < durations[1] < durations[2], durations
+
+
+def _mount_rate_peak(plant, seconds):
+    peak = 0.0
+    for _ in range(int(seconds / plant.dt)):
+        plant.step(plant.dt)
+        peak = max(peak, *(abs(s[1]) for s in plant._bc.getJointStates(plant.robot, plant._mount_idx)))
+    return peak
+
+
+QUIET = {"disturbance": {"tach_bias_std_rad_s": 0.0, "mount_drift_std_rad": 0.0,
+                         "vibration_accel_std_rad_s2": 0.0}}
+
+
+def test_move_rings_the_mount(spec):
+    # without the hold disturbances, whatever the mount does comes from the move itself
+    plant = Plant(seed=0, spec=spec.with_overrides(QUIET))
+    at_rest = _mount_rate_peak(plant, 0.3)
+    plant.move_to(working_joints(70.0, 20.0))
+    ringing = _mount_rate_peak(plant, 0.3)
+    plant.step(3.0)
+    later = _mount_rate_peak(plant, 0.3)
+    # a vibration at the end of a move, decaying back to the level of a held pose
+    assert ringing > 5 * later and ringing > 5 * at_rest, (at_rest, ringing, later)
+    plant.close()
+
+
+def test_held_pose_hunts_slowly(plant):
+    # with the tachometer offset, a held joint creeps across the tolerance band and is
+    # pulled back: the encoder error wanders, but never far outside the band
+    errs = []
+    for _ in range(240):
+        plant.step(0.025)
+        errs.append(plant.drive.target_counts - plant.drive.counts_of(plant.joints()))
+    errs = np.array(errs)
+    tol = plant.spec.controller.tolerance_counts
+    assert np.ptp(errs, axis=0).max() >= tol // 2
+    assert np.abs(errs).max() <= tol + 3
+
+
+def test_disk_appears_where_pinhole_predicts(plant):
+    plant.laser_on = False
+    T_base_cam = plant.camera_pose()
+    h = plant.spec.object.thickness_cm
+    for xy in [(90.0, 0.0), (97.3, -6.1), (80.2, 9.7), (102.0, 11.0), (78.5, -12.0)]:
+        plant.place_object(Static(*xy))
+        c, n = _bright_centroid(plant.render_clean())
+        p_cam = np.linalg.inv(T_base_cam) @ np.array([*xy, h, 1.0])
+        assert np.linalg.norm(c - plant.intrinsics.project(p_cam[:3])) < 1.0, xy
+        r_px = plant.spec.object.radius_cm * plant.intrinsics.K_zoom[0, 0] / p_cam[2]
+        assert 0.8 * math.pi * r_px**2 < n < 1.3 * math.pi * r_px**2
+
+
+def test_laser_spot_fixed_in_image_as_arm_translates(plant):
+    plant.place_object(Static(300.0, 0.0))  # off the table, out of view
+    spots = []
+    for xy in [(90.0, 0.0), (70.0, 25.0), (120.0, -30.0), (100.0, 40.0)]:
+        plant.set_joints(working_joints(*xy))
+        c, n = _bright_centroid(plant.render_clean())
+        assert n > 5
+        spots.append(c)
+    spots = np.array(spots)
+    assert np.max(np.linalg.norm(spots - spots[0], axis=1)) < 0.5, spots
+    # where the geometry says: laser offset along link-5 x at the camera's height
+    las = plant.spec.laser.offset_cm
+    K = plant.intrinsics.K_zoom
+    z = plant.spec.geometry.home_xyz_cm[2] - plant.spec.mount.drop_cm
+    assert np.allclose(spots[0], [K[0, 2] + K[0, 0] * las[0] / z, K[1, 2] + K[1, 1] * las[1] / z], atol=0.6)
+
+
+def test_snap_waits_for_video_frame(plant):
+    plant.step(0.01)
+    f = plant.snap()
+    period = 1.0 / plant.spec.camera.fps
+    assert math.isclose(f.t_s / period, round(f.t_s / period), abs_tol=1e-9)
+    assert f.t_s >= 0.01 and plant.now > f.t_s  # readout takes time too
+    assert f.grey.shape == (240, 256) and f.binary.dtype == bool
+
+
+def _frames(seed, n=3):
+    with Plant(seed=seed) as p:
+        p.place_object(Static(92.0, 3.0))
+        out = []
+        for _ in range(n):
+            p.step(0.2)
+            out.append(p.snap().grey.tobytes())
+        return out, p.joints()
+
+
+def test_same_seed_same_bytes_different_seed_different_noise():
+    a, qa = _frames(3)
+    b, qb = _frames(3)
+    c, _ = _frames(4)
+    assert a == b and np.array_equal(qa, qb)
+    assert all(x != y for x, y in zip(a, c))
+
+
+def test_noise_is_sparse_and_thresholded(plant):
+    f = plant.snap()
+    clean = plant.render_clean() > plant.spec.camera.threshold_grey
+    flips = np.count_nonzero(f.binary != clean)
+    expected = plant.spec.camera.impulse_prob * f.binary.size / 2  # half the impulses are black
+    assert 0.3 * expected < flips < 3 * expected
+
+
+def test_rgb_to_grey_weights():
+    px = np.array([[[255, 255, 255, 255], [0, 0, 0, 255]]], dtype=np.uint8)
+    assert np.allclose(rgb_to_grey(px), [[255.0, 0.0]])
