@@ -1,0 +1,119 @@
+"""Centre finders on synthetic binary images with known truth."""
+
+import numpy as np
+import pytest
+
+from p5cli.vision import centred_to_zoomed, centres, crosshairs_centre, turtle_boundary, zoomed_to_centred
+
+H, W = 240, 256
+
+
+def disk(cx, cy, r, shape=(H, W)):
+    yy, xx = np.mgrid[: shape[0], : shape[1]]
+    return (xx - cx) ** 2 + (yy - cy) ** 2 <= r * r
+
+
+def sparse_noise(rng, p=0.0015, shape=(H, W)):
+    return rng.random(shape) < p
+
+
+def _cases(n, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        r = rng.uniform(8, 30)
+        cx, cy = rng.uniform(r + 2, W - r - 2), rng.uniform(r + 2, H - r - 2)
+        yield rng, cx, cy, r
+
+
+@pytest.mark.parametrize("noisy", [False, True])
+def test_crosshairs_within_one_px(noisy):
+    for rng, cx, cy, r in _cases(150, 1 + noisy):
+        img = disk(cx, cy, r)
+        if noisy:
+            img = img ^ sparse_noise(rng)
+        c = crosshairs_centre(img)
+        assert c is not None
+        assert abs(c[0] - cx) <= 1.0 and abs(c[1] - cy) <= 1.0, (cx, cy, r, c)
+
+
+def test_crosshairs_integer_mode_truncates():
+    for _, cx, cy, r in _cases(50, 3):
+        c = crosshairs_centre(disk(cx, cy, r), integer=True)
+        assert float(c[0]).is_integer() and float(c[1]).is_integer()
+        assert abs(c[0] - cx) <= 1.5 and abs(c[1] - cy) <= 1.5
+
+
+def test_moments_within_fifth_px():
+    for _, cx, cy, r in _cases(100, 4):
+        (c,) = centres(disk(cx, cy, r), method="moments")
+        assert abs(c[0] - cx) <= 0.2 and abs(c[1] - cy) <= 0.2
+
+
+@pytest.mark.parametrize("method", ["turtle", "filtered-turtle"])
+def test_turtles_on_clean_disks(method):
+    # the square-tracing turtle skips some inside-corner pixels on one side of a digital
+    # disk, so its boundary centroid carries up to ~1.2 px of bias: 1.5 px, not 1 px
+    errs = []
+    for _, cx, cy, r in _cases(40, 5):
+        (c,) = centres(disk(cx, cy, r), method=method)
+        errs.append(max(abs(c[0] - cx), abs(c[1] - cy)))
+    assert max(errs) <= 1.5 and np.median(errs) <= 0.75
+
+
+def test_filtered_turtle_survives_noise_that_breaks_the_turtle():
+    errs = {"turtle": [], "filtered-turtle": []}
+    for rng, cx, cy, r in _cases(40, 6):
+        img = disk(cx, cy, r) ^ sparse_noise(rng, p=0.01)
+        for m in errs:
+            found = centres(img, method=m)
+            best = min((np.hypot(x - cx, y - cy) for x, y in found), default=np.inf)
+            errs[m].append(best)
+    assert np.median(errs["filtered-turtle"]) < 1.0
+    # the unfiltered turtle reports the noise as objects too
+    many = [len(centres(disk(100, 100, 15) ^ sparse_noise(np.random.default_rng(9), p=0.01), method="turtle"))]
+    assert many[0] >= 1
+
+
+@pytest.mark.parametrize("method", ["crosshairs", "turtle", "filtered-turtle", "moments"])
+def test_noise_only_images_give_nothing(method):
+    rng = np.random.default_rng(11)
+    img = sparse_noise(rng, p=0.002)
+    found = centres(img, method=method, min_area=6)
+    assert found == []
+    assert centres(np.zeros((H, W)), method=method) == []
+    if method == "crosshairs":
+        assert crosshairs_centre(img) is None
+
+
+@pytest.mark.parametrize("method", ["crosshairs", "turtle", "filtered-turtle", "moments"])
+def test_two_blobs_two_centres(method):
+    img = disk(60.3, 50.7, 12) | disk(180.6, 170.2, 5)
+    found = sorted(centres(img, method=method))
+    assert len(found) == 2
+    assert np.allclose(found, [(60.3, 50.7), (180.6, 170.2)], atol=1.0)
+
+
+def test_turtle_boundary_is_the_outline():
+    img = disk(100, 100, 10)
+    ys, xs = np.nonzero(img)
+    top = ys.min(), xs[ys == ys.min()].min()
+    b = turtle_boundary(img, *top)
+    inner = img.copy()
+    inner[1:-1, 1:-1] = img[1:-1, 1:-1] & img[:-2, 1:-1] & img[2:, 1:-1] & img[1:-1, :-2] & img[1:-1, 2:]
+    outline = img & ~inner
+    assert set(map(tuple, b)) <= set(zip(*np.nonzero(img)))
+    assert len(b) >= 0.8 * outline.sum()
+
+
+def test_unknown_method_and_bad_shape():
+    with pytest.raises(ValueError, match="unknown centre method"):
+        centres(np.zeros((4, 4)), method="magic")
+    with pytest.raises(ValueError, match="2-D"):
+        crosshairs_centre(np.zeros(5))
+
+
+def test_coordinate_conversion_round_trip():
+    xy = np.array([[0.0, 0.0], [128.0, 120.0], [255.0, 239.0]])
+    XY = zoomed_to_centred(xy)
+    assert np.allclose(XY[1], [0.0, 0.0]) and np.allclose(XY[0], [-256, -240])
+    assert np.allclose(centred_to_zoomed(XY), xy)
