@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -14,10 +13,13 @@ import numpy as np
 
 from . import __version__
 from .kinematics import UnreachableError, check_joint_limits, home_joints
+from .calibration import CalibrationError
+from .output import write_json_atomic
 from .plant.spec import SpecError, load_spec
 
 #: Errors a user can cause; shown as one line, exit code 1, no traceback (unless --debug).
-_USER_ERRORS = (UnreachableError, SpecError, FileNotFoundError, PermissionError, IsADirectoryError)
+_USER_ERRORS = (UnreachableError, SpecError, CalibrationError, FileNotFoundError, PermissionError,
+                IsADirectoryError)
 
 
 class P5Group(click.Group):
@@ -71,12 +73,6 @@ def _out_dir(path: str, force: bool) -> Path:
     return out
 
 
-def _write_json_atomic(path: Path, data) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    os.replace(tmp, path)
-
-
 @click.group(cls=P5Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="p5")
 @click.option("--debug", is_flag=True, help="Show full tracebacks for errors.")
@@ -116,7 +112,7 @@ def _snapshot(out: Path, joints, object_xy, seed: int, settle_s: float, plant_fi
             "wall_s": round(time.perf_counter() - t_wall, 3),
             "version": __version__,
         }
-    _write_json_atomic(out / "snapshot.json", info)
+    write_json_atomic(out / "snapshot.json", info)
     return info
 
 
@@ -137,15 +133,58 @@ def snapshot(out, joints, object_xy, seed, settle_s, plant_file, force):
 
 
 @cli.command()
+@click.option("--object", "object_xy", callback=_xy_option, metavar="X,Y", help="Where the operator puts the disk, base cm (default: under home, 90,0).")
+@click.option("--out", default=str(Path("results") / "calibration"), show_default=True, type=click.Path(file_okay=False), help="Folder for calibration.json and manifest.json (where the other commands look).")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Experiment seed; each point's plant seed derives from it.")
+@click.option("--points", default=12, show_default=True, type=click.IntRange(3, 12), help="Use the first N of the 12 ring offsets (a reduced run).")
+@click.option("--settle", "settle_s", default=1.0, show_default=True, type=click.FloatRange(0.0, 60.0), help="Sim seconds to wait after each move before the snap.")
+@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), help="Plant parameter file (default: experiments/plant.toml).")
+@click.option("--force", is_flag=True, help="Start over even if the folder holds a calibration or partial data.")
+def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
+    """Calibrate camera pixels to link-5 cm with the thesis's 12-point procedure (App. A).
+
+    Partial data is saved after every point; running the same command again after an
+    interruption resumes from it.
+    """
+    from .calibration import CALIBRATION_FILE, PARTIAL_FILE, run_calibration
+
+    spec = load_spec(plant_file)
+    out_dir = Path(out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise click.BadParameter(f"{out_dir} exists and is not a folder", param_hint="--out")
+    if force:
+        for name in (CALIBRATION_FILE, PARTIAL_FILE, "manifest.json"):
+            (out_dir / name).unlink(missing_ok=True)
+    elif (out_dir / CALIBRATION_FILE).exists():
+        raise click.BadParameter(f"{out_dir / CALIBRATION_FILE} exists; pass --force to calibrate again",
+                                 param_hint="--out")
+    resuming = (out_dir / PARTIAL_FILE).exists()
+    with click.progressbar(length=points, label="calibration points", file=sys.stderr) as bar:
+        fit = run_calibration(out_dir, spec, seed=seed, object_xy=object_xy, settle_s=settle_s,
+                              points=points, progress=bar.update)
+    a, b, x0, c, d, y0 = fit.map.coefficients
+    click.echo(("resumed; " if resuming else "") + f"wrote {out_dir / CALIBRATION_FILE}")
+    click.echo(f"  x5 = {a:.6f} X + {b:.6f} Y + {x0:.4f}   y5 = {c:.6f} X + {d:.6f} Y + {y0:.4f}  (cm, px)")
+    click.echo(f"  mean-square error: x {fit.mse_cm2[0]:.5f} cm^2, y {fit.mse_cm2[1]:.5f} cm^2")
+
+
+@cli.command()
 @click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False), help="Folder for every experiment's results.")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
 def reproduce(out, seed):
-    """Run every experiment that exists so far (today: the home-pose snapshot)."""
+    """Run every experiment that exists so far (today: the snapshot and the calibration)."""
+    from .calibration import run_calibration
+
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     snap_dir = _out_dir(str(root / "snapshot"), force=True)
     info = _snapshot(snap_dir, None, None, seed, 0.5, None)
     click.echo(f"snapshot: {snap_dir} ({info['object_pixels']} object pixels)")
+    cal_dir = root / "calibration"
+    for name in ("calibration.json", "calibration.partial.json", "manifest.json"):
+        (cal_dir / name).unlink(missing_ok=True)
+    fit = run_calibration(cal_dir, load_spec(), seed=seed)
+    click.echo(f"calibration: {cal_dir} (mean-square error x {fit.mse_cm2[0]:.5f}, y {fit.mse_cm2[1]:.5f} cm^2)")
 
 
 def main(argv=None) -> None:
