@@ -119,7 +119,6 @@ class CamacDrive:
         self.v_cmd = np.zeros(5)
         self.integral = np.zeros(5)
         self.settled = True
-        self.max_abs_torque = np.zeros(5)
 
     # ----------------------------------------------------------- encoders
     def counts_of(self, q) -> np.ndarray:
@@ -186,7 +185,6 @@ class CamacDrive:
         sat = np.abs(tau) > self.tau_max
         self.integral = np.where(sat, self.integral, integ)
         tau = np.clip(tau, -self.tau_max, self.tau_max)
-        np.maximum(self.max_abs_torque, np.abs(tau), out=self.max_abs_torque)
         # compliant mount
         tau_m = (-self.k_mount * (q[5:] - self.mount_rest.x) - self.c_mount * qd[5:]
                  + self.mount_inertia * self.vib)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,7 +51,6 @@ class Frame:
     index: int
     T_base_link5: np.ndarray
     laser_on: bool = True
-    meta: dict = field(default_factory=dict)
 
 
 def _pose_matrix(pos, quat, scale: float = 1.0) -> np.ndarray:
