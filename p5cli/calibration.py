@@ -160,6 +160,12 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
     return Calibration(m, laser, str(path))
 
 
+def clear_calibration(out: Path) -> None:
+    """Remove a finished or partial calibration from ``out`` (to start over)."""
+    for name in (CALIBRATION_FILE, PARTIAL_FILE, "manifest.json"):
+        (Path(out) / name).unlink(missing_ok=True)
+
+
 # ------------------------------------------------------------- procedure
 def _blob_centres(frame) -> list[np.ndarray]:
     return [zoomed_to_centred(np.array(c)) for c in centres(frame.binary, method="crosshairs")]

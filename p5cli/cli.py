@@ -146,15 +146,14 @@ def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
     Partial data is saved after every point; running the same command again after an
     interruption resumes from it.
     """
-    from .calibration import CALIBRATION_FILE, PARTIAL_FILE, run_calibration
+    from .calibration import CALIBRATION_FILE, PARTIAL_FILE, clear_calibration, run_calibration
 
     spec = load_spec(plant_file)
     out_dir = Path(out)
     if out_dir.exists() and not out_dir.is_dir():
         raise click.BadParameter(f"{out_dir} exists and is not a folder", param_hint="--out")
     if force:
-        for name in (CALIBRATION_FILE, PARTIAL_FILE, "manifest.json"):
-            (out_dir / name).unlink(missing_ok=True)
+        clear_calibration(out_dir)
     elif (out_dir / CALIBRATION_FILE).exists():
         raise click.BadParameter(f"{out_dir / CALIBRATION_FILE} exists; pass --force to calibrate again",
                                  param_hint="--out")
@@ -173,7 +172,7 @@ def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
 def reproduce(out, seed):
     """Run every experiment that exists so far (today: the snapshot and the calibration)."""
-    from .calibration import run_calibration
+    from .calibration import clear_calibration, run_calibration
 
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
@@ -181,8 +180,7 @@ def reproduce(out, seed):
     info = _snapshot(snap_dir, None, None, seed, 0.5, None)
     click.echo(f"snapshot: {snap_dir} ({info['object_pixels']} object pixels)")
     cal_dir = root / "calibration"
-    for name in ("calibration.json", "calibration.partial.json", "manifest.json"):
-        (cal_dir / name).unlink(missing_ok=True)
+    clear_calibration(cal_dir)
     fit = run_calibration(cal_dir, load_spec(), seed=seed)
     click.echo(f"calibration: {cal_dir} (mean-square error x {fit.mse_cm2[0]:.5f}, y {fit.mse_cm2[1]:.5f} cm^2)")
 
