@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .kinematics import fk, home_joints, working_joints
+from .kinematics import fk, working_joints
 from .output import manifest, write_json_atomic
 from .seeding import derive_seed
 from .vision import centres, zoomed_to_centred
@@ -70,8 +70,7 @@ class CameraToLink5:
     def apply(self, cam_xy) -> np.ndarray:
         """Map (2,) or (N, 2) camera px to link-5 cm."""
         p = np.asarray(cam_xy, dtype=float)
-        out = p @ self.matrix[:2, :2].T + self.matrix[:2, 2]
-        return out
+        return p @ self.matrix[:2, :2].T + self.matrix[:2, 2]
 
     def inverse(self) -> "CameraToLink5":
         """The map the other way (link-5 cm -> camera px), as the same kind of object."""
