@@ -134,11 +134,27 @@ def save_calibration(path: Path, fit: AffineFit, laser_xy: np.ndarray, points: l
 
 @dataclass(frozen=True)
 class Calibration:
-    """A calibration file as the experiments use it."""
+    """A calibration file as the experiments use it: the map and the laser spot's pixel
+    (the "system pointer" of Appendix A), both in full-frame centred px."""
 
     map: CameraToLink5
     laser_px: np.ndarray
     source: str
+
+    def table_point(self, cam_px, T_base_link5: np.ndarray) -> np.ndarray:
+        """Base (x, y) cm of the table point (z = 0) seen at ``cam_px`` from link-5 pose
+        ``T_base_link5``: p5 from the map, z5 where the ray meets the table, p0 = T05 p5."""
+        x5, y5 = self.map.apply(cam_px)
+        T = np.asarray(T_base_link5, dtype=float)
+        z5 = -(T[2, 0] * x5 + T[2, 1] * y5 + T[2, 3]) / T[2, 2]
+        return (T @ np.array([x5, y5, z5, 1.0]))[:2]
+
+    def pointer_target(self, cam_px, T_base_link5: np.ndarray) -> np.ndarray:
+        """Base (x, y) cm for link 5's origin that puts the laser spot on the table point
+        seen at ``cam_px``: the pointer is carried onto the object by a pure translation,
+        which keeps the working pose's orientation (every working pose shares it)."""
+        T = np.asarray(T_base_link5, dtype=float)
+        return T[:2, 3] + self.table_point(cam_px, T) - self.table_point(self.laser_px, T)
 
 
 def load_calibration(path: str | Path | None = None) -> Calibration:
@@ -266,9 +282,9 @@ def run_calibration(out: Path, spec, seed: int = 0, object_xy=None, settle_s: fl
     return fit
 
 
-def base_error_cm(cal: CameraToLink5, spec, seed: int, object_xy, robot_xy, settle_s: float = 1.0) -> float:
-    """How far the calibrated map puts the disk from its true base position: move over
-    ``robot_xy``, snap, map the disk's pixel through the calibration and T05 (cm)."""
+def base_error_cm(cal: Calibration, spec, seed: int, object_xy, robot_xy, settle_s: float = 1.0) -> float:
+    """How far the calibration puts the disk from its true base position: move over
+    ``robot_xy``, snap, carry the disk's pixel through the map and T05 (cm)."""
     from .plant import Plant, Static
 
     with Plant(seed=seed, spec=spec) as plant:
@@ -278,6 +294,5 @@ def base_error_cm(cal: CameraToLink5, spec, seed: int, object_xy, robot_xy, sett
         plant.step(settle_s)
         plant.laser_on = False
         (blob,) = _blob_centres(plant.snap())
-        p5 = cal.apply(blob)
-        p0 = fk(q) @ np.array([p5[0], p5[1], 0.0, 1.0])
+        p0 = cal.table_point(blob, fk(q))
         return float(math.hypot(p0[0] - object_xy[0], p0[1] - object_xy[1]))

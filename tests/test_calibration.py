@@ -69,7 +69,7 @@ def test_procedure_map_carries_pixels_to_base(calibrated, spec):
     res = np.hypot(*fit.residuals_cm.T)
     assert np.sqrt(np.mean(res ** 2)) < 0.1
     # at held-out points, through the whole chain pixel -> link 5 -> base
-    errs = [base_error_cm(cal.map, spec, 50 + i, obj, rob) for i, (obj, rob) in enumerate(
+    errs = [base_error_cm(cal, spec, 50 + i, obj, rob) for i, (obj, rob) in enumerate(
         [((95.0, 5.0), (90.0, 0.0)), ((100.0, -5.0), (104.0, -2.0)), ((70.0, 20.0), (75.0, 15.0)),
          ((112.0, -28.0), (110.0, -30.0)), ((84.0, 9.0), (90.0, 0.0))])]
     assert np.sqrt(np.mean(np.square(errs))) < 0.1, errs
@@ -114,3 +114,17 @@ def test_bad_calibration_files(tmp_path, content, needle):
         path.write_text(content)
     with pytest.raises(CalibrationError, match=needle):
         load_calibration(path)
+
+
+def test_pointer_target_carries_the_laser_onto_the_seen_point():
+    from p5cli.calibration import Calibration, CameraToLink5
+    from p5cli.kinematics import fk, working_joints
+
+    cal = Calibration(CameraToLink5(1 / 16, 0.0, 0.0, 0.0, 1 / 16, 0.0), np.array([64.0, 0.0]), "<test>")
+    T05 = fk(working_joints(90.0, 0.0))
+    # the table point under the camera axis is link 5's own (x, y)
+    assert np.allclose(cal.table_point([0.0, 0.0], T05), T05[:2, 3], atol=1e-9)
+    # a point seen at the laser's pixel needs no move
+    assert np.allclose(cal.pointer_target([64.0, 0.0], T05), T05[:2, 3], atol=1e-9)
+    # 16 px right is +1 cm link-5 x = base x; 16 px down is +1 cm link-5 y = base -y
+    assert np.allclose(cal.pointer_target([80.0, 16.0], T05), T05[:2, 3] + [1.0, -1.0], atol=1e-9)

@@ -133,12 +133,14 @@ def test_laser_spot_fixed_in_image_as_arm_translates(plant):
     assert np.allclose(spots[0], [K[0, 2] + K[0, 0] * las[0] / z, K[1, 2] + K[1, 1] * las[1] / z], atol=0.6)
 
 
-def test_snap_waits_for_video_frame(plant):
+def test_snap_waits_for_vertical_sync_then_reads_out(plant):
     plant.step(0.01)
     f = plant.snap()
-    period = 1.0 / plant.spec.camera.fps
+    period = 1.0 / plant.spec.camera.sync_hz
     assert math.isclose(f.t_s / period, round(f.t_s / period), abs_tol=1e-9)
-    assert f.t_s >= 0.01 and plant.now > f.t_s  # readout takes time too
+    assert 0.01 <= f.t_s < 0.01 + period
+    # the frame is digitised during the following frame period
+    assert math.isclose(plant.now - f.t_s, plant.spec.camera.readout_frames / plant.spec.camera.fps, abs_tol=1e-9)
     assert f.grey.shape == (240, 256) and f.binary.dtype == bool
 
 

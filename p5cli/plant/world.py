@@ -41,7 +41,7 @@ class Frame:
     """One camera frame as the system acquires it (zoomed, 256 x 240).
 
     ``grey``: uint8 grey levels after vidicon noise; ``binary``: the input-LUT output
-    (True = object); ``t_s``: sim time of exposure (a video frame boundary);
+    (True = object); ``t_s``: sim time of exposure (a vertical sync);
     ``T_base_link5``: the arm's link-5 pose at exposure, cm.
     """
 
@@ -95,10 +95,8 @@ class Plant:
         self._bc.setGravity(0.0, 0.0, -float(phys.gravity_m_s2))
         self._steps = 0
         self._frames = 0
-        frame_steps = (1.0 / self.spec.camera.fps) / self.dt
-        if abs(frame_steps - round(frame_steps)) > 1e-6:
-            raise ValueError("physics.dt_s must divide the video frame period 1/fps exactly")
-        self._frame_steps = int(round(frame_steps))
+        self._frame_steps = self._whole_steps(1.0 / self.spec.camera.fps, "the video frame period 1/fps")
+        self._sync_steps = self._whole_steps(1.0 / self.spec.camera.sync_hz, "the vertical sync period 1/sync_hz")
         with quiet_fds():
             self._build_world(d5_cm)
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
@@ -107,6 +105,12 @@ class Plant:
         self.laser_on = True
         self.set_joints(home_joints())
         self.place_object(self.target)
+
+    def _whole_steps(self, period_s: float, what: str) -> int:
+        n = period_s / self.dt
+        if abs(n - round(n)) > 1e-6:
+            raise ValueError(f"physics.dt_s must divide {what} exactly")
+        return int(round(n))
 
     # ----------------------------------------------------------------- world
     def _build_world(self, d5_cm: float) -> None:
@@ -270,11 +274,10 @@ class Plant:
         return rgb_to_grey(rgba)
 
     def snap(self) -> Frame:
-        """Acquire a zoomed frame: wait for the next video frame boundary (30 frames/s),
-        expose there, then spend the readout frame(s) digitising it."""
+        """Acquire a zoomed frame: wait for the next vertical sync (RS-170: 60 fields/s),
+        expose there, then spend the readout frame(s) digitising it (1/30 s per frame)."""
         fs = self._frame_steps
-        wait = (-self._steps) % fs
-        self._advance(wait)
+        self._advance((-self._steps) % self._sync_steps)
         t_exp = self.now
         T05 = self.link5_pose()
         grey = self.vidicon.expose(self.render_clean())

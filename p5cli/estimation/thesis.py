@@ -1,0 +1,110 @@
+"""The thesis's three-image estimator (pp. 62-66, Fig 3.14, the listing's ESTIMATION routine).
+
+Images at t1, t2 = t1 + dT, t3 = t1 + 2 dT; the prediction is for t3 + T, in the same
+units as the centres (the listing's full-frame centred camera pixels).  With
+v1 = (x2 - x1)/dT, v2 = (x3 - x2)/dT and vavg = (v1 + v2)/2:
+
+    x3_hat = ((x1 + 2 v1 dT) + (x2 + v1 dT)) / 2                (= 2 x2 - x1)
+    xerr   = x3 - x3_hat
+    x4     = [(x1 + (v1 + v2) dT + vavg T) + (x2 + v2 dT + vavg T) + (x3 + vavg T)] / 3
+             + xerr T / dT
+
+and likewise y.  ``variant="text"`` is these equations in floating point.
+``variant="listing"`` is the Fortran program's arithmetic, which produced Table 4.2:
+
+- centres, differences, velocities, estimates and errors are INTEGER variables, so every
+  assignment truncates toward zero, and INTEGER / INTEGER divides with truncation;
+- the correction is a magnitude E = sqrt((xerr T/dT)^2 + (yerr T/dT)^2) at the angle
+  ANG = ATAN(FLOAT(ERRY3 / ERRX3)) (integer division first, ATAN not ATAN2; pi/2 when
+  ERRX3 = 0), added as E cos(ANG), E sin(ANG): for ERRX3 < 0 both corrections flip sign.
+
+The scan of these lines is poor (digest section 6); this is its most consistent reading.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+VARIANTS = ("listing", "text")
+
+#: The catch-up guard's box (listing, MAIN): a new target closer than this to the previous
+#: commanded base position in both x and y leaves the robot where it is, cm.
+CATCH_UP_CM = 2.0
+
+
+def _trunc(v: float) -> int:
+    """Fortran INTEGER assignment: truncate toward zero."""
+    return int(math.trunc(v))
+
+
+def _idiv(a: int, b: int) -> int:
+    """Fortran INTEGER / INTEGER: the quotient truncated toward zero."""
+    q = abs(a) // abs(b)
+    return q if (a >= 0) == (b > 0) else -q
+
+
+def _text(obs: np.ndarray, dt: float, horizon: float) -> np.ndarray:
+    x1, x2, x3 = obs
+    v1 = (x2 - x1) / dt
+    v2 = (x3 - x2) / dt
+    vavg = (v1 + v2) / 2.0
+    # x3_hat = ((x1 + 2 v1 dT) + (x2 + v1 dT)) / 2
+    x3_hat = ((x1 + 2.0 * v1 * dt) + (x2 + v1 * dt)) / 2.0
+    err = x3 - x3_hat
+    est = ((x1 + (v1 + v2) * dt + vavg * horizon) + (x2 + v2 * dt + vavg * horizon) + (x3 + vavg * horizon)) / 3.0
+    # + xerr T / dT
+    return est + err * horizon / dt
+
+
+def _listing(obs: np.ndarray, dt: float, horizon: float) -> np.ndarray:
+    p = [[_trunc(v) for v in row] for row in obs]  # PBUF: INTEGER centres
+    est4 = []
+    errs = []
+    for k in range(2):
+        x1, x2, x3 = p[0][k], p[1][k], p[2][k]
+        delx2, delx3 = x2 - x1, x3 - x2
+        velx2, velx3 = _trunc(delx2 / dt), _trunc(delx3 / dt)
+        est13 = _trunc(x1 + 2 * velx2 * dt)
+        est23 = _trunc(x2 + velx2 * dt)
+        eav3 = _idiv(est13 + est23, 2)
+        errs.append(x3 - eav3)
+        vavg = _idiv(velx2 + velx3, 2)  # (VELX2+VELX3)/2: INTEGER division
+        est14 = _trunc(x1 + (velx2 + velx3) * dt + vavg * horizon)
+        est24 = _trunc(x2 + velx3 * dt + vavg * horizon)
+        est34 = _trunc(x3 + vavg * horizon)
+        est4.append(_idiv(est14 + est24 + est34, 3))
+    errx3, erry3 = errs
+    e = math.sqrt((errx3 * (horizon / dt)) ** 2 + (erry3 * (horizon / dt)) ** 2)
+    ang = math.pi / 2 if errx3 == 0 else math.atan(float(_idiv(erry3, errx3)))
+    return np.array([_trunc(est4[0] + e * math.cos(ang)), _trunc(est4[1] + e * math.sin(ang))], dtype=float)
+
+
+def thesis_predict(obs, dt: float, horizon: float, variant: str = "listing") -> np.ndarray:
+    """Predicted centre (2,) ``horizon`` s after the third of three centres ``obs`` (3, 2)
+    taken ``dt`` s apart (thesis pp. 62-66; ``variant`` "listing" or "text", see module)."""
+    obs = np.asarray(obs, dtype=float)
+    if obs.shape != (3, 2):
+        raise ValueError(f"obs must be three (x, y) centres, shape (3, 2); got {obs.shape}")
+    if not np.all(np.isfinite(obs)):
+        raise ValueError("obs must be finite")
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+    if not (horizon >= 0 and math.isfinite(horizon)):
+        raise ValueError(f"horizon must be a non-negative number of seconds, got {horizon}")
+    if variant == "text":
+        return _text(obs, dt, horizon)
+    if variant == "listing":
+        return _listing(obs, dt, horizon)
+    raise ValueError(f"unknown estimator variant {variant!r}; choose from {', '.join(VARIANTS)}")
+
+
+def catch_up_hold(new_xy_cm, last_xy_cm, box_cm: float = CATCH_UP_CM) -> bool:
+    """The false-velocity guard (listing, MAIN): True when the new base target is within
+    ``box_cm`` of the last commanded one in both x and y, so the robot stays put."""
+    if last_xy_cm is None:
+        return False
+    dx = abs(new_xy_cm[0] - last_xy_cm[0])
+    dy = abs(new_xy_cm[1] - last_xy_cm[1])
+    return dx < box_cm and dy < box_cm
