@@ -167,22 +167,149 @@ def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
     click.echo(f"  mean-square error: x {fit.mse_cm2[0]:.5f} cm^2, y {fit.mse_cm2[1]:.5f} cm^2")
 
 
+# ------------------------------------------------------------- experiments
+def _experiment_options(name: str, trials_help: str, calibration: bool):
+    """The options every experiment command shares."""
+    def deco(f):
+        opts = [
+            click.option("--trials", type=click.IntRange(min=1), default=None, help=trials_help),
+            click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+                         help="Experiment seed; every trial's seed derives from it and the trial's index."),
+            click.option("--out", default=str(Path("results") / name), show_default=True,
+                         type=click.Path(file_okay=False), help="Folder for the results."),
+            click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
+                         help="Run trials in this many processes (same numbers as 1)."),
+            click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
+                         help="Plant parameter file (default: experiments/plant.toml)."),
+            click.option("--force", is_flag=True, help="Overwrite a folder that already holds results."),
+        ]
+        if calibration:
+            opts.append(click.option("--calibration", "calibration_file", type=click.Path(dir_okay=False),
+                                     help="calibration.json to use (default: results/calibration/calibration.json)."))
+        for o in reversed(opts):
+            f = o(f)
+        return f
+    return deco
+
+
+def _progress(length: int, label: str):
+    return click.progressbar(length=length, label=label, file=sys.stderr, show_pos=True)
+
+
+def _echo_comparison(comp) -> None:
+    for r in comp.itertuples():
+        click.echo(f"  {r.row:>12} {r.quantity:<18} simulated {r.simulated:10.4g}   thesis {r.thesis:10.4g}"
+                   f"   ratio {r.ratio:6.3g}")
+
+
+@cli.command("static-imaging")
+@_experiment_options("static-imaging", "Measurements per run (default 1000, the thesis's).", calibration=False)
+def static_imaging(trials, seed, out, workers, plant_file, force):
+    """Table 4.1: centre scatter of a still object at 5 field positions, runs A and B.
+
+    Writes trials.csv (one row per measurement and centre method), summary.csv (Table
+    4.1, cross-hairs), methods.csv (every method's scatter), comparison.csv, acf/allan
+    CSV and PNG (the scatter's time scale) and manifest.json.
+    """
+    from .suite import run_static_imaging
+
+    spec = load_spec(plant_file)
+    out_dir = _out_dir(out, force)
+    with _progress(10, "static-imaging runs") as bar:
+        summary, comp = run_static_imaging(out_dir, spec, seed, trials, workers, bar.update)
+    click.echo(f"wrote {out_dir}: Table 4.1 (cross-hairs, zoomed px)")
+    avg = comp[comp.row == "average"]
+    _echo_comparison(avg)
+
+
 @cli.command()
-@click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False), help="Folder for every experiment's results.")
+@_experiment_options("repeatability", "Trials (default 100, the thesis's).", calibration=True)
+def repeatability(trials, seed, out, workers, plant_file, force, calibration_file):
+    """Repeatability: image a still object from home, move the laser over it, image again."""
+    from .calibration import load_calibration
+    from .suite import run_repeatability
+
+    spec = load_spec(plant_file)
+    cal = load_calibration(calibration_file)
+    out_dir = _out_dir(out, force)
+    n = trials if trials is not None else 100
+    with _progress(n, "repeatability trials") as bar:
+        summary, comp = run_repeatability(out_dir, spec, cal, seed, trials, workers, bar.update)
+    click.echo(f"wrote {out_dir}: final error scatter (full-frame px)")
+    _echo_comparison(comp)
+
+
+@cli.command()
+@_experiment_options("timing", "Runs (default 1000, the thesis's).", calibration=True)
+def timing(trials, seed, out, workers, plant_file, force, calibration_file):
+    """Timing: wall time of the calculation (three frames to joint angles), sim time of moves."""
+    from .calibration import load_calibration
+    from .suite import run_timing
+
+    spec = load_spec(plant_file)
+    cal = load_calibration(calibration_file)
+    out_dir = _out_dir(out, force)
+    n = trials if trials is not None else 1000
+    with _progress(n, "timing runs") as bar:
+        summary, comp = run_timing(out_dir, spec, cal, seed, trials, workers, bar.update)
+    click.echo(f"wrote {out_dir}: calculation wall s (this machine), robot move sim s")
+    _echo_comparison(comp)
+
+
+@cli.group("run")
+def run_group():
+    """Run an experiment by name: `p5 run NAME ...` is `p5 NAME ...`."""
+
+
+for _cmd in (static_imaging, repeatability, timing):
+    run_group.add_command(_cmd)
+
+
+#: Reduced counts for `p5 reproduce --quick` (a look in a minute or two, not the thesis's statistics).
+QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60}
+
+
+@cli.command()
+@click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False),
+              help="Folder for every experiment's results (one subfolder each; they are replaced).")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
-def reproduce(out, seed):
-    """Run every experiment that exists so far (today: the snapshot and the calibration)."""
-    from .calibration import clear_calibration, run_calibration
+@click.option("--quick", is_flag=True, help=f"Reduced trial counts {QUICK} instead of the thesis's.")
+@click.option("--workers", default=os.cpu_count() or 1, show_default="this machine's CPU count",
+              type=click.IntRange(1, 256), help="Processes per experiment (the numbers do not depend on it).")
+def reproduce(out, seed, quick, workers):
+    """Run every experiment that exists so far: snapshot, calibration, Table 4.1 (static
+    imaging), repeatability and timing, at the thesis's counts unless --quick."""
+    from .calibration import CALIBRATION_FILE, clear_calibration, load_calibration, run_calibration
+    from .suite import run_repeatability, run_static_imaging, run_timing
 
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
+    spec = load_spec()
+    t0 = time.perf_counter()
     snap_dir = _out_dir(str(root / "snapshot"), force=True)
     info = _snapshot(snap_dir, None, None, seed, 0.5, None)
     click.echo(f"snapshot: {snap_dir} ({info['object_pixels']} object pixels)")
     cal_dir = root / "calibration"
     clear_calibration(cal_dir)
-    fit = run_calibration(cal_dir, load_spec(), seed=seed)
-    click.echo(f"calibration: {cal_dir} (mean-square error x {fit.mse_cm2[0]:.5f}, y {fit.mse_cm2[1]:.5f} cm^2)")
+    fit = run_calibration(cal_dir, spec, seed=seed)
+    cal = load_calibration(cal_dir / CALIBRATION_FILE)
+    click.echo(f"calibration: {cal_dir} (mean-square error x {fit.mse_cm2[0]:.5f}, y {fit.mse_cm2[1]:.5f} cm^2)"
+               f" [{time.perf_counter() - t0:.0f} s]")
+    steps = [
+        ("static-imaging", 10, lambda d, n, bar: run_static_imaging(d, spec, seed, n, workers, bar.update)),
+        ("repeatability", 100, lambda d, n, bar: run_repeatability(d, spec, cal, seed, n, workers, bar.update)),
+        ("timing", 1000, lambda d, n, bar: run_timing(d, spec, cal, seed, n, workers, bar.update)),
+    ]
+    for name, tasks, fn in steps:
+        n = QUICK[name] if quick else None
+        t_step = time.perf_counter()
+        d = _out_dir(str(root / name), force=True)
+        length = 10 if name == "static-imaging" else (n or tasks)
+        with _progress(length, name) as bar:
+            _, comp = fn(d, n, bar)
+        click.echo(f"{name}: {d} [{time.perf_counter() - t_step:.0f} s]")
+        _echo_comparison(comp[comp.row == "average"] if name == "static-imaging" else comp)
+    click.echo(f"done in {time.perf_counter() - t0:.0f} s wall")
 
 
 def main(argv=None) -> None:

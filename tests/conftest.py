@@ -12,3 +12,13 @@ def spec():
 def plant(spec):
     with Plant(seed=0, spec=spec) as p:
         yield p
+
+
+@pytest.fixture(scope="session")
+def calibration_file(tmp_path_factory, spec):
+    """A full 12-point calibration of the default plant (seed 0), made once per session."""
+    from p5cli.calibration import CALIBRATION_FILE, run_calibration
+
+    out = tmp_path_factory.mktemp("calibration")
+    run_calibration(out, spec, seed=0)
+    return out / CALIBRATION_FILE

@@ -1,0 +1,137 @@
+"""Look-then-move interception (thesis ch. IV p. 72-75, the listing's MAIN loop).
+
+One trial: the arm at home; the disk moving; ``images`` snaps ``interval_s`` apart (the
+program snaps, waits, snaps: the field sync makes the real spacing 17/60 s); the
+calculation (centres, estimate, calibration, kinematics; its wall time measured around
+the real code); the sim clock advanced by the calculation's latency; the catch-up guard;
+the move; a wait until ``horizon`` s after the third image; a last snap; the error =
+object centre minus the laser spot's calibrated pixel, full-frame centred px.
+``timing`` runs the same trial up to the move.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..calibration import Calibration, CameraToLink5
+from ..estimation import catch_up_hold, thesis_predict
+from ..kinematics import UnreachableError, fk, home_joints, working_joints
+from ..plant import Plant, PlantSpec
+from ..plant.targets import thesis_circular, thesis_linear
+from ..vision import crosshairs_centre, zoomed_to_centred
+
+MOTIONS = ("linear-x", "linear-y", "circular")
+
+
+def calibration_task(cal: Calibration) -> dict:
+    """A calibration as plain data for a task."""
+    return {"coefficients": list(cal.map.coefficients), "laser_px": [float(v) for v in cal.laser_px],
+            "source": cal.source}
+
+
+def calibration_from_task(d: dict) -> Calibration:
+    return Calibration(CameraToLink5(*d["coefficients"]), np.asarray(d["laser_px"], dtype=float), d["source"])
+
+
+def draw_motion(spec: PlantSpec, motion: str, rng: np.random.Generator, start_box_cm: float, t0_s: float):
+    """The trial's target motion: a linear start and direction, or a circle phase, from ``rng``."""
+    hx, hy = spec.geometry.home_xyz_cm[:2]
+    if motion == "circular":
+        return thesis_circular(spec, phase0_rad=float(rng.uniform(0, 2 * math.pi)), t0_s=t0_s)
+    if motion not in ("linear-x", "linear-y"):
+        raise ValueError(f"unknown motion {motion!r}; choose from {', '.join(MOTIONS)}")
+    start = (hx + rng.uniform(-start_box_cm, start_box_cm), hy + rng.uniform(-start_box_cm, start_box_cm))
+    direction = 1.0 if rng.random() < 0.5 else -1.0
+    return thesis_linear(spec, motion[-1], start, direction, t0_s)
+
+
+def centre_px(frame):
+    """The disk's centre in full-frame centred px (the listing's camera coordinates), or None."""
+    c = crosshairs_centre(frame.binary)
+    return None if c is None else zoomed_to_centred(np.array(c))
+
+
+def calculate(frames, cal: Calibration, T_base_link5, interval_s: float, horizon_s: float, estimator: str):
+    """Three frames to joint angles (the timed part): centres, estimate, calibration, IK.
+
+    Returns (q or None, predicted px or None, base target or None, status)."""
+    obs = []
+    for f in frames:
+        c = centre_px(f)
+        if c is None:
+            return None, None, None, "lost"
+        obs.append(c)
+    pred = thesis_predict(np.array(obs), interval_s, horizon_s, variant=estimator)
+    target = cal.pointer_target(pred, T_base_link5)
+    try:
+        q = working_joints(*target)
+    except UnreachableError:
+        return None, pred, target, "unreachable"
+    return q, pred, target, "ok"
+
+
+def look_and_move(task: dict, plant: Plant, cal: Calibration, rng: np.random.Generator) -> dict:
+    """Setup, images, calculation, latency, guard and move; leaves the plant after the move."""
+    spec = plant.spec
+    plant.laser_on = False  # the pointer's pixel is known from the calibration
+    q_home = home_joints()
+    plant.step(task["settle_s"])
+    target_motion = draw_motion(spec, task["motion"], rng, task["start_box_cm"], plant.now)
+    plant.place_object(target_motion)
+    frames = []
+    for k in range(int(task["images"])):
+        if k:
+            plant.step(task["interval_s"])
+        frames.append(plant.snap())
+    t3 = frames[-1].t_s
+    T05 = fk(q_home)  # the pose the program commanded
+    t_wall = time.perf_counter()
+    q, pred, target, status = calculate(frames, cal, T05, task["interval_s"], task["horizon_s"], task["estimator"])
+    calc_wall_s = time.perf_counter() - t_wall
+    latency = calc_wall_s if task["latency_s"] == "measured" else float(task["latency_s"])
+    plant.step(latency)
+    rec = {"status": status, "t_images_s": [round(f.t_s, 6) for f in frames], "t3_s": t3,
+           "calc_wall_s": calc_wall_s, "latency_s": latency,
+           "pred_x": pred[0] if pred is not None else math.nan, "pred_y": pred[1] if pred is not None else math.nan,
+           "target_x_cm": target[0] if target is not None else math.nan,
+           "target_y_cm": target[1] if target is not None else math.nan,
+           "hold": False, "move_s": math.nan, "settled": False}
+    if status != "ok":
+        return rec
+    if catch_up_hold(target, T05[:2, 3]):
+        rec.update(hold=True, move_s=0.0, settled=True)
+        return rec
+    res = plant.move_to(q)
+    rec.update(move_s=res.duration_s, settled=res.settled)
+    return rec
+
+
+def intercept_trial(task: dict) -> dict:
+    """One Table 4.2 trial (``task``: spec, calibration, seed, trial, motion, horizon_s,
+    images, interval_s, latency_s, estimator, settle_s, start_box_cm)."""
+    spec = PlantSpec(task["spec"], "<task>")
+    cal = calibration_from_task(task["calibration"])
+    rng = np.random.default_rng([task["seed"], 1])
+    with Plant(seed=task["seed"], spec=spec) as plant:
+        rec = look_and_move(task, plant, cal, rng)
+        err = (math.nan, math.nan)
+        if rec["status"] == "ok":
+            plant.step(max(0.0, rec["t3_s"] + task["horizon_s"] - plant.now))
+            frame = plant.snap()
+            c = centre_px(frame)
+            if c is None:
+                rec["status"] = "lost"
+            else:
+                err = tuple(c - cal.laser_px)
+            rec["t_final_s"] = frame.t_s
+        ox, oy = plant.object_xy()
+        sim_s = plant.now
+    motion = task["motion"]
+    return {"trial": task["trial"], "seed": task["seed"], "motion": motion.split("-")[0],
+            "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task["horizon_s"],
+            "status": rec["status"], "err_x": err[0], "err_y": err[1],
+            **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},
+            "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}

@@ -1,0 +1,192 @@
+"""Table 4.1: the static image-processing error (thesis ch. IV, p. 69-71).
+
+A run: a plant seeded from (experiment seed, row), the arm holding home under power, the
+disk placed so that it is imaged at the thesis's mean pixel for that position, then
+``measurements`` fresh frames ``interval_s`` apart, each searched by every centre method.
+Centres are zoomed px from the top-left (Table 4.1's unit); R = sqrt(x^2 + y^2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..plant import Plant, PlantSpec, Static
+from ..reference import thesis_tables
+from ..seeding import derive_seed
+from ..vision import centres, crosshairs_centre
+
+EXPERIMENT = "static-imaging"
+TABLE = "4.1"
+QUANTITIES = ["mean_x", "mean_y", "mean_R", "std_x", "std_y", "std_R"]
+
+
+def row_names(positions: int, runs) -> list[str]:
+    return [f"{p}{r}" for p in range(1, positions + 1) for r in runs]
+
+
+def thesis_position_px(position: int) -> tuple[float, float]:
+    """Where the thesis saw the object at position ``position``: its mean (x, y) over runs
+    A and B of Table 4.1, zoomed px (used only to place the disk)."""
+    ref = thesis_tables()
+    ref = ref[(ref.table == TABLE) & ref.row.str.startswith(str(position))]
+    return (float(ref[ref.quantity == "mean_x"].value.mean()), float(ref[ref.quantity == "mean_y"].value.mean()))
+
+
+def object_xy_for_pixel(plant: Plant, px) -> tuple[float, float]:
+    """Base (x, y) cm at which the disk's top face is imaged at zoomed pixel ``px`` from the
+    camera's present pose (the operator placing the object; pinhole K, no measurement)."""
+    T_base_cam = plant.camera_pose()
+    ray_cam = np.linalg.solve(plant.intrinsics.K_zoom, [px[0], px[1], 1.0])
+    ray_base = T_base_cam[:3, :3] @ ray_cam
+    top_z = plant.spec.object.thickness_cm
+    s = (top_z - T_base_cam[2, 3]) / ray_base[2]
+    p = T_base_cam[:3, 3] + s * ray_base
+    return float(p[0]), float(p[1])
+
+
+def centre_of(binary, method: str):
+    """The first object's centre by ``method`` (zoomed px), or None."""
+    if method == "crosshairs":
+        return crosshairs_centre(binary)
+    found = centres(binary, method=method)
+    return found[0] if found else None
+
+
+def static_run(task: dict) -> dict:
+    """One run of Table 4.1 (a trial): ``task`` keys spec, row, position, run, seed,
+    target_px, measurements, interval_s, settle_s, laser_on, methods.  Returns
+    ``{"rows": [one record per measurement and method], "sim_s": sim seconds used}``."""
+    spec = PlantSpec(task["spec"], "<task>")
+    rows = []
+    with Plant(seed=task["seed"], spec=spec) as plant:
+        plant.laser_on = bool(task["laser_on"])
+        plant.step(task["settle_s"])  # the drives settle (and the mount sags) before the disk is placed
+        xy = object_xy_for_pixel(plant, task["target_px"])
+        plant.place_object(Static(*xy))
+        t0 = plant.now
+        for i in range(int(task["measurements"])):
+            plant.step(max(0.0, t0 + i * task["interval_s"] - plant.now))
+            frame = plant.snap()
+            for method in task["methods"]:
+                c = centre_of(frame.binary, method)
+                ok = c is not None
+                x, y = c if ok else (math.nan, math.nan)
+                rows.append({"row": task["row"], "position": task["position"], "run": task["run"],
+                             "seed": task["seed"], "measurement": i, "t_s": round(frame.t_s, 6),
+                             "method": method, "status": "ok" if ok else "lost",
+                             "x": x, "y": y, "R": math.hypot(x, y), "object_x_cm": xy[0], "object_y_cm": xy[1]})
+        return {"rows": rows, "sim_s": plant.now}
+
+
+def make_tasks(spec: PlantSpec, protocol: dict, seed: int, measurements: int) -> list[dict]:
+    tasks = []
+    for p in range(1, int(protocol["positions"]) + 1):
+        for r in protocol["runs"]:
+            row = f"{p}{r}"
+            tasks.append({"spec": spec.as_dict(), "row": row, "position": p, "run": r,
+                          "seed": derive_seed(seed, EXPERIMENT, row), "target_px": thesis_position_px(p),
+                          "measurements": measurements, "interval_s": float(protocol["interval_s"]),
+                          "settle_s": float(protocol["settle_s"]), "laser_on": bool(protocol["laser_on"]),
+                          "methods": list(protocol["methods"])})
+    return tasks
+
+
+# ----------------------------------------------------------------- analysis
+def _stats(df: pd.DataFrame) -> dict:
+    ok = df[df.status == "ok"]
+    out = {"n_ok": len(ok), "n_lost": int((df.status != "ok").sum())}
+    for q in ("x", "y", "R"):
+        out[f"mean_{q}"] = float(ok[q].mean()) if len(ok) else math.nan
+        out[f"std_{q}"] = float(ok[q].std(ddof=1)) if len(ok) > 1 else math.nan
+    return out
+
+
+def summarise(trials: pd.DataFrame, method: str = "crosshairs") -> pd.DataFrame:
+    """Table 4.1: one line per run (1A ... 5B) plus ``average`` (the mean of the runs' standard
+    deviations, as the thesis averages), for one centre method."""
+    t = trials[trials.method == method]
+    lines = [{"row": row, "method": method, **_stats(g)} for row, g in t.groupby("row", sort=False)]
+    df = pd.DataFrame(lines)
+    avg = {"row": "average", "method": method, "n_ok": int(df.n_ok.sum()), "n_lost": int(df.n_lost.sum())}
+    for q in QUANTITIES:
+        avg[q] = float(df[q].mean()) if q.startswith("std") else math.nan
+    df = pd.concat([df, pd.DataFrame([avg])], ignore_index=True)
+    return df[["row", "method", *QUANTITIES, "n_ok", "n_lost"]]
+
+
+def methods_table(trials: pd.DataFrame) -> pd.DataFrame:
+    """Every method's Table 4.1 side by side (std of x, y, R per run and averaged)."""
+    return pd.concat([summarise(trials, m) for m in trials.method.unique()], ignore_index=True)
+
+
+def _acf(v: np.ndarray, max_lag: int) -> np.ndarray:
+    """Sample autocorrelation of a series with gaps (NaN), lags 0..max_lag."""
+    v = np.asarray(v, dtype=float)
+    ok = np.isfinite(v)
+    d = np.where(ok, v - np.nanmean(v), 0.0)
+    var = np.sum(d * d) / max(ok.sum(), 1)
+    out = []
+    for k in range(max_lag + 1):
+        both = ok[: len(v) - k] & ok[k:]
+        out.append(np.sum(d[: len(v) - k] * d[k:]) / max(both.sum(), 1) / var if var > 0 else math.nan)
+    return np.array(out)
+
+
+def _allan(v: np.ndarray, interval_s: float) -> list[tuple[float, float]]:
+    """Non-overlapping Allan deviation at tau = m interval_s, m = 1, 2, 4, ... (gaps dropped)."""
+    v = np.asarray(v, dtype=float)
+    v = v[np.isfinite(v)]
+    out = []
+    m = 1
+    while len(v) // m >= 4:
+        means = v[: (len(v) // m) * m].reshape(-1, m).mean(axis=1)
+        out.append((m * interval_s, float(np.sqrt(0.5 * np.mean(np.diff(means) ** 2)))))
+        m *= 2
+    return out
+
+
+def time_scales(trials: pd.DataFrame, interval_s: float, max_lag: int, method: str = "crosshairs"):
+    """Autocorrelation and Allan deviation of the centre over each run: (acf, allan) frames."""
+    acf_rows, allan_rows = [], []
+    t = trials[trials.method == method]
+    for row, g in t.groupby("row", sort=False):
+        g = g.sort_values("measurement")
+        for axis in ("x", "y"):
+            v = g[axis].to_numpy()
+            for k, r in enumerate(_acf(v, min(max_lag, len(v) - 1))):
+                acf_rows.append({"row": row, "axis": axis, "lag": k, "lag_s": k * interval_s, "acf": r})
+            for tau, adev in _allan(v, interval_s):
+                allan_rows.append({"row": row, "axis": axis, "tau_s": tau, "allan_dev_px": adev})
+    return pd.DataFrame(acf_rows), pd.DataFrame(allan_rows)
+
+
+def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_allan) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, axis in zip(axes, ("x", "y")):
+        for row, g in acf[acf.axis == axis].groupby("row", sort=False):
+            ax.plot(g.lag_s, g.acf, lw=0.8, label=row)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set(title=f"centre {axis}: autocorrelation", xlabel="lag (s)")
+    axes[0].set_ylabel("autocorrelation")
+    axes[1].legend(fontsize=7, ncol=2)
+    fig.suptitle("Table 4.1 runs: how long the static scatter stays correlated")
+    fig.tight_layout()
+    fig.savefig(path_acf, dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, axis in zip(axes, ("x", "y")):
+        for row, g in allan[allan.axis == axis].groupby("row", sort=False):
+            ax.loglog(g.tau_s, g.allan_dev_px, marker=".", lw=0.8, label=row)
+        ax.set(title=f"centre {axis}: Allan deviation", xlabel="averaging time (s)")
+    axes[0].set_ylabel("Allan deviation (zoomed px)")
+    axes[1].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path_allan, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,134 @@
+"""Table 4.1, repeatability and timing end to end through the CLI, on small trial counts,
+and the analysis they rest on."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from p5cli.cli import cli
+from p5cli.protocols import static_imaging as stat
+
+CONTRACT = ("trials.csv", "summary.csv", "comparison.csv", "manifest.json")
+
+
+@pytest.fixture
+def run():
+    runner = CliRunner()
+    return lambda *args: runner.invoke(cli, [str(a) for a in args])
+
+
+def _files(out):
+    return {name: (out / name) for name in CONTRACT}
+
+
+def test_static_imaging_end_to_end(run, tmp_path):
+    out = tmp_path / "si"
+    res = run("static-imaging", "--trials", 6, "--out", out, "--seed", 3)
+    assert res.exit_code == 0, res.output
+    for f in _files(out).values():
+        assert f.exists()
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary.row) == [f"{p}{r}" for p in range(1, 6) for r in "AB"] + ["average"]
+    for q in stat.QUANTITIES:
+        assert q in summary.columns
+    runs = summary[summary.row != "average"]
+    # the disk is imaged where the thesis saw it (placement through the pinhole model)
+    for r in runs.itertuples():
+        tx, ty = stat.thesis_position_px(int(r.row[0]))
+        assert abs(r.mean_x - tx) < 1.5 and abs(r.mean_y - ty) < 1.5, r
+    # the thesis's claim: every standard deviation below 1 px
+    assert (runs[["std_x", "std_y", "std_R"]] < 1.0).all().all()
+    assert summary.set_index("row").at["average", "std_x"] == pytest.approx(runs.std_x.mean())
+    comp = pd.read_csv(out / "comparison.csv")
+    assert list(comp.columns) == ["experiment", "row", "quantity", "simulated", "thesis", "ratio"]
+    assert len(comp) == 63 and comp.simulated.notna().all()
+    assert np.allclose(comp.ratio, comp.simulated / comp.thesis)
+    trials = pd.read_csv(out / "trials.csv")
+    assert len(trials) == 10 * 6 * 4 and set(trials.method) == {"crosshairs", "turtle", "filtered-turtle", "moments"}
+    assert (trials.status == "ok").all()
+    methods = pd.read_csv(out / "methods.csv")
+    assert set(methods.method) == set(trials.method) and len(methods) == 4 * 11
+    for name in ("acf.csv", "allan.csv", "acf.png", "allan.png"):
+        assert (out / name).stat().st_size > 0
+    acf = pd.read_csv(out / "acf.csv")
+    lag0 = acf[acf.lag == 0].acf.dropna()  # undefined (NaN) only where a short run never moved
+    assert len(lag0) >= 10 and np.allclose(lag0, 1.0)
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["counts_by_status"] == {"ok": 60} and man["seed"] == 3 and man["sim_seconds"] > 0
+
+
+def test_repeatability_end_to_end(run, tmp_path, calibration_file):
+    out = tmp_path / "rep"
+    res = run("repeatability", "--trials", 4, "--out", out, "--calibration", calibration_file)
+    assert res.exit_code == 0, res.output
+    trials = pd.read_csv(out / "trials.csv")
+    assert len(trials) == 4 and (trials.status == "ok").all()
+    # the laser lands on the disk: a few full-frame px, far below the disk's 40 px diameter
+    assert (np.hypot(trials.err_x, trials.err_y) < 8).all()
+    assert (trials.move_s > 0.2).all()
+    summary = pd.read_csv(out / "summary.csv")
+    assert {"std_x", "std_y", "std_r", "mean_err_x"} <= set(summary.columns)
+    comp = pd.read_csv(out / "comparison.csv")
+    assert set(comp.quantity) == {"std_x", "std_y", "std_r"} and comp.simulated.notna().all()
+
+
+def test_timing_end_to_end(run, tmp_path, calibration_file):
+    out = tmp_path / "tim"
+    res = run("run", "timing", "--trials", 6, "--out", out, "--calibration", calibration_file)
+    assert res.exit_code == 0, res.output
+    trials = pd.read_csv(out / "trials.csv")
+    assert len(trials) == 6 and (trials.status == "ok").all()
+    assert set(trials.motion) == {"linear-x", "linear-y", "circular"}
+    assert (trials.calculation_time_s > 0).all() and (trials.calculation_time_s < 1).all()
+    moved = trials[~trials.hold]
+    assert ((moved.robot_move_time_s > 0.2) & (moved.robot_move_time_s < 3)).all()
+    comp = pd.read_csv(out / "comparison.csv").set_index("quantity")
+    assert comp.at["robot_move_time", "simulated"] == pytest.approx(moved.robot_move_time_s.mean())
+    assert (out / "timing.png").exists()
+
+
+def test_workers_give_the_same_trials(run, tmp_path, calibration_file):
+    a, b = tmp_path / "one", tmp_path / "two"
+    for out, w in ((a, 1), (b, 2)):
+        res = run("repeatability", "--trials", 3, "--out", out, "--calibration", calibration_file, "--workers", w)
+        assert res.exit_code == 0, res.output
+    assert (a / "trials.csv").read_text() == (b / "trials.csv").read_text()
+
+
+def test_missing_calibration_names_the_command(run, tmp_path):
+    res = run("timing", "--trials", 1, "--out", tmp_path / "t", "--calibration", tmp_path / "none.json")
+    assert res.exit_code == 1 and "p5 calibrate" in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "t" / "trials.csv").exists()
+
+
+def test_existing_results_are_not_overwritten(run, tmp_path):
+    out = tmp_path / "si"
+    out.mkdir()
+    (out / "summary.csv").write_text("keep\n")
+    res = run("static-imaging", "--trials", 2, "--out", out)
+    assert res.exit_code == 2 and "--force" in res.output
+    assert (out / "summary.csv").read_text() == "keep\n"
+
+
+@pytest.mark.parametrize("args, needle", [(["--trials", "0"], "trials"), (["--workers", "0"], "workers"),
+                                          (["--seed", "x"], "seed")])
+def test_bad_experiment_options(run, tmp_path, args, needle):
+    res = run("static-imaging", "--out", tmp_path / "o", *args)
+    assert res.exit_code == 2 and needle in res.output
+
+
+def test_acf_and_allan_tell_white_from_slow_noise():
+    rng = np.random.default_rng(0)
+    white = rng.normal(0, 1, 2000)
+    walk = np.cumsum(rng.normal(0, 0.1, 2000))
+    assert abs(stat._acf(white, 5)[1]) < 0.1 and stat._acf(walk, 5)[1] > 0.9
+    aw = dict(stat._allan(white, 0.1))
+    # white noise averages down as 1/sqrt(tau)
+    assert aw[1.6] / aw[0.1] == pytest.approx(0.25, rel=0.3)
+    # gaps are tolerated
+    gappy = white.copy()
+    gappy[::7] = np.nan
+    assert np.isfinite(stat._acf(gappy, 3)).all()
