@@ -73,10 +73,16 @@ def test_missing_plant_file_is_one_line_error(run, tmp_path):
     assert "not found" in res.output and "Traceback" not in res.output
 
 
-def test_reproduce_runs_what_exists(run, tmp_path):
-    res = run("reproduce", "--out", str(tmp_path / "results"))
+def test_quick_reproduce_runs_every_experiment(run, tmp_path):
+    root = tmp_path / "results"
+    res = run("reproduce", "--quick", "--out", str(root), "--workers", "1")
     assert res.exit_code == 0, res.output
-    assert (tmp_path / "results" / "snapshot" / "grey.png").exists()
+    assert (root / "snapshot" / "grey.png").exists()
+    assert (root / "calibration" / "calibration.json").exists()
+    for name in ("static-imaging", "repeatability", "timing"):
+        for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
+            assert (root / name / f).exists(), (name, f)
+        assert json.loads((root / name / "manifest.json").read_text())["experiment"] == name
 
 
 def test_help_lists_commands(run):
