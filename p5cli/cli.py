@@ -192,8 +192,9 @@ def _experiment_options(name: str, trials_help: str, calibration: bool):
     return deco
 
 
-def _progress(length: int, label: str):
-    return click.progressbar(length=length, label=label, file=sys.stderr, show_pos=True)
+def _progress(label: str):
+    """A progress-bar factory for the suite: ``factory(total)`` -> click.progressbar."""
+    return lambda total: click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
 
 
 def _echo_comparison(comp) -> None:
@@ -202,58 +203,54 @@ def _echo_comparison(comp) -> None:
                    f"   ratio {r.ratio:6.3g}")
 
 
+def _experiment(name: str, run_fn, out, force, plant_file, calibration_file=False, **kw):
+    """Load the plant (and calibration), check the folder, run, print the comparison."""
+    from .calibration import load_calibration
+
+    spec = load_spec(plant_file)
+    if calibration_file is not False:
+        kw["cal"] = load_calibration(calibration_file)
+    out_dir = _out_dir(out, force)
+    _, comp = run_fn(out_dir, spec, progress=_progress(name), **kw)
+    click.echo(f"wrote {out_dir}")
+    _echo_comparison(comp[comp.row == "average"] if name == "static-imaging" else comp)
+
+
 @cli.command("static-imaging")
 @_experiment_options("static-imaging", "Measurements per run (default 1000, the thesis's).", calibration=False)
 def static_imaging(trials, seed, out, workers, plant_file, force):
     """Table 4.1: centre scatter of a still object at 5 field positions, runs A and B.
 
     Writes trials.csv (one row per measurement and centre method), summary.csv (Table
-    4.1, cross-hairs), methods.csv (every method's scatter), comparison.csv, acf/allan
-    CSV and PNG (the scatter's time scale) and manifest.json.
+    4.1, cross-hairs, zoomed px), methods.csv (every method's scatter), comparison.csv,
+    acf/allan CSV and PNG (the scatter's time scale) and manifest.json.
     """
     from .suite import run_static_imaging
 
-    spec = load_spec(plant_file)
-    out_dir = _out_dir(out, force)
-    with _progress(10, "static-imaging runs") as bar:
-        summary, comp = run_static_imaging(out_dir, spec, seed, trials, workers, bar.update)
-    click.echo(f"wrote {out_dir}: Table 4.1 (cross-hairs, zoomed px)")
-    avg = comp[comp.row == "average"]
-    _echo_comparison(avg)
+    _experiment("static-imaging", run_static_imaging, out, force, plant_file, seed=seed, measurements=trials,
+                workers=workers)
 
 
 @cli.command()
 @_experiment_options("repeatability", "Trials (default 100, the thesis's).", calibration=True)
 def repeatability(trials, seed, out, workers, plant_file, force, calibration_file):
-    """Repeatability: image a still object from home, move the laser over it, image again."""
-    from .calibration import load_calibration
+    """Repeatability: image a still object from home, move the laser over it, image again
+    (error = disk minus laser, full-frame px)."""
     from .suite import run_repeatability
 
-    spec = load_spec(plant_file)
-    cal = load_calibration(calibration_file)
-    out_dir = _out_dir(out, force)
-    n = trials if trials is not None else 100
-    with _progress(n, "repeatability trials") as bar:
-        summary, comp = run_repeatability(out_dir, spec, cal, seed, trials, workers, bar.update)
-    click.echo(f"wrote {out_dir}: final error scatter (full-frame px)")
-    _echo_comparison(comp)
+    _experiment("repeatability", run_repeatability, out, force, plant_file, calibration_file, seed=seed,
+                trials_n=trials, workers=workers)
 
 
 @cli.command()
 @_experiment_options("timing", "Runs (default 1000, the thesis's).", calibration=True)
 def timing(trials, seed, out, workers, plant_file, force, calibration_file):
-    """Timing: wall time of the calculation (three frames to joint angles), sim time of moves."""
-    from .calibration import load_calibration
+    """Timing: wall time of the calculation (three frames to joint angles) on this machine,
+    sim time of the robot moves."""
     from .suite import run_timing
 
-    spec = load_spec(plant_file)
-    cal = load_calibration(calibration_file)
-    out_dir = _out_dir(out, force)
-    n = trials if trials is not None else 1000
-    with _progress(n, "timing runs") as bar:
-        summary, comp = run_timing(out_dir, spec, cal, seed, trials, workers, bar.update)
-    click.echo(f"wrote {out_dir}: calculation wall s (this machine), robot move sim s")
-    _echo_comparison(comp)
+    _experiment("timing", run_timing, out, force, plant_file, calibration_file, seed=seed, runs=trials,
+                workers=workers)
 
 
 @cli.group("run")
@@ -296,17 +293,14 @@ def reproduce(out, seed, quick, workers):
     click.echo(f"calibration: {cal_dir} (mean-square error x {fit.mse_cm2[0]:.5f}, y {fit.mse_cm2[1]:.5f} cm^2)"
                f" [{time.perf_counter() - t0:.0f} s]")
     steps = [
-        ("static-imaging", 10, lambda d, n, bar: run_static_imaging(d, spec, seed, n, workers, bar.update)),
-        ("repeatability", 100, lambda d, n, bar: run_repeatability(d, spec, cal, seed, n, workers, bar.update)),
-        ("timing", 1000, lambda d, n, bar: run_timing(d, spec, cal, seed, n, workers, bar.update)),
+        ("static-imaging", run_static_imaging, {"measurements": QUICK["static-imaging"] if quick else None}),
+        ("repeatability", run_repeatability, {"cal": cal, "trials_n": QUICK["repeatability"] if quick else None}),
+        ("timing", run_timing, {"cal": cal, "runs": QUICK["timing"] if quick else None}),
     ]
-    for name, tasks, fn in steps:
-        n = QUICK[name] if quick else None
+    for name, fn, kw in steps:
         t_step = time.perf_counter()
         d = _out_dir(str(root / name), force=True)
-        length = 10 if name == "static-imaging" else (n or tasks)
-        with _progress(length, name) as bar:
-            _, comp = fn(d, n, bar)
+        _, comp = fn(d, spec, seed=seed, workers=workers, progress=_progress(name), **kw)
         click.echo(f"{name}: {d} [{time.perf_counter() - t_step:.0f} s]")
         _echo_comparison(comp[comp.row == "average"] if name == "static-imaging" else comp)
     click.echo(f"done in {time.perf_counter() - t0:.0f} s wall")

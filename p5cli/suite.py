@@ -9,8 +9,9 @@ atomically, so an interrupted run leaves no half-written result.
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from pathlib import Path
-from typing import Callable
+from typing import Callable, ContextManager
 
 import pandas as pd
 
@@ -26,7 +27,14 @@ from .reference import thesis_value
 from .report import status_counts, write_csv, write_results
 from .runner import run_tasks
 
-Progress = Callable[[int], None] | None
+#: ``progress(total)`` opens a progress display: a context manager whose value has
+#: ``update(n)`` (click.progressbar is one); None shows nothing.
+Progress = Callable[[int], ContextManager] | None
+
+
+def _run(fn, tasks: list[dict], workers: int, progress: Progress) -> list:
+    with progress(len(tasks)) if progress else nullcontext() as bar:
+        return run_tasks(fn, tasks, workers, bar.update if bar is not None else None)
 
 
 def _plt():
@@ -43,7 +51,7 @@ def run_static_imaging(out: Path, spec: PlantSpec, seed: int, measurements: int 
     protocol = load_protocol(stat.EXPERIMENT)
     n = int(protocol["measurements"] if measurements is None else measurements)
     tasks = stat.make_tasks(spec, protocol, seed, n)
-    results = run_tasks(stat.static_run, tasks, workers, progress)
+    results = _run(stat.static_run, tasks, workers, progress)
     trials = pd.DataFrame([r for res in results for r in res["rows"]])
     summary = stat.summarise(trials)
     methods = stat.methods_table(trials)
@@ -68,7 +76,7 @@ def run_repeatability(out: Path, spec: PlantSpec, cal: Calibration, seed: int, t
     protocol = load_protocol(rep.EXPERIMENT)
     n = int(protocol["trials"] if trials_n is None else trials_n)
     tasks = rep.make_tasks(spec, protocol, calibration_task(cal), seed, n)
-    trials = pd.DataFrame(run_tasks(rep.repeat_trial, tasks, workers, progress))
+    trials = pd.DataFrame(_run(rep.repeat_trial, tasks, workers, progress))
     summary = rep.summarise(trials)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 5))
@@ -96,7 +104,7 @@ def run_timing(out: Path, spec: PlantSpec, cal: Calibration, seed: int, runs: in
     intercept = load_protocol("intercept")
     n = int(protocol["runs"] if runs is None else runs)
     tasks = tim.make_tasks(spec, protocol, intercept, calibration_task(cal), seed, n)
-    trials = pd.DataFrame(run_tasks(tim.timing_run, tasks, workers, progress))
+    trials = pd.DataFrame(_run(tim.timing_run, tasks, workers, progress))
     summary = tim.summarise(trials)
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
