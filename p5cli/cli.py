@@ -203,6 +203,15 @@ def _echo_comparison(comp) -> None:
                    f"   ratio {r.ratio:6.3g}")
 
 
+def _headline(name: str, comp):
+    """The comparison lines worth printing: Table 4.1's averages, Table 4.2's mean errors."""
+    if name == "static-imaging":
+        return comp[comp.row == "average"]
+    if name.startswith("intercept"):
+        return comp[comp.quantity.str.startswith("mean_err")]
+    return comp
+
+
 def _experiment(name: str, run_fn, out, force, plant_file, calibration_file=False, **kw):
     """Load the plant (and calibration), check the folder, run, print the comparison."""
     from .calibration import load_calibration
@@ -213,7 +222,7 @@ def _experiment(name: str, run_fn, out, force, plant_file, calibration_file=Fals
     out_dir = _out_dir(out, force)
     _, comp = run_fn(out_dir, spec, progress=_progress(name), **kw)
     click.echo(f"wrote {out_dir}")
-    _echo_comparison(comp[comp.row == "average"] if name == "static-imaging" else comp)
+    _echo_comparison(_headline(name, comp))
 
 
 @cli.command("static-imaging")
@@ -253,17 +262,143 @@ def timing(trials, seed, out, workers, plant_file, force, calibration_file):
                 workers=workers)
 
 
+MAX_HORIZON_S = 60.0
+
+
+def _horizons_option(ctx, param, value):
+    """--horizon 5, --horizon 3,5,7,9 or --horizon 3 --horizon 5 -> [floats] (None: the TOML's)."""
+    if not value:
+        return None
+    out = []
+    for text in value:
+        for part in text.split(","):
+            try:
+                h = float(part)
+            except ValueError:
+                h = math.nan
+            if not (0.0 < h <= MAX_HORIZON_S):
+                raise click.BadParameter(f"{part.strip()!r} is not an estimation time in seconds in (0, "
+                                         f"{MAX_HORIZON_S:g}]; e.g. --horizon 5 or --horizon 3,5,7,9")
+            out.append(h)
+    return list(dict.fromkeys(out))
+
+
+def _latency_option(ctx, param, value):
+    if value in ("thesis", "measured"):
+        return value
+    try:
+        v = float(value)
+    except ValueError:
+        v = math.nan
+    if not (0.0 <= v <= 10.0):
+        raise click.BadParameter(f"{value!r}: use 'thesis' (0.291 s), 'measured' (this machine's wall time) "
+                                 f"or seconds in [0, 10]")
+    return v
+
+
+def _intercept_options(f):
+    f = click.option("--latency", default="thesis", show_default=True, callback=_latency_option,
+                     help="Sim time the calculation takes: 'thesis' (experiments/intercept.toml), "
+                          "'measured' (this machine's wall time) or seconds.")(f)
+    f = click.option("--estimator", type=click.Choice(sorted(_ESTIMATORS)), default="thesis", show_default=True,
+                     help="thesis: the listing's arithmetic (which made Table 4.2); thesis-text: its equations.")(f)
+    f = click.option("--horizon", "horizons", multiple=True, callback=_horizons_option, metavar="T[,T...]",
+                     help="Estimation time(s) T in s, repeatable or comma-separated (default 3,5,7,9).")(f)
+    return f
+
+
+_ESTIMATORS = ("thesis", "thesis-text")
+_AXES = {"x": ["linear-x"], "y": ["linear-y"], "both": ["linear-y", "linear-x"]}
+
+
+def _intercept(name, motions, horizons, trials, seed, out, workers, plant_file, force, calibration_file,
+               estimator, latency):
+    from .protocols import load_protocol
+    from .suite import run_intercept
+
+    hs = horizons if horizons is not None else [float(h) for h in load_protocol("intercept")["horizons_s"]]
+    _experiment(name, run_intercept, out, force, plant_file, calibration_file, seed=seed, motions=motions,
+                horizons=hs, trials_n=trials, estimator=estimator, latency=latency, workers=workers,
+                experiment=name)
+
+
+@cli.command("intercept-linear")
+@_experiment_options("intercept-linear", "Trials per row (default 100, the thesis's).", calibration=True)
+@click.option("--axis", type=click.Choice(list(_AXES)), default="both", show_default=True,
+              help="Pure x motion, pure y motion, or both (Table 4.2's two linear blocks).")
+@_intercept_options
+def intercept_linear(trials, seed, out, workers, plant_file, force, calibration_file, axis, horizons, estimator,
+                     latency):
+    """Table 4.2, linear motion: three images, predict T ahead, move, error at T (full-frame px)."""
+    _intercept("intercept-linear", _AXES[axis], horizons, trials, seed, out, workers, plant_file, force,
+               calibration_file, estimator, latency)
+
+
+@cli.command("intercept-circular")
+@_experiment_options("intercept-circular", "Trials per row (default 100, the thesis's).", calibration=True)
+@_intercept_options
+def intercept_circular(trials, seed, out, workers, plant_file, force, calibration_file, horizons, estimator,
+                       latency):
+    """Table 4.2, circular motion (10.16 cm at 1.5 rpm): the same look-then-move trials."""
+    _intercept("intercept-circular", ["circular"], horizons, trials, seed, out, workers, plant_file, force,
+               calibration_file, estimator, latency)
+
+
+@click.command("intercept")
+@click.option("--motion", type=click.Choice(["linear", "circular"]), required=True, help="Which Table 4.2 block.")
+@click.option("--axis", type=click.Choice(list(_AXES)), default="both", show_default=True,
+              help="Linear motion only: pure x, pure y or both.")
+@_experiment_options("intercept-MOTION", "Trials per row (default 100, the thesis's).", calibration=True)
+@_intercept_options
+def run_intercept_cmd(motion, axis, trials, seed, out, workers, plant_file, force, calibration_file, horizons,
+                      estimator, latency):
+    """Table 4.2 by motion: `p5 run intercept --motion circular --horizon 5`."""
+    name = f"intercept-{motion}"
+    if out == str(Path("results") / "intercept-MOTION"):
+        out = str(Path("results") / name)
+    motions = ["circular"] if motion == "circular" else _AXES[axis]
+    _intercept(name, motions, horizons, trials, seed, out, workers, plant_file, force, calibration_file,
+               estimator, latency)
+
+
+@cli.command()
+@click.option("--linear", "linear_dir", default=str(Path("results") / "intercept-linear"), show_default=True,
+              type=click.Path(file_okay=False), help="Folder of a `p5 intercept-linear` run (Fig 4.1's data).")
+@click.option("--static", "static_dir", default=str(Path("results") / "static-imaging"), show_default=True,
+              type=click.Path(file_okay=False), help="Folder of a `p5 static-imaging` run (the measurement noise).")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+              help="Seed of the circular-motion observations of Figs 4.2-4.3.")
+@click.option("--out", default=str(Path("results") / "kalman"), show_default=True, type=click.Path(file_okay=False))
+@click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
+              help="Plant parameter file (default: experiments/plant.toml).")
+@click.option("--force", is_flag=True, help="Overwrite a folder that already holds results.")
+def kalman(linear_dir, static_dir, seed, out, plant_file, force):
+    """Figs 4.1-4.3: the Kalman model's error variance against the linear runs, and the
+    filter and the thesis's predictor on circular motion."""
+    from .suite import run_kalman
+
+    spec = load_spec(plant_file)
+    for path, command in ((Path(linear_dir) / "trials.csv", "intercept-linear"),
+                          (Path(static_dir) / "summary.csv", "static-imaging")):
+        if not path.exists():
+            raise click.ClickException(f"{path} not found; make it with `p5 {command}` (or point to its folder)")
+    out_dir = _out_dir(out, force)
+    fig41, _ = run_kalman(out_dir, spec, seed, Path(linear_dir), Path(static_dir), progress=_progress("kalman"))
+    click.echo(f"wrote {out_dir}: figure-4.1/2/3 .png and .csv")
+
+
 @cli.group("run")
 def run_group():
     """Run an experiment by name: `p5 run NAME ...` is `p5 NAME ...`."""
 
 
-for _cmd in (static_imaging, repeatability, timing):
+for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman):
     run_group.add_command(_cmd)
+run_group.add_command(run_intercept_cmd)
 
 
 #: Reduced counts for `p5 reproduce --quick` (a look in a minute or two, not the thesis's statistics).
-QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60}
+QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 10}
 
 
 @cli.command()
@@ -274,14 +409,17 @@ QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60}
 @click.option("--workers", default=os.cpu_count() or 1, show_default="this machine's CPU count",
               type=click.IntRange(1, 256), help="Processes per experiment (the numbers do not depend on it).")
 def reproduce(out, seed, quick, workers):
-    """Run every experiment that exists so far: snapshot, calibration, Table 4.1 (static
-    imaging), repeatability and timing, at the thesis's counts unless --quick."""
+    """Run every experiment: snapshot, calibration, Table 4.1 (static imaging),
+    repeatability, timing, Table 4.2 (linear and circular) and the Kalman figures, at the
+    thesis's counts unless --quick."""
     from .calibration import CALIBRATION_FILE, clear_calibration, load_calibration, run_calibration
-    from .suite import run_repeatability, run_static_imaging, run_timing
+    from .protocols import load_protocol
+    from .suite import run_intercept, run_kalman, run_repeatability, run_static_imaging, run_timing
 
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     spec = load_spec()
+    horizons = [float(h) for h in load_protocol("intercept")["horizons_s"]]
     t0 = time.perf_counter()
     snap_dir = _out_dir(str(root / "snapshot"), force=True)
     info = _snapshot(snap_dir, None, None, seed, 0.5, None)
@@ -296,13 +434,23 @@ def reproduce(out, seed, quick, workers):
         ("static-imaging", run_static_imaging, {"measurements": QUICK["static-imaging"] if quick else None}),
         ("repeatability", run_repeatability, {"cal": cal, "trials_n": QUICK["repeatability"] if quick else None}),
         ("timing", run_timing, {"cal": cal, "runs": QUICK["timing"] if quick else None}),
+        ("intercept-linear", run_intercept, {"cal": cal, "motions": ["linear-y", "linear-x"], "horizons": horizons,
+                                             "trials_n": QUICK["intercept"] if quick else None,
+                                             "experiment": "intercept-linear"}),
+        ("intercept-circular", run_intercept, {"cal": cal, "motions": ["circular"], "horizons": horizons,
+                                               "trials_n": QUICK["intercept"] if quick else None,
+                                               "experiment": "intercept-circular"}),
     ]
     for name, fn, kw in steps:
         t_step = time.perf_counter()
         d = _out_dir(str(root / name), force=True)
         _, comp = fn(d, spec, seed=seed, workers=workers, progress=_progress(name), **kw)
         click.echo(f"{name}: {d} [{time.perf_counter() - t_step:.0f} s]")
-        _echo_comparison(comp[comp.row == "average"] if name == "static-imaging" else comp)
+        _echo_comparison(_headline(name, comp))
+    t_step = time.perf_counter()
+    d = _out_dir(str(root / "kalman"), force=True)
+    run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging", progress=_progress("kalman"))
+    click.echo(f"kalman: {d} [{time.perf_counter() - t_step:.0f} s]")
     click.echo(f"done in {time.perf_counter() - t0:.0f} s wall")
 
 

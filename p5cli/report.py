@@ -24,14 +24,16 @@ def write_csv(path: Path, df: pd.DataFrame) -> None:
 
 
 def comparison(experiment: str, table: str, summary: pd.DataFrame) -> pd.DataFrame:
-    """One line per (row, quantity) the thesis's ``table`` tabulates, simulated beside thesis.
+    """One line per (row, quantity) the thesis's ``table`` tabulates for the rows this run
+    has, simulated beside thesis.
 
-    A thesis number with no simulated counterpart gets an empty ``simulated``; simulated
-    numbers the thesis does not give are left out (they stay in ``summary.csv``).
+    A thesis quantity with no simulated counterpart gets an empty ``simulated``; simulated
+    numbers the thesis does not give are left out (they stay in ``summary.csv``); rows the
+    run did not make (a run of some horizons only) are left out.
     """
     ref = thesis_tables()
-    ref = ref[ref.table == table]
     sim = summary.set_index("row")
+    ref = ref[(ref.table == table) & ref.row.isin(sim.index)]
     lines = []
     for r in ref.itertuples():
         val = float(sim.at[r.row, r.quantity]) if (r.row in sim.index and r.quantity in sim.columns) else np.nan

@@ -13,12 +13,15 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Callable, ContextManager
 
+import numpy as np
 import pandas as pd
 
 from .calibration import Calibration
 from .output import manifest
 from .plant import PlantSpec
 from .protocols import load_protocol
+from .protocols import intercept as icp
+from .protocols import kalman as kal
 from .protocols import repeatability as rep
 from .protocols import static_imaging as stat
 from .protocols import timing as tim
@@ -125,3 +128,105 @@ def run_timing(out: Path, spec: PlantSpec, cal: Calibration, seed: int, runs: in
                    units="calculation_time: wall s on this machine; robot_move_time: sim s")
     comp = write_results(out, tim.EXPERIMENT, tim.TABLE, trials, summary, man)
     return summary, comp
+
+
+def run_intercept(out: Path, spec: PlantSpec, cal: Calibration, seed: int, motions, horizons,
+                  trials_n: int | None = None, estimator: str = "thesis", latency="thesis", workers: int = 1,
+                  progress: Progress = None, experiment: str = "intercept") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Table 4.2 rows for ``motions`` (linear-x, linear-y, circular) x ``horizons`` (s):
+    trials.csv, summary.csv, comparison.csv, manifest.json, table-4.2.png."""
+    t_wall = time.perf_counter()
+    protocol = load_protocol("intercept")
+    n = int(protocol["trials"] if trials_n is None else trials_n)
+    lat = float(protocol["latency_s"]) if latency == "thesis" else latency
+    tasks = icp.make_tasks(spec, protocol, calibration_task(cal), seed, motions, horizons, n, estimator, lat)
+    trials = pd.DataFrame(_run(icp.intercept_trial, tasks, workers, progress))
+    summary = icp.summarise(trials)
+    _plot_table_42(summary, out / "table-4.2.png")
+    man = manifest(experiment, seed, spec.as_dict(), status_counts(trials), float(trials.sim_s.sum()),
+                   time.perf_counter() - t_wall, protocol={**protocol, "trials": n}, workers=workers,
+                   motions=list(motions), horizons_s=[float(h) for h in horizons], estimator=estimator,
+                   latency_s=lat, calibration=cal.source, summary_columns=icp.SUMMARY_COLUMNS,
+                   units="full-frame px (X = 2x - 256, Y = 2y - 240); err = object centre minus laser spot")
+    comp = write_results(out, experiment, icp.TABLE, trials, summary, man)
+    return summary, comp
+
+
+def _plot_table_42(summary: pd.DataFrame, path: Path) -> None:
+    from .reference import thesis_tables
+
+    ref = thesis_tables()
+    ref = ref[ref.table == icp.TABLE]
+    groups = [(m, a) for m, a in summary[["motion", "axis"]].drop_duplicates().itertuples(index=False)]
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.5 * len(groups), 4), squeeze=False)
+    for ax, (motion, axis) in zip(axes[0], groups):
+        g = summary[(summary.motion == motion) & (summary.axis == axis)].sort_values("horizon")
+        for q, colour in (("x", "C0"), ("y", "C1")):
+            ax.errorbar(g.horizon, g[f"mean_err_{q}"], yerr=g[f"std_{q}"], color=colour, marker="o", capsize=3,
+                        label=f"simulated |err {q}|")
+            th = ref[ref.row.isin(g.row) & (ref.quantity == f"mean_err_{q}")].set_index("row").reindex(g.row)
+            ax.plot(g.horizon, th.value.to_numpy(), color=colour, ls="--", marker="s", mfc="none",
+                    label=f"thesis {q}")
+        ax.set(title=f"{motion} {axis}".strip(), xlabel="estimation time T (s)", ylabel="mean error (full-frame px)")
+        ax.legend(fontsize=8)
+    fig.suptitle("Table 4.2: overall system error, simulated (bars: sd) and thesis")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run_kalman(out: Path, spec: PlantSpec, seed: int, linear_dir: Path, static_dir: Path,
+               progress: Progress = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Figs 4.1-4.3 from the linear Table 4.2 runs and the static-imaging scatter:
+    figure-4.{1,2,3}.png and .csv, trials.csv (the circle observations), summary.csv
+    (= Fig 4.1's numbers), manifest.json.
+    The thesis gives these as figures only, so comparison.csv has no lines."""
+    from .output import write_json_atomic
+    from .seeding import derive_seed
+
+    t_wall = time.perf_counter()
+    protocol = load_protocol(kal.EXPERIMENT)
+    linear = _read_results(linear_dir / "trials.csv", "intercept-linear")
+    static = _read_results(static_dir / "summary.csv", "static-imaging")
+    sigma = kal.measurement_sigma_px(static, int(spec.camera.zoom))
+    dt = float(protocol["interval_s"])
+    with progress(3) if progress else nullcontext() as bar:
+        curve = kal.filter_variance_curve(sigma, protocol["prediction_times_s"], dt, int(protocol["fig41_images"]),
+                                          float(protocol["fig41_accel_std_px_s2"]))
+        system = kal.system_variances(linear)
+        fig41 = curve.merge(system, on="prediction_time_s", how="outer").sort_values("prediction_time_s")
+        if bar is not None:
+            bar.update(1)
+        obs = kal.circle_observations(spec, derive_seed(seed, kal.EXPERIMENT, "circle"),
+                                      float(protocol["circle_duration_s"]), dt)
+        fig42 = kal.filter_circle(obs, dt, sigma, float(protocol["circle_accel_std_px_s2"]))
+        if bar is not None:
+            bar.update(1)
+        fig43 = kal.linear_predictor_on_circle(obs, dt, float(protocol["fig43_horizon_s"]))
+        kal.plot_figures(curve, system, fig42, fig43, out)
+        if bar is not None:
+            bar.update(1)
+    circle_seed = derive_seed(seed, kal.EXPERIMENT, "circle")
+    write_csv(out / "trials.csv", obs.assign(seed=circle_seed,
+                                             status=np.where(obs.obs_x.notna(), "ok", "lost")))
+    write_csv(out / "figure-4.1.csv", fig41)
+    write_csv(out / "figure-4.2.csv", fig42)
+    write_csv(out / "figure-4.3.csv", fig43)
+    write_csv(out / "summary.csv", fig41.assign(row=[f"T={t:g}" for t in fig41.prediction_time_s]))
+    comp = pd.DataFrame(columns=["experiment", "row", "quantity", "simulated", "thesis", "ratio"])
+    write_csv(out / "comparison.csv", comp)
+    write_json_atomic(out / "manifest.json", manifest(
+        kal.EXPERIMENT, seed, spec.as_dict(), {"ok": int(fig42.obs_x.notna().sum()),
+                                               "lost": int(fig42.obs_x.isna().sum())},
+        float(protocol["circle_duration_s"]) + 1.0, time.perf_counter() - t_wall, protocol=protocol,
+        measurement_sigma_px=sigma, linear_trials=str(linear_dir / "trials.csv"),
+        static_summary=str(static_dir / "summary.csv"),
+        units="full-frame px; variances px^2; the thesis gives Figs 4.1-4.3 as plots only (no numbers to compare)"))
+    return fig41, comp
+
+
+def _read_results(path: Path, command: str) -> pd.DataFrame:
+    if not path.exists():
+        raise FileNotFoundError(f"{path} not found; make it with `p5 {command}` (or point to its folder)")
+    return pd.read_csv(path)

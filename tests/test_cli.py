@@ -79,7 +79,7 @@ def test_quick_reproduce_runs_every_experiment(run, tmp_path):
     assert res.exit_code == 0, res.output
     assert (root / "snapshot" / "grey.png").exists()
     assert (root / "calibration" / "calibration.json").exists()
-    for name in ("static-imaging", "repeatability", "timing"):
+    for name in ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman"):
         for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
             assert (root / name / f).exists(), (name, f)
         assert json.loads((root / name / "manifest.json").read_text())["experiment"] == name

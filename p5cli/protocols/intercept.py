@@ -15,12 +15,14 @@ import math
 import time
 
 import numpy as np
+import pandas as pd
 
 from ..calibration import Calibration, CameraToLink5
 from ..estimation import catch_up_hold, thesis_predict
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
 from ..plant import Plant, PlantSpec
 from ..plant.targets import thesis_circular, thesis_linear
+from ..seeding import derive_seed
 from ..vision import crosshairs_centre, zoomed_to_centred
 
 MOTIONS = ("linear-x", "linear-y", "circular")
@@ -93,7 +95,14 @@ def look_and_move(task: dict, plant: Plant, cal: Calibration, rng: np.random.Gen
     calc_wall_s = time.perf_counter() - t_wall
     latency = calc_wall_s if task["latency_s"] == "measured" else float(task["latency_s"])
     plant.step(latency)
-    rec = {"status": status, "t_images_s": [round(f.t_s, 6) for f in frames], "t3_s": t3,
+    # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
+    if task["motion"] == "linear-x":
+        direction = math.copysign(1.0, target_motion.vx_cm_s)
+    elif task["motion"] == "linear-y":
+        direction = -math.copysign(1.0, target_motion.vy_cm_s)
+    else:
+        direction = math.nan
+    rec = {"status": status, "direction_px": direction, "t_images_s": [round(f.t_s, 6) for f in frames], "t3_s": t3,
            "calc_wall_s": calc_wall_s, "latency_s": latency,
            "pred_x": pred[0] if pred is not None else math.nan, "pred_y": pred[1] if pred is not None else math.nan,
            "target_x_cm": target[0] if target is not None else math.nan,
@@ -130,8 +139,71 @@ def intercept_trial(task: dict) -> dict:
         ox, oy = plant.object_xy()
         sim_s = plant.now
     motion = task["motion"]
-    return {"trial": task["trial"], "seed": task["seed"], "motion": motion.split("-")[0],
+    return {"row": task.get("row", ""), "trial": task["trial"], "seed": task["seed"], "motion": motion.split("-")[0],
             "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task["horizon_s"],
             "status": rec["status"], "err_x": err[0], "err_y": err[1],
             **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},
             "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}
+
+
+# ----------------------------------------------------------------- Table 4.2
+EXPERIMENT = "intercept"
+TABLE = "4.2"
+ESTIMATORS = {"thesis": "listing", "thesis-text": "text"}
+SUMMARY_COLUMNS = {
+    "mean_err_x": "mean of |err_x| over ok trials, full-frame px (the thesis's 'mean error': see docs/experiments.md)",
+    "mean_err_y": "mean of |err_y|",
+    "std_x": "standard deviation (ddof=1) of |err_x|",
+    "std_y": "standard deviation of |err_y|",
+    "mean_signed_err_x": "mean of err_x = object minus laser spot, signed",
+    "mean_signed_err_y": "mean of signed err_y",
+    "std_signed_x": "standard deviation of signed err_x",
+    "std_signed_y": "standard deviation of signed err_y",
+    "trials": "trials run", "ok": "trials with an error measured",
+    "lost": "object not found in a frame", "unreachable": "target outside the arm's reach",
+}
+
+
+def row_name(motion: str, horizon: float) -> str:
+    """Table 4.2's row names: ``linear y T=5``, ``circular T=9``."""
+    t = f"{horizon:g}"
+    return f"circular T={t}" if motion == "circular" else f"linear {motion[-1]} T={t}"
+
+
+def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, motions, horizons, trials: int,
+               estimator: str, latency) -> list[dict]:
+    """One task per (motion, horizon, trial), in Table 4.2's row order; each trial's seed
+    derives from (seed, row name, trial index) alone."""
+    tasks = []
+    for motion in motions:
+        for T in horizons:
+            row = row_name(motion, T)
+            for i in range(trials):
+                tasks.append({"spec": spec.as_dict(), "calibration": cal_task, "trial": i, "row": row,
+                              "seed": derive_seed(seed, EXPERIMENT, row, i), "motion": motion,
+                              "horizon_s": float(T), "images": int(protocol["images"]),
+                              "interval_s": float(protocol["interval_s"]), "latency_s": latency,
+                              "estimator": ESTIMATORS[estimator], "settle_s": float(protocol["settle_s"]),
+                              "start_box_cm": float(protocol["start_box_cm"])})
+    return tasks
+
+
+def summarise(trials: pd.DataFrame) -> pd.DataFrame:
+    """Table 4.2: one line per row, mean and standard deviation of the absolute errors (the
+    thesis's statistic), with the signed ones beside them."""
+    lines = []
+    for row, g in trials.groupby("row", sort=False):
+        ok = g[g.status == "ok"]
+        line = {"row": row, "motion": g.motion.iloc[0], "axis": g.axis.iloc[0], "horizon": g.horizon.iloc[0]}
+        for a in ("x", "y"):
+            e = ok[f"err_{a}"]
+            line[f"mean_err_{a}"] = float(e.abs().mean()) if len(e) else math.nan
+            line[f"std_{a}"] = float(e.abs().std(ddof=1)) if len(e) > 1 else math.nan
+        for a in ("x", "y"):
+            e = ok[f"err_{a}"]
+            line[f"mean_signed_err_{a}"] = float(e.mean()) if len(e) else math.nan
+            line[f"std_signed_{a}"] = float(e.std(ddof=1)) if len(e) > 1 else math.nan
+        line.update(trials=len(g), ok=len(ok), lost=int((g.status == "lost").sum()),
+                    unreachable=int((g.status == "unreachable").sum()))
+        lines.append(line)
+    return pd.DataFrame(lines)

@@ -1,0 +1,120 @@
+"""Table 4.2's look-then-move trials end to end, the thesis's observations on a reduced
+run, and the Kalman figures built on them."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from p5cli.cli import cli
+
+TRIAL_COLUMNS = {"trial", "seed", "motion", "axis", "horizon", "status", "err_x", "err_y"}
+
+
+def _run(*args):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory, calibration_file):
+    """A reduced Table 4.2: 8 trials per row at T = 3 and 9 s, linear both axes and circular."""
+    root = tmp_path_factory.mktemp("t42")
+    for cmd, name in (("intercept-linear", "lin"), ("intercept-circular", "circ")):
+        res = _run(cmd, "--trials", 8, "--horizon", "3,9", "--out", root / name, "--calibration", calibration_file,
+                   "--seed", 11)
+        assert res.exit_code == 0, res.output
+    return root
+
+
+def test_outputs_follow_the_contract(reduced):
+    lin = reduced / "lin"
+    trials = pd.read_csv(lin / "trials.csv")
+    assert TRIAL_COLUMNS <= set(trials.columns) and len(trials) == 4 * 8
+    assert set(trials.status) <= {"ok", "lost", "unreachable"}
+    summary = pd.read_csv(lin / "summary.csv")
+    assert list(summary.row) == ["linear y T=3", "linear y T=9", "linear x T=3", "linear x T=9"]
+    for col in ("mean_err_x", "mean_err_y", "std_x", "std_y", "mean_signed_err_x", "std_signed_y", "ok"):
+        assert col in summary.columns
+    # the mean error is the mean absolute error, as the manifest says
+    g = trials[(trials.row == "linear x T=9") & (trials.status == "ok")]
+    s = summary.set_index("row").loc["linear x T=9"]
+    assert s.mean_err_x == pytest.approx(g.err_x.abs().mean()) and s.mean_signed_err_x == pytest.approx(g.err_x.mean())
+    man = json.loads((lin / "manifest.json").read_text())
+    assert "absolute" in man["summary_columns"]["mean_err_x"] or "|err_x|" in man["summary_columns"]["mean_err_x"]
+    comp = pd.read_csv(lin / "comparison.csv")
+    assert set(comp.row) == set(summary.row) and len(comp) == 4 * 4 and comp.thesis.notna().all()
+    assert (lin / "table-4.2.png").stat().st_size > 0
+
+
+def test_images_are_a_field_sync_apart(reduced):
+    trials = pd.read_csv(reduced / "lin" / "trials.csv")
+    # snap, wait 0.25 s, snap: the next vertical sync after 0.25 s + one frame of readout
+    assert np.allclose(trials.t3_s - trials.t1_s, 2 * 17 / 60, atol=1e-9)
+
+
+def test_the_thesis_observations_that_the_plant_reproduces(reduced):
+    lin = pd.read_csv(reduced / "lin" / "summary.csv").set_index("row")
+    circ = pd.read_csv(reduced / "circ" / "summary.csv").set_index("row")
+    for axis in ("x", "y"):
+        other = "y" if axis == "x" else "x"
+        active = lin.loc[[f"linear {axis} T=3", f"linear {axis} T=9"], f"mean_err_{axis}"]
+        inactive = lin.loc[[f"linear {axis} T=3", f"linear {axis} T=9"], f"mean_err_{other}"]
+        # error grows with T
+        assert active.iloc[1] > active.iloc[0]
+        # the inactive direction's error is below the active one's
+        assert inactive.sum() < active.sum()
+    # circular motion: error grows with T and is worse than linear at T = 9 s
+    c3, c9 = (math.hypot(circ.at[f"circular T={t}", "mean_err_x"], circ.at[f"circular T={t}", "mean_err_y"])
+              for t in (3, 9))
+    assert c9 > 2 * c3
+    assert c9 > lin.at["linear x T=9", "mean_err_x"] and c9 > lin.at["linear y T=9", "mean_err_y"]
+
+
+def test_run_intercept_alias_and_measured_latency(tmp_path, calibration_file):
+    out = tmp_path / "c"
+    res = _run("run", "intercept", "--motion", "circular", "--horizon", 5, "--trials", 2, "--out", out,
+               "--calibration", calibration_file, "--latency", "measured", "--estimator", "thesis-text")
+    assert res.exit_code == 0, res.output
+    trials = pd.read_csv(out / "trials.csv")
+    assert list(trials.row.unique()) == ["circular T=5"] and (trials.motion == "circular").all()
+    assert np.allclose(trials.latency_s, trials.calc_wall_s) and (trials.latency_s < 0.291).all()
+    assert json.loads((out / "manifest.json").read_text())["estimator"] == "thesis-text"
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--horizon", "0"], "horizon"), (["--horizon", "abc"], "horizon"), (["--horizon", "61"], "horizon"),
+    (["--horizon", "3,-1"], "horizon"), (["--latency", "soon"], "latency"), (["--estimator", "kalman"], "estimator"),
+    (["--axis", "z"], "axis"), (["--trials", "0"], "trials"),
+])
+def test_bad_intercept_options(tmp_path, args, needle):
+    res = _run("intercept-linear", "--out", tmp_path / "o", *args)
+    assert res.exit_code == 2 and needle in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "o" / "trials.csv").exists()
+
+
+def test_kalman_figures(tmp_path, reduced):
+    static = tmp_path / "si"
+    assert _run("static-imaging", "--trials", 5, "--out", static).exit_code == 0
+    out = tmp_path / "kal"
+    res = _run("kalman", "--linear", reduced / "lin", "--static", static, "--out", out)
+    assert res.exit_code == 0, res.output
+    for n in (1, 2, 3):
+        assert (out / f"figure-4.{n}.png").stat().st_size > 0 and (out / f"figure-4.{n}.csv").exists()
+    f41 = pd.read_csv(out / "figure-4.1.csv")
+    curve = f41.dropna(subset=["filter_var_px2"])
+    assert (np.diff(curve.filter_var_px2) > 0).all()  # variance grows with prediction time
+    assert set(f41.dropna(subset=["var_x_px2"]).prediction_time_s) == {3.0, 9.0}
+    f42 = pd.read_csv(out / "figure-4.2.csv")
+    assert 85 <= len(f42) <= 90 and f42.obs_x.notna().all()
+    f43 = pd.read_csv(out / "figure-4.3.csv")
+    # the filter locks on within a few iterations; the linear predictor on the circle does not
+    assert f42.residual_px.iloc[8:].mean() < 3.0
+    assert f43.err_px.mean() > 5 * f42.residual_px.iloc[8:].mean()
+
+
+def test_kalman_needs_the_linear_run(tmp_path):
+    res = _run("kalman", "--linear", tmp_path / "none", "--static", tmp_path / "none", "--out", tmp_path / "k")
+    assert res.exit_code == 1 and "p5 intercept-linear" in res.output and "Traceback" not in res.output
