@@ -139,28 +139,25 @@ def plot_figures(fig41: pd.DataFrame, system: pd.DataFrame, fig42: pd.DataFrame,
     fig.savefig(out / "figure-4.1.png", dpi=110)
     plt.close(fig)
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    axes[0].plot(fig42.obs_x, fig42.obs_y, "o", ms=3, label="observations")
-    axes[0].plot(fig42.est_x, fig42.est_y, "-", label="filter estimates")
-    axes[0].set(xlabel="X (full-frame px)", ylabel="Y (full-frame px)", aspect="equal", title="circular motion")
-    axes[0].invert_yaxis()
-    axes[0].legend()
-    axes[1].plot(fig42.t_s, fig42.residual_px, "-")
-    axes[1].set(xlabel="time (s)", ylabel="|observation - estimate| (px)", title="the filter locks on")
-    fig.suptitle("Fig 4.2: constant-velocity Kalman filter on circular-motion observations")
-    fig.tight_layout()
-    fig.savefig(out / "figure-4.2.png", dpi=110)
-    plt.close(fig)
+    _circle_figure(plt, fig42, fig42.est_x, fig42.est_y, "-", "filter estimates", fig42.t_s, fig42.residual_px,
+                   "|observation - estimate| (px)", "the filter locks on",
+                   "Fig 4.2: constant-velocity Kalman filter on circular-motion observations", out / "figure-4.2.png")
+    _circle_figure(plt, fig42, fig43.pred_x, fig43.pred_y, ".-", "linear predictions", fig43.t_target_s, fig43.err_px,
+                   "|observation - prediction| (px)", "error of the linear predictor",
+                   "Fig 4.3: the thesis's linear predictor on the same circle", out / "figure-4.3.png")
 
+
+def _circle_figure(plt, obs, path_x, path_y, style, label, t, err, err_label, err_title, title, path) -> None:
+    """The observed circle with an estimated path over it, and the error against time."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    axes[0].plot(fig42.obs_x, fig42.obs_y, "o", ms=3, label="observations")
-    axes[0].plot(fig43.pred_x, fig43.pred_y, ".-", lw=0.8, label="linear predictions")
+    axes[0].plot(obs.obs_x, obs.obs_y, "o", ms=3, label="observations")
+    axes[0].plot(path_x, path_y, style, lw=0.8, label=label)
     axes[0].set(xlabel="X (full-frame px)", ylabel="Y (full-frame px)", aspect="equal", title="circular motion")
     axes[0].invert_yaxis()
     axes[0].legend()
-    axes[1].plot(fig43.t_target_s, fig43.err_px, "-")
-    axes[1].set(xlabel="time (s)", ylabel="|observation - prediction| (px)", title="error of the linear predictor")
-    fig.suptitle("Fig 4.3: the thesis's linear predictor on the same circle")
+    axes[1].plot(t, err, "-")
+    axes[1].set(xlabel="time (s)", ylabel=err_label, title=err_title)
+    fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out / "figure-4.3.png", dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
