@@ -19,7 +19,7 @@ test: setup
 	$(BIN)/pytest -q
 
 reproduce: setup
-	$(BIN)/p5 reproduce --out results
+	$(BIN)/p5 reproduce --out results --force
 
 bench: setup
 	$(BIN)/python benchmarks/bench_plant.py

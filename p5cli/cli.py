@@ -14,12 +14,14 @@ import numpy as np
 from . import __version__
 from .kinematics import UnreachableError, check_joint_limits, home_joints
 from .calibration import CalibrationError
+from .distributed import SchedulerError
+from .runner import JournalError
 from .output import write_json_atomic
 from .plant.spec import SpecError, load_spec
 
 #: Errors a user can cause; shown as one line, exit code 1, no traceback (unless --debug).
 _USER_ERRORS = (UnreachableError, SpecError, CalibrationError, FileNotFoundError, PermissionError,
-                IsADirectoryError)
+                IsADirectoryError, SchedulerError, JournalError)
 
 
 class P5Group(click.Group):
@@ -83,39 +85,6 @@ def cli(ctx, debug):
     ctx.obj["debug"] = debug
 
 
-def _snapshot(out: Path, joints, object_xy, seed: int, settle_s: float, plant_file) -> dict:
-    from .plant import Plant, Static
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.image as mpimg
-
-    spec = load_spec(plant_file)
-    t_wall = time.perf_counter()
-    with Plant(seed=seed, spec=spec) as plant:
-        q = home_joints() if joints is None else joints
-        plant.set_joints(q)
-        xy = tuple(spec.geometry.home_xyz_cm[:2]) if object_xy is None else object_xy
-        plant.place_object(Static(*xy))
-        plant.step(settle_s)
-        frame = plant.snap()
-        mpimg.imsave(out / "grey.png", frame.grey, cmap="gray", vmin=0, vmax=255)
-        mpimg.imsave(out / "binary.png", frame.binary.astype(np.uint8) * 255, cmap="gray", vmin=0, vmax=255)
-        info = {
-            "seed": seed,
-            "t_s": frame.t_s,
-            "joints_deg": np.degrees(plant.joints()).round(4).tolist(),
-            "T_base_link5_cm": frame.T_base_link5.round(5).tolist(),
-            "object_xy_cm": list(xy),
-            "image_size_px": list(frame.grey.shape[::-1]),
-            "object_pixels": int(frame.binary.sum()),
-            "plant_file": spec.source,
-            "wall_s": round(time.perf_counter() - t_wall, 3),
-            "version": __version__,
-        }
-    write_json_atomic(out / "snapshot.json", info)
-    return info
-
-
 @cli.command()
 @click.option("--out", "out", required=True, type=click.Path(file_okay=False), help="Folder for grey.png, binary.png, snapshot.json.")
 @click.option("--joints", callback=_joints_option, metavar="TH1,...,TH5", help="Arm joint angles in degrees (default: the home pose over (90, 0) cm).")
@@ -126,8 +95,11 @@ def _snapshot(out: Path, joints, object_xy, seed: int, settle_s: float, plant_fi
 @click.option("--force", is_flag=True, help="Overwrite an output folder that already holds files.")
 def snapshot(out, joints, object_xy, seed, settle_s, plant_file, force):
     """Write what the wrist camera sees: the zoomed grey and binary frames as PNG."""
+    from .suite import run_snapshot
+
+    spec = load_spec(plant_file)
     out_dir = _out_dir(out, force)
-    info = _snapshot(out_dir, joints, object_xy, seed, settle_s, plant_file)
+    info = run_snapshot(out_dir, spec, seed, joints, object_xy, settle_s)
     click.echo(f"wrote {out_dir}/grey.png, binary.png, snapshot.json "
                f"({info['object_pixels']} object pixels at t = {info['t_s']:.3f} s)")
 
@@ -168,6 +140,14 @@ def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
 
 
 # ------------------------------------------------------------- experiments
+def _scheduler_option(ctx, param, value):
+    if value is None:
+        return None
+    if not value.startswith(("tcp://", "tls://", "inproc://")) or ":" not in value.split("://", 1)[1]:
+        raise click.BadParameter(f"{value!r} is not a Dask scheduler address; use tcp://HOST:PORT")
+    return value
+
+
 def _experiment_options(name: str, trials_help: str, calibration: bool):
     """The options every experiment command shares."""
     def deco(f):
@@ -179,9 +159,13 @@ def _experiment_options(name: str, trials_help: str, calibration: bool):
                          type=click.Path(file_okay=False), help="Folder for the results."),
             click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
                          help="Run trials in this many processes (same numbers as 1)."),
+            click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
+                         help="Run trials on this Dask cluster instead (same numbers as 1 worker)."),
             click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
                          help="Plant parameter file (default: experiments/plant.toml)."),
-            click.option("--force", is_flag=True, help="Overwrite a folder that already holds results."),
+            click.option("--force", is_flag=True, help="Start over in a folder that already holds results."),
+            click.option("--resume", is_flag=True,
+                         help="Continue an interrupted run in --out (same options) from its trial journal."),
         ]
         if calibration:
             opts.append(click.option("--calibration", "calibration_file", type=click.Path(dir_okay=False),
@@ -212,22 +196,35 @@ def _headline(name: str, comp):
     return comp
 
 
-def _experiment(name: str, run_fn, out, force, plant_file, calibration_file=False, **kw):
+def _run_dir(path: str, force: bool, resume: bool) -> Path:
+    """The output folder: refused when it holds results, unless --force (start over: the
+    old journal is dropped) or --resume (continue from the journal)."""
+    if force and resume:
+        raise click.BadParameter("--force starts over and --resume continues: pass one of them", param_hint="--resume")
+    return _out_dir(path, force or resume)
+
+
+def _experiment(name: str, run_fn, o: dict, **kw) -> None:
     """Load the plant (and calibration), check the folder, run, print the comparison."""
     from .calibration import load_calibration
+    from .suite import is_complete
 
-    spec = load_spec(plant_file)
-    if calibration_file is not False:
-        kw["cal"] = load_calibration(calibration_file)
-    out_dir = _out_dir(out, force)
-    _, comp = run_fn(out_dir, spec, progress=_progress(name), **kw)
+    spec = load_spec(o["plant_file"])
+    if "calibration_file" in o:
+        kw["cal"] = load_calibration(o["calibration_file"])
+    out_dir = _run_dir(o["out"], o["force"], o["resume"])
+    if o["resume"] and is_complete(out_dir):
+        click.echo(f"{out_dir} holds a complete run; nothing to resume")
+        return
+    _, comp = run_fn(out_dir, spec, seed=o["seed"], workers=o["workers"], scheduler=o["scheduler"],
+                     resume=o["resume"], progress=_progress(name), **kw)
     click.echo(f"wrote {out_dir}")
     _echo_comparison(_headline(name, comp))
 
 
 @cli.command("static-imaging")
 @_experiment_options("static-imaging", "Measurements per run (default 1000, the thesis's).", calibration=False)
-def static_imaging(trials, seed, out, workers, plant_file, force):
+def static_imaging(**o):
     """Table 4.1: centre scatter of a still object at 5 field positions, runs A and B.
 
     Writes trials.csv (one row per measurement and centre method), summary.csv (Table
@@ -236,30 +233,27 @@ def static_imaging(trials, seed, out, workers, plant_file, force):
     """
     from .suite import run_static_imaging
 
-    _experiment("static-imaging", run_static_imaging, out, force, plant_file, seed=seed, measurements=trials,
-                workers=workers)
+    _experiment("static-imaging", run_static_imaging, o, measurements=o["trials"])
 
 
 @cli.command()
 @_experiment_options("repeatability", "Trials (default 100, the thesis's).", calibration=True)
-def repeatability(trials, seed, out, workers, plant_file, force, calibration_file):
+def repeatability(**o):
     """Repeatability: image a still object from home, move the laser over it, image again
     (error = disk minus laser, full-frame px)."""
     from .suite import run_repeatability
 
-    _experiment("repeatability", run_repeatability, out, force, plant_file, calibration_file, seed=seed,
-                trials_n=trials, workers=workers)
+    _experiment("repeatability", run_repeatability, o, trials_n=o["trials"])
 
 
 @cli.command()
 @_experiment_options("timing", "Runs (default 1000, the thesis's).", calibration=True)
-def timing(trials, seed, out, workers, plant_file, force, calibration_file):
+def timing(**o):
     """Timing: wall time of the calculation (three frames to joint angles) on this machine,
     sim time of the robot moves."""
     from .suite import run_timing
 
-    _experiment("timing", run_timing, out, force, plant_file, calibration_file, seed=seed, runs=trials,
-                workers=workers)
+    _experiment("timing", run_timing, o, runs=o["trials"])
 
 
 MAX_HORIZON_S = 60.0
@@ -296,6 +290,10 @@ def _latency_option(ctx, param, value):
     return v
 
 
+_ESTIMATORS = ("thesis", "thesis-text")
+_AXES = {"x": ["linear-x"], "y": ["linear-y"], "both": ["linear-y", "linear-x"]}
+
+
 def _intercept_options(f):
     f = click.option("--latency", default="thesis", show_default=True, callback=_latency_option,
                      help="Sim time the calculation takes: 'thesis' (experiments/intercept.toml), "
@@ -307,19 +305,13 @@ def _intercept_options(f):
     return f
 
 
-_ESTIMATORS = ("thesis", "thesis-text")
-_AXES = {"x": ["linear-x"], "y": ["linear-y"], "both": ["linear-y", "linear-x"]}
-
-
-def _intercept(name, motions, horizons, trials, seed, out, workers, plant_file, force, calibration_file,
-               estimator, latency):
+def _intercept(name: str, motions, o: dict) -> None:
     from .protocols import load_protocol
     from .suite import run_intercept
 
-    hs = horizons if horizons is not None else [float(h) for h in load_protocol("intercept")["horizons_s"]]
-    _experiment(name, run_intercept, out, force, plant_file, calibration_file, seed=seed, motions=motions,
-                horizons=hs, trials_n=trials, estimator=estimator, latency=latency, workers=workers,
-                experiment=name)
+    hs = o["horizons"] if o["horizons"] is not None else [float(h) for h in load_protocol("intercept")["horizons_s"]]
+    _experiment(name, run_intercept, o, motions=motions, horizons=hs, trials_n=o["trials"],
+                estimator=o["estimator"], latency=o["latency"], experiment=name)
 
 
 @cli.command("intercept-linear")
@@ -327,21 +319,17 @@ def _intercept(name, motions, horizons, trials, seed, out, workers, plant_file, 
 @click.option("--axis", type=click.Choice(list(_AXES)), default="both", show_default=True,
               help="Pure x motion, pure y motion, or both (Table 4.2's two linear blocks).")
 @_intercept_options
-def intercept_linear(trials, seed, out, workers, plant_file, force, calibration_file, axis, horizons, estimator,
-                     latency):
+def intercept_linear(**o):
     """Table 4.2, linear motion: three images, predict T ahead, move, error at T (full-frame px)."""
-    _intercept("intercept-linear", _AXES[axis], horizons, trials, seed, out, workers, plant_file, force,
-               calibration_file, estimator, latency)
+    _intercept("intercept-linear", _AXES[o["axis"]], o)
 
 
 @cli.command("intercept-circular")
 @_experiment_options("intercept-circular", "Trials per row (default 100, the thesis's).", calibration=True)
 @_intercept_options
-def intercept_circular(trials, seed, out, workers, plant_file, force, calibration_file, horizons, estimator,
-                       latency):
+def intercept_circular(**o):
     """Table 4.2, circular motion (10.16 cm at 1.5 rpm): the same look-then-move trials."""
-    _intercept("intercept-circular", ["circular"], horizons, trials, seed, out, workers, plant_file, force,
-               calibration_file, estimator, latency)
+    _intercept("intercept-circular", ["circular"], o)
 
 
 @click.command("intercept")
@@ -350,15 +338,12 @@ def intercept_circular(trials, seed, out, workers, plant_file, force, calibratio
               help="Linear motion only: pure x, pure y or both.")
 @_experiment_options("intercept-MOTION", "Trials per row (default 100, the thesis's).", calibration=True)
 @_intercept_options
-def run_intercept_cmd(motion, axis, trials, seed, out, workers, plant_file, force, calibration_file, horizons,
-                      estimator, latency):
+def run_intercept_cmd(**o):
     """Table 4.2 by motion: `p5 run intercept --motion circular --horizon 5`."""
-    name = f"intercept-{motion}"
-    if out == str(Path("results") / "intercept-MOTION"):
-        out = str(Path("results") / name)
-    motions = ["circular"] if motion == "circular" else _AXES[axis]
-    _intercept(name, motions, horizons, trials, seed, out, workers, plant_file, force, calibration_file,
-               estimator, latency)
+    name = f"intercept-{o['motion']}"
+    if o["out"] == str(Path("results") / "intercept-MOTION"):
+        o["out"] = str(Path("results") / name)
+    _intercept(name, ["circular"] if o["motion"] == "circular" else _AXES[o["axis"]], o)
 
 
 @cli.command()
@@ -383,7 +368,7 @@ def kalman(linear_dir, static_dir, seed, out, plant_file, force):
         if not path.exists():
             raise click.ClickException(f"{path} not found; make it with `p5 {command}` (or point to its folder)")
     out_dir = _out_dir(out, force)
-    fig41, _ = run_kalman(out_dir, spec, seed, Path(linear_dir), Path(static_dir), progress=_progress("kalman"))
+    run_kalman(out_dir, spec, seed, Path(linear_dir), Path(static_dir), progress=_progress("kalman"))
     click.echo(f"wrote {out_dir}: figure-4.1/2/3 .png and .csv")
 
 
@@ -403,55 +388,32 @@ QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 1
 
 @cli.command()
 @click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False),
-              help="Folder for every experiment's results (one subfolder each; they are replaced).")
+              help="Folder for every experiment's results (one subfolder each) and REPORT.md.")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
 @click.option("--quick", is_flag=True, help=f"Reduced trial counts {QUICK} instead of the thesis's.")
 @click.option("--workers", default=os.cpu_count() or 1, show_default="this machine's CPU count",
               type=click.IntRange(1, 256), help="Processes per experiment (the numbers do not depend on it).")
-def reproduce(out, seed, quick, workers):
+@click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
+              help="Run the trials on this Dask cluster instead.")
+@click.option("--force", is_flag=True, help="Replace the results already in --out.")
+@click.option("--resume", is_flag=True, help="Keep finished experiments in --out and continue the interrupted one.")
+def reproduce(out, seed, quick, workers, scheduler, force, resume):
     """Run every experiment: snapshot, calibration, Table 4.1 (static imaging),
     repeatability, timing, Table 4.2 (linear and circular) and the Kalman figures, at the
-    thesis's counts unless --quick."""
-    from .calibration import CALIBRATION_FILE, clear_calibration, load_calibration, run_calibration
-    from .protocols import load_protocol
-    from .suite import run_intercept, run_kalman, run_repeatability, run_static_imaging, run_timing
+    thesis's counts unless --quick; then write REPORT.md."""
+    from .suite import reproduce_all
 
-    root = Path(out)
-    root.mkdir(parents=True, exist_ok=True)
-    spec = load_spec()
-    horizons = [float(h) for h in load_protocol("intercept")["horizons_s"]]
+    root = _run_dir(out, force, resume)
     t0 = time.perf_counter()
-    snap_dir = _out_dir(str(root / "snapshot"), force=True)
-    info = _snapshot(snap_dir, None, None, seed, 0.5, None)
-    click.echo(f"snapshot: {snap_dir} ({info['object_pixels']} object pixels)")
-    cal_dir = root / "calibration"
-    clear_calibration(cal_dir)
-    fit = run_calibration(cal_dir, spec, seed=seed)
-    cal = load_calibration(cal_dir / CALIBRATION_FILE)
-    click.echo(f"calibration: {cal_dir} (mean-square error x {fit.mse_cm2[0]:.5f}, y {fit.mse_cm2[1]:.5f} cm^2)"
-               f" [{time.perf_counter() - t0:.0f} s]")
-    steps = [
-        ("static-imaging", run_static_imaging, {"measurements": QUICK["static-imaging"] if quick else None}),
-        ("repeatability", run_repeatability, {"cal": cal, "trials_n": QUICK["repeatability"] if quick else None}),
-        ("timing", run_timing, {"cal": cal, "runs": QUICK["timing"] if quick else None}),
-        ("intercept-linear", run_intercept, {"cal": cal, "motions": ["linear-y", "linear-x"], "horizons": horizons,
-                                             "trials_n": QUICK["intercept"] if quick else None,
-                                             "experiment": "intercept-linear"}),
-        ("intercept-circular", run_intercept, {"cal": cal, "motions": ["circular"], "horizons": horizons,
-                                               "trials_n": QUICK["intercept"] if quick else None,
-                                               "experiment": "intercept-circular"}),
-    ]
-    for name, fn, kw in steps:
-        t_step = time.perf_counter()
-        d = _out_dir(str(root / name), force=True)
-        _, comp = fn(d, spec, seed=seed, workers=workers, progress=_progress(name), **kw)
-        click.echo(f"{name}: {d} [{time.perf_counter() - t_step:.0f} s]")
-        _echo_comparison(_headline(name, comp))
-    t_step = time.perf_counter()
-    d = _out_dir(str(root / "kalman"), force=True)
-    run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging", progress=_progress("kalman"))
-    click.echo(f"kalman: {d} [{time.perf_counter() - t_step:.0f} s]")
-    click.echo(f"done in {time.perf_counter() - t0:.0f} s wall")
+
+    def step(name, seconds, comp):
+        click.echo(f"{name}: {root / name} [{seconds:.0f} s]")
+        if comp is not None:
+            _echo_comparison(_headline(name, comp))
+
+    report = reproduce_all(root, seed=seed, quick=QUICK if quick else None, workers=workers, scheduler=scheduler,
+                           resume=resume, progress=_progress, on_step=step)
+    click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
 
 
 def main(argv=None) -> None:

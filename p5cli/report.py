@@ -16,6 +16,8 @@ from .output import write_json_atomic, write_text_atomic
 from .reference import thesis_tables
 
 COMPARISON_COLUMNS = ["experiment", "row", "quantity", "simulated", "thesis", "ratio"]
+#: The trial journal an unfinished run leaves in its folder (``p5cli.runner``).
+JOURNAL = "trials.partial.jsonl"
 
 
 def write_csv(path: Path, df: pd.DataFrame) -> None:
@@ -50,9 +52,124 @@ def write_results(out: Path, experiment: str, table: str, trials: pd.DataFrame, 
     comp = comparison(experiment, table, summary)
     write_csv(out / "comparison.csv", comp)
     write_json_atomic(out / "manifest.json", manifest)
+    (out / JOURNAL).unlink(missing_ok=True)  # the run is complete: nothing left to resume
     return comp
 
 
 def status_counts(trials: pd.DataFrame) -> dict[str, int]:
     """Trials (or measurements) by status, for the manifest."""
     return {str(k): int(v) for k, v in trials["status"].value_counts().sort_index().items()}
+
+
+# ------------------------------------------------------------------ REPORT.md
+#: What each section says about why the simulation differs (prose only: every number on
+#: the page is read from the run's files).
+_WHY = {
+    "static-imaging": (
+        "The plant's held-pose disturbances (tachometer-offset hunting, mount drift, motor vibration; "
+        "experiments/plant.toml) are set from physical reasoning, not fitted, and give less scatter than "
+        "the thesis's P-5 over a 100 s run. The autocorrelation and Allan plots show its time scale: mostly "
+        "seconds, but with enough sub-second motion to matter in Table 4.2 (see there). The turtle is the "
+        "noisiest method, the reason the thesis dropped it."),
+    "repeatability": (
+        "The simulated arm settles inside the CAMAC's 10-count tolerance and its mount's ring-down is short; "
+        "the thesis blames the P-5's end-of-move dynamics. Its sigma_r (a scan reading of 35) cannot be the "
+        "spread of r given its sigma_x and sigma_y."),
+    "timing": (
+        "The calculation is wall time of this machine's Python against a PDP-11/60's Fortran; the interception "
+        "runs let the sim clock advance by the thesis's measured time instead. Moves include the drive's slow-down "
+        "zone, which the ratio law needs to settle at all."),
+    "intercept-linear": (
+        "The active axis follows from the video timing: a snap, a 0.25 s wait and a snap are 17/60 s apart at "
+        "the field sync, so the estimator (dividing by 0.25 s) overestimates speed by 13%: the laser leads the "
+        "disk by 13% of the distance travelled. The inactive axis and every standard deviation are larger than "
+        "the thesis's because the estimator multiplies the second difference of the three centres by T/dT (12 "
+        "to 36) and this plant's held camera moves enough at the 0.3 s scale to make that difference non-zero "
+        "(scripts/second_difference.py measures it per disturbance); the listing's ATAN adds a +x push."),
+    "intercept-circular": (
+        "A linear predictor on the circle misses by the circle's geometry plus the 13% speed error; the "
+        "thesis's larger errors at short T exceed that geometry at this plant's 16 px/cm scale."),
+    "kalman": (
+        "Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; the "
+        "system's variance sits above it by the second-difference noise of Table 4.2 and grows like it."),
+}
+
+_TITLES = {
+    "static-imaging": ("Table 4.1: static image-processing error (zoomed px)", ["acf.png", "allan.png"]),
+    "repeatability": ("Repeatability (full-frame px)", ["repeatability.png"]),
+    "timing": ("Timing (calculation: wall s on this machine; move: sim s)", ["timing.png"]),
+    "intercept-linear": ("Table 4.2: overall system error, linear motion (full-frame px, mean |error|)",
+                         ["table-4.2.png"]),
+    "intercept-circular": ("Table 4.2: overall system error, circular motion (full-frame px, mean |error|)",
+                           ["table-4.2.png"]),
+    "kalman": ("Figs 4.1-4.3: the Kalman model", ["figure-4.1.png", "figure-4.2.png", "figure-4.3.png"]),
+}
+
+
+def _fmt(v: float) -> str:
+    return "" if pd.isna(v) else f"{v:.4g}"
+
+
+def _pivot(comp: pd.DataFrame) -> str:
+    """Rows x quantities, each cell 'simulated / thesis (ratio)'."""
+    if comp.empty:
+        return "_The thesis gives these as figures only; the numbers behind the plots are in the CSVs._\n"
+    qs = list(dict.fromkeys(comp.quantity))
+    lines = ["| row | " + " | ".join(qs) + " |", "|---|" + "---|" * len(qs)]
+    for row, g in comp.groupby("row", sort=False):
+        g = g.set_index("quantity")
+        cells = [f"{_fmt(g.at[q, 'simulated'])} / {_fmt(g.at[q, 'thesis'])} ({_fmt(g.at[q, 'ratio'])})"
+                 if q in g.index else "" for q in qs]
+        lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(root: Path) -> Path:
+    """``root/REPORT.md`` from the experiment folders under ``root``."""
+    import json
+
+    root = Path(root)
+    parts = ["# p5: the thesis's experiments on the simulated P-5\n",
+             "Each table: simulated / thesis (ratio). Written by `p5 reproduce` from the files beside it; "
+             "docs/experiments.md discusses every difference at length.\n"]
+    runs = []
+    for name, (title, plots) in _TITLES.items():
+        d = root / name
+        if not (d / "manifest.json").exists():
+            continue
+        man = json.loads((d / "manifest.json").read_text())
+        runs.append((name, man))
+        comp = pd.read_csv(d / "comparison.csv")
+        if name == "static-imaging":
+            comp = comp[comp.quantity.str.startswith("std")]
+        parts.append(f"## {title}\n")
+        parts.append(_pivot(comp))
+        counts = ", ".join(f"{k} {v}" for k, v in man["counts_by_status"].items())
+        parts.append(f"\nTrials by status: {counts}. Sim {man['sim_seconds']:.0f} s, wall {man['wall_seconds']:.0f} s.\n")
+        if name == "static-imaging" and (d / "methods.csv").exists():
+            m = pd.read_csv(d / "methods.csv")
+            m = m[m.row == "average"][["method", "std_x", "std_y", "std_R"]]
+            parts.append("\nEvery centre method on the same frames (average of the runs' sigma, zoomed px):\n\n"
+                         "| method | std_x | std_y | std_R |\n|---|---|---|---|\n"
+                         + "\n".join(f"| {r.method} | {_fmt(r.std_x)} | {_fmt(r.std_y)} | {_fmt(r.std_R)} |"
+                                     for r in m.itertuples()) + "\n")
+        parts.append(f"\nWhy it differs: {_WHY[name]}\n")
+        parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+    if runs:
+        man0 = runs[0][1]
+        total_sim = sum(m["sim_seconds"] for _, m in runs)
+        total_wall = sum(m["wall_seconds"] for _, m in runs)
+        parts.append("## The run\n")
+        parts.append(f"Seed {man0['seed']}, p5 {man0['version']}, git commit {man0['git_commit']}; "
+                     f"sim {total_sim:.0f} s and wall {total_wall:.0f} s over the experiments above.\n\n"
+                     "| experiment | trials by status | sim s | wall s | workers |\n|---|---|---|---|---|\n"
+                     + "\n".join(f"| {n} | {', '.join(f'{k} {v}' for k, v in m['counts_by_status'].items())} | "
+                                 f"{m['sim_seconds']:.0f} | {m['wall_seconds']:.0f} | {m.get('workers', '')} |"
+                                 for n, m in runs) + "\n")
+        parts.append("\n## Plant parameters (experiments/plant.toml, with their reasons there)\n\n```\n")
+        for section, values in man0["spec"].items():
+            parts.append(f"[{section}]\n" + "".join(f"{k} = {v}\n" for k, v in values.items()))
+        parts.append("```\n")
+    path = root / "REPORT.md"
+    write_text_atomic(path, "\n".join(parts))
+    return path

@@ -1,35 +1,153 @@
-"""Running an experiment's trials: in this process or in a pool of worker processes.
+"""Running an experiment's trials: in this process, in worker processes, or on a Dask
+cluster, with a durable journal so an interrupted run resumes.
 
 A trial is a top-level function of one picklable task (a dict holding the plant
 parameters, the trial's own seed and its settings) that builds its own plant, so results
 depend on the task alone, never on which worker ran it or in what order.  Results come
 back in task order.
+
+The journal (``trials.partial.jsonl``) starts with a header naming the task list's
+hash; each finished trial is appended as one JSON line ``{"i": index, "r": result}``,
+flushed and fsynced in batches.  A run given the same journal skips the trials it
+already holds; a line cut short by a kill is ignored and its trial run again.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import multiprocessing as mp
+import os
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any, Callable, Sequence
+from pathlib import Path
+from typing import Any, Callable, Iterator, Sequence
+
+#: Journal lines are fsynced at least this often (lines, seconds).
+SYNC_EVERY_LINES = 20
+SYNC_EVERY_S = 2.0
+
+
+class JournalError(ValueError):
+    """A journal that belongs to another run (other tasks) or is not a p5 journal."""
+
+
+def tasks_key(tasks: Sequence[dict]) -> str:
+    """A hash of the task list: a journal resumes only the run it was made by."""
+    blob = json.dumps(list(tasks), sort_keys=True, default=str).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def read_journal(path: Path, key: str, n: int) -> dict[int, Any]:
+    """Results already in the journal at ``path`` (index -> result)."""
+    done: dict[int, Any] = {}
+    with open(path) as fh:
+        lines = fh.read().split("\n")
+    try:
+        head = json.loads(lines[0])
+    except (json.JSONDecodeError, IndexError):
+        head = None
+    if not isinstance(head, dict) or head.get("journal") != "p5":
+        raise JournalError(f"{path} is not a p5 trial journal; pass --force to start over")
+    if head.get("key") != key or head.get("n") != n:
+        raise JournalError(f"{path} was made by a run with other settings or trial counts; "
+                           f"use the same options to resume, or --force to start over")
+    for line in lines[1:]:
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            continue  # the last line of a killed run may be cut short
+        if isinstance(rec, dict) and isinstance(rec.get("i"), int) and 0 <= rec["i"] < n:
+            done.setdefault(rec["i"], rec["r"])
+    return done
+
+
+class _Journal:
+    def __init__(self, path: Path | None, key: str, n: int):
+        self.path = path
+        self.fh = None
+        if path is None:
+            return
+        new = not path.exists()
+        self.fh = open(path, "a")
+        if new:
+            self.fh.write(json.dumps({"journal": "p5", "key": key, "n": n}) + "\n")
+            self._sync()
+        self.pending = 0
+        self.last_sync = time.monotonic()
+
+    def append(self, i: int, result: Any) -> None:
+        if self.fh is None:
+            return
+        self.fh.write(json.dumps({"i": i, "r": result}) + "\n")
+        self.pending += 1
+        if self.pending >= SYNC_EVERY_LINES or time.monotonic() - self.last_sync >= SYNC_EVERY_S:
+            self._sync()
+
+    def _sync(self) -> None:
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+        self.pending = 0
+        self.last_sync = time.monotonic()
+
+    def close(self) -> None:
+        if self.fh is not None:
+            self._sync()
+            self.fh.close()
+            self.fh = None
+
+
+def _serial(fn, items) -> Iterator[tuple[int, Any]]:
+    for i, t in items:
+        yield i, fn(t)
+
+
+def _processes(fn, items, workers: int) -> Iterator[tuple[int, Any]]:
+    # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = {pool.submit(fn, t): i for i, t in items}
+        for fut in as_completed(futures):
+            yield futures[fut], fut.result()
+
+
+def _dask(fn, items, scheduler: str) -> Iterator[tuple[int, Any]]:
+    from .distributed import client_for
+
+    client = client_for(scheduler)
+    futures = {}
+    for i, t in items:
+        fut = client.submit(fn, t, key=f"p5-trial-{i}-{tasks_key([t])}", pure=False)
+        futures[fut] = i
+    from distributed import as_completed as dask_completed
+
+    for fut in dask_completed(list(futures)):
+        yield futures[fut], fut.result()
 
 
 def run_tasks(fn: Callable[[dict], Any], tasks: Sequence[dict], workers: int = 1,
-              progress: Callable[[int], None] | None = None) -> list[Any]:
-    """``[fn(t) for t in tasks]``, on ``workers`` processes when > 1; ``progress(1)`` per
-    finished task."""
-    if workers <= 1 or len(tasks) <= 1:
-        out = []
-        for t in tasks:
-            out.append(fn(t))
+              progress: Callable[[int], None] | None = None, journal: Path | None = None,
+              scheduler: str | None = None) -> list[Any]:
+    """``[fn(t) for t in tasks]``: on ``workers`` processes when > 1, on the Dask cluster at
+    ``scheduler`` when given; ``progress(n)`` as trials finish; resumes from ``journal``."""
+    n = len(tasks)
+    key = tasks_key(tasks)
+    done = read_journal(journal, key, n) if journal is not None and journal.exists() else {}
+    if progress and done:
+        progress(len(done))
+    items = [(i, tasks[i]) for i in range(n) if i not in done]
+    if scheduler:
+        stream = _dask(fn, items, scheduler)
+    elif workers > 1 and len(items) > 1:
+        stream = _processes(fn, items, workers)
+    else:
+        stream = _serial(fn, items)
+    jr = _Journal(journal, key, n)
+    try:
+        for i, result in stream:
+            done[i] = result
+            jr.append(i, result)
             if progress:
                 progress(1)
-        return out
-    results: list[Any] = [None] * len(tasks)
-    # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
-        for fut in as_completed(futures):
-            results[futures[fut]] = fut.result()
-            if progress:
-                progress(1)
-    return results
+    finally:
+        jr.close()
+    return [done[i] for i in range(n)]

@@ -27,7 +27,7 @@ from .protocols import static_imaging as stat
 from .protocols import timing as tim
 from .protocols.intercept import calibration_task
 from .reference import thesis_value
-from .report import status_counts, write_csv, write_results
+from .report import JOURNAL, status_counts, write_csv, write_results
 from .runner import run_tasks
 
 #: ``progress(total)`` opens a progress display: a context manager whose value has
@@ -35,9 +35,26 @@ from .runner import run_tasks
 Progress = Callable[[int], ContextManager] | None
 
 
-def _run(fn, tasks: list[dict], workers: int, progress: Progress) -> list:
+def _run(fn, tasks: list[dict], out: Path, run: dict) -> list:
+    """Run the tasks with the journal in ``out``: resumed when ``run["resume"]``, else
+    started afresh."""
+    journal = out / JOURNAL
+    if not run.get("resume"):
+        journal.unlink(missing_ok=True)
+    progress = run.get("progress")
     with progress(len(tasks)) if progress else nullcontext() as bar:
-        return run_tasks(fn, tasks, workers, bar.update if bar is not None else None)
+        return run_tasks(fn, tasks, run.get("workers", 1), bar.update if bar is not None else None, journal,
+                         run.get("scheduler"))
+
+
+def _run_info(run: dict) -> dict:
+    """How the trials were run, for the manifest (the numbers do not depend on it)."""
+    return {"workers": run.get("workers", 1), "scheduler": run.get("scheduler")}
+
+
+def is_complete(out: Path) -> bool:
+    """A finished experiment folder: its manifest written and no journal left."""
+    return (out / "manifest.json").exists() and not (out / JOURNAL).exists()
 
 
 def _plt():
@@ -47,14 +64,43 @@ def _plt():
     return plt
 
 
-def run_static_imaging(out: Path, spec: PlantSpec, seed: int, measurements: int | None = None, workers: int = 1,
-                       progress: Progress = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+def run_snapshot(out: Path, spec: PlantSpec, seed: int, joints=None, object_xy=None, settle_s: float = 0.5) -> dict:
+    """What the wrist camera sees: grey.png, binary.png and snapshot.json in ``out``."""
+    import matplotlib.image as mpimg
+
+    from . import __version__
+    from .kinematics import home_joints
+    from .output import write_json_atomic
+    from .plant import Plant, Static
+
+    _plt()
+    t_wall = time.perf_counter()
+    with Plant(seed=seed, spec=spec) as plant:
+        plant.set_joints(home_joints() if joints is None else joints)
+        xy = tuple(spec.geometry.home_xyz_cm[:2]) if object_xy is None else tuple(object_xy)
+        plant.place_object(Static(*xy))
+        plant.step(settle_s)
+        frame = plant.snap()
+        mpimg.imsave(out / "grey.png", frame.grey, cmap="gray", vmin=0, vmax=255)
+        mpimg.imsave(out / "binary.png", frame.binary.astype(np.uint8) * 255, cmap="gray", vmin=0, vmax=255)
+        info = {
+            "seed": seed, "t_s": frame.t_s, "joints_deg": np.degrees(plant.joints()).round(4).tolist(),
+            "T_base_link5_cm": frame.T_base_link5.round(5).tolist(), "object_xy_cm": list(xy),
+            "image_size_px": list(frame.grey.shape[::-1]), "object_pixels": int(frame.binary.sum()),
+            "plant_file": spec.source, "wall_s": round(time.perf_counter() - t_wall, 3), "version": __version__,
+        }
+    write_json_atomic(out / "snapshot.json", info)
+    return info
+
+
+def run_static_imaging(out: Path, spec: PlantSpec, seed: int, measurements: int | None = None,
+                       **run) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Table 4.1 with every centre method; also methods.csv, acf.csv/png, allan.csv/png."""
     t_wall = time.perf_counter()
     protocol = load_protocol(stat.EXPERIMENT)
     n = int(protocol["measurements"] if measurements is None else measurements)
     tasks = stat.make_tasks(spec, protocol, seed, n)
-    results = _run(stat.static_run, tasks, workers, progress)
+    results = _run(stat.static_run, tasks, out, run)
     trials = pd.DataFrame([r for res in results for r in res["rows"]])
     summary = stat.summarise(trials)
     methods = stat.methods_table(trials)
@@ -65,7 +111,7 @@ def run_static_imaging(out: Path, spec: PlantSpec, seed: int, measurements: int 
     stat.plot_time_scales(acf, allan, out / "acf.png", out / "allan.png")
     man = manifest(stat.EXPERIMENT, seed, spec.as_dict(), status_counts(trials[trials.method == "crosshairs"]),
                    sum(r["sim_s"] for r in results), time.perf_counter() - t_wall,
-                   protocol={**protocol, "measurements": n}, workers=workers,
+                   protocol={**protocol, "measurements": n}, **_run_info(run),
                    units="zoomed px from the top-left pixel's centre (Table 4.1); std with ddof=1",
                    counts_by_method={m: status_counts(g) for m, g in trials.groupby("method")})
     comp = write_results(out, stat.EXPERIMENT, stat.TABLE, trials, summary, man)
@@ -73,13 +119,13 @@ def run_static_imaging(out: Path, spec: PlantSpec, seed: int, measurements: int 
 
 
 def run_repeatability(out: Path, spec: PlantSpec, cal: Calibration, seed: int, trials_n: int | None = None,
-                      workers: int = 1, progress: Progress = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+                      **run) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Repeatability: trials.csv, summary.csv, comparison.csv, manifest.json, repeatability.png."""
     t_wall = time.perf_counter()
     protocol = load_protocol(rep.EXPERIMENT)
     n = int(protocol["trials"] if trials_n is None else trials_n)
     tasks = rep.make_tasks(spec, protocol, calibration_task(cal), seed, n)
-    trials = pd.DataFrame(_run(rep.repeat_trial, tasks, workers, progress))
+    trials = pd.DataFrame(_run(rep.repeat_trial, tasks, out, run))
     summary = rep.summarise(trials)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 5))
@@ -93,21 +139,21 @@ def run_repeatability(out: Path, spec: PlantSpec, cal: Calibration, seed: int, t
     fig.savefig(out / "repeatability.png", dpi=110)
     plt.close(fig)
     man = manifest(rep.EXPERIMENT, seed, spec.as_dict(), status_counts(trials), float(trials.sim_s.sum()),
-                   time.perf_counter() - t_wall, protocol={**protocol, "trials": n}, workers=workers,
+                   time.perf_counter() - t_wall, protocol={**protocol, "trials": n}, **_run_info(run),
                    calibration=cal.source, units="full-frame px (X = 2x - 256, Y = 2y - 240); std with ddof=1")
     comp = write_results(out, rep.EXPERIMENT, rep.TABLE, trials, summary, man)
     return summary, comp
 
 
-def run_timing(out: Path, spec: PlantSpec, cal: Calibration, seed: int, runs: int | None = None, workers: int = 1,
-               progress: Progress = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+def run_timing(out: Path, spec: PlantSpec, cal: Calibration, seed: int, runs: int | None = None,
+               **run) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Timing: trials.csv (one row per run), summary.csv, comparison.csv, manifest.json, timing.png."""
     t_wall = time.perf_counter()
     protocol = load_protocol(tim.EXPERIMENT)
     intercept = load_protocol("intercept")
     n = int(protocol["runs"] if runs is None else runs)
     tasks = tim.make_tasks(spec, protocol, intercept, calibration_task(cal), seed, n)
-    trials = pd.DataFrame(_run(tim.timing_run, tasks, workers, progress))
+    trials = pd.DataFrame(_run(tim.timing_run, tasks, out, run))
     summary = tim.summarise(trials)
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
@@ -124,15 +170,15 @@ def run_timing(out: Path, spec: PlantSpec, cal: Calibration, seed: int, runs: in
     plt.close(fig)
     man = manifest(tim.EXPERIMENT, seed, spec.as_dict(), status_counts(trials), float(trials.sim_s.sum()),
                    time.perf_counter() - t_wall, protocol={**protocol, "runs": n}, intercept=intercept,
-                   workers=workers, calibration=cal.source,
+                   **_run_info(run), calibration=cal.source,
                    units="calculation_time: wall s on this machine; robot_move_time: sim s")
     comp = write_results(out, tim.EXPERIMENT, tim.TABLE, trials, summary, man)
     return summary, comp
 
 
 def run_intercept(out: Path, spec: PlantSpec, cal: Calibration, seed: int, motions, horizons,
-                  trials_n: int | None = None, estimator: str = "thesis", latency="thesis", workers: int = 1,
-                  progress: Progress = None, experiment: str = "intercept") -> tuple[pd.DataFrame, pd.DataFrame]:
+                  trials_n: int | None = None, estimator: str = "thesis", latency="thesis",
+                  experiment: str = "intercept", **run) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Table 4.2 rows for ``motions`` (linear-x, linear-y, circular) x ``horizons`` (s):
     trials.csv, summary.csv, comparison.csv, manifest.json, table-4.2.png."""
     t_wall = time.perf_counter()
@@ -140,11 +186,11 @@ def run_intercept(out: Path, spec: PlantSpec, cal: Calibration, seed: int, motio
     n = int(protocol["trials"] if trials_n is None else trials_n)
     lat = float(protocol["latency_s"]) if latency == "thesis" else latency
     tasks = icp.make_tasks(spec, protocol, calibration_task(cal), seed, motions, horizons, n, estimator, lat)
-    trials = pd.DataFrame(_run(icp.intercept_trial, tasks, workers, progress))
+    trials = pd.DataFrame(_run(icp.intercept_trial, tasks, out, run))
     summary = icp.summarise(trials)
     _plot_table_42(summary, out / "table-4.2.png")
     man = manifest(experiment, seed, spec.as_dict(), status_counts(trials), float(trials.sim_s.sum()),
-                   time.perf_counter() - t_wall, protocol={**protocol, "trials": n}, workers=workers,
+                   time.perf_counter() - t_wall, protocol={**protocol, "trials": n}, **_run_info(run),
                    motions=list(motions), horizons_s=[float(h) for h in horizons], estimator=estimator,
                    latency_s=lat, calibration=cal.source, summary_columns=icp.SUMMARY_COLUMNS,
                    units="full-frame px (X = 2x - 256, Y = 2y - 240); err = object centre minus laser spot")
@@ -230,3 +276,65 @@ def _read_results(path: Path, command: str) -> pd.DataFrame:
     if not path.exists():
         raise FileNotFoundError(f"{path} not found; make it with `p5 {command}` (or point to its folder)")
     return pd.read_csv(path)
+
+
+#: The experiments `p5 reproduce` runs after the snapshot and the calibration, in order.
+REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman")
+
+
+def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers: int = 1, scheduler=None,
+                  resume: bool = False, progress=None, on_step=None) -> Path:
+    """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: reduced
+    counts by name; ``resume``: keep complete experiments, continue the interrupted one;
+    ``progress(label)`` gives a progress factory; ``on_step(name, seconds, comparison)``."""
+    from .calibration import (CALIBRATION_FILE, PARTIAL_FILE, clear_calibration, load_calibration,
+                              run_calibration)
+    from .plant import load_spec
+    from .report import write_report
+
+    spec = load_spec()
+    q = quick or {}
+    run = {"workers": workers, "scheduler": scheduler, "resume": resume}
+    horizons = [float(h) for h in load_protocol("intercept")["horizons_s"]]
+    bar = (lambda name: progress(name)) if progress else (lambda name: None)
+    done = on_step or (lambda name, seconds, comp: None)
+
+    t = time.perf_counter()
+    snap = root / "snapshot"
+    if not (resume and (snap / "snapshot.json").exists()):
+        snap.mkdir(parents=True, exist_ok=True)
+        run_snapshot(snap, spec, seed)
+    done("snapshot", time.perf_counter() - t, None)
+    t = time.perf_counter()
+    cal_dir = root / "calibration"
+    if not (resume and (cal_dir / CALIBRATION_FILE).exists()):
+        if not (resume and (cal_dir / PARTIAL_FILE).exists()):
+            clear_calibration(cal_dir)
+        run_calibration(cal_dir, spec, seed=seed)
+    cal = load_calibration(cal_dir / CALIBRATION_FILE)
+    done("calibration", time.perf_counter() - t, None)
+    steps = {
+        "static-imaging": lambda d: run_static_imaging(d, spec, seed, q.get("static-imaging"), **run,
+                                                        progress=bar("static-imaging")),
+        "repeatability": lambda d: run_repeatability(d, spec, cal, seed, q.get("repeatability"), **run,
+                                                      progress=bar("repeatability")),
+        "timing": lambda d: run_timing(d, spec, cal, seed, q.get("timing"), **run, progress=bar("timing")),
+        "intercept-linear": lambda d: run_intercept(d, spec, cal, seed, ["linear-y", "linear-x"], horizons,
+                                                    q.get("intercept"), experiment="intercept-linear", **run,
+                                                    progress=bar("intercept-linear")),
+        "intercept-circular": lambda d: run_intercept(d, spec, cal, seed, ["circular"], horizons, q.get("intercept"),
+                                                      experiment="intercept-circular", **run,
+                                                      progress=bar("intercept-circular")),
+        "kalman": lambda d: run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging",
+                                       progress=bar("kalman")),
+    }
+    for name in REPRODUCE_ORDER:
+        t = time.perf_counter()
+        d = root / name
+        d.mkdir(parents=True, exist_ok=True)
+        if resume and is_complete(d):
+            comp = pd.read_csv(d / "comparison.csv")
+        else:
+            _, comp = steps[name](d)
+        done(name, time.perf_counter() - t, comp)
+    return write_report(root)

@@ -22,3 +22,16 @@ def calibration_file(tmp_path_factory, spec):
     out = tmp_path_factory.mktemp("calibration")
     run_calibration(out, spec, seed=0)
     return out / CALIBRATION_FILE
+
+
+@pytest.fixture(scope="session")
+def quick_results(tmp_path_factory):
+    """`p5 reproduce --quick` once per session (2 workers), for the table checks."""
+    from click.testing import CliRunner
+
+    from p5cli.cli import cli
+
+    root = tmp_path_factory.mktemp("quick") / "results"
+    res = CliRunner().invoke(cli, ["reproduce", "--quick", "--out", str(root), "--workers", "2"])
+    assert res.exit_code == 0, res.output
+    return root

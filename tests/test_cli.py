@@ -73,16 +73,27 @@ def test_missing_plant_file_is_one_line_error(run, tmp_path):
     assert "not found" in res.output and "Traceback" not in res.output
 
 
-def test_quick_reproduce_runs_every_experiment(run, tmp_path):
-    root = tmp_path / "results"
-    res = run("reproduce", "--quick", "--out", str(root), "--workers", "1")
-    assert res.exit_code == 0, res.output
+def test_quick_reproduce_runs_every_experiment(quick_results):
+    root = quick_results
     assert (root / "snapshot" / "grey.png").exists()
     assert (root / "calibration" / "calibration.json").exists()
     for name in ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman"):
         for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
             assert (root / name / f).exists(), (name, f)
         assert json.loads((root / name / "manifest.json").read_text())["experiment"] == name
+        assert not (root / name / "trials.partial.jsonl").exists()
+    report = (root / "REPORT.md").read_text()
+    for title in ("Table 4.1", "Repeatability", "Timing", "Table 4.2", "Figs 4.1-4.3", "Plant parameters"):
+        assert title in report
+    assert "![table-4.2.png](intercept-linear/table-4.2.png)" in report
+
+
+def test_reproduce_refuses_a_full_folder(run, tmp_path):
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "REPORT.md").write_text("keep")
+    res = run("reproduce", "--quick", "--out", str(tmp_path / "r"))
+    assert res.exit_code == 2 and "--force" in res.output
+    assert (tmp_path / "r" / "REPORT.md").read_text() == "keep"
 
 
 def test_help_lists_commands(run):

@@ -1,0 +1,30 @@
+"""Dask distributed: the same trial functions on a cluster (``--scheduler tcp://HOST:PORT``).
+
+Start a cluster with ``dask scheduler`` on one machine and ``dask worker
+tcp://HOST:8786 --nthreads 1`` on each (one thread per worker process: a PyBullet
+client lives in the process that made it).  Every worker needs this package installed
+(``pip install -e '.[dask]'``) and the project's ``experiments/`` files.
+"""
+
+from __future__ import annotations
+
+_CLIENTS: dict[str, object] = {}
+
+
+class SchedulerError(RuntimeError):
+    """No Dask scheduler answers at the address given."""
+
+
+def client_for(address: str, timeout_s: float = 10.0):
+    """A ``distributed.Client`` for ``address`` (one per address per process)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SchedulerError("--scheduler needs dask.distributed: pip install -e '.[dask]'") from None
+    if address not in _CLIENTS:
+        try:
+            _CLIENTS[address] = Client(address, timeout=f"{timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerError(f"no Dask scheduler answers at {address} ({exc.__class__.__name__}); "
+                                 f"start one with `dask scheduler` or drop --scheduler") from None
+    return _CLIENTS[address]

@@ -1,0 +1,119 @@
+"""Runs that scale and survive: the journal, resume after SIGKILL, processes and Dask
+giving the same trials as one worker."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from p5cli.cli import cli
+from p5cli.runner import JournalError, read_journal, run_tasks, tasks_key
+
+
+def square(task):
+    return {"i": task["i"], "sq": task["i"] ** 2}
+
+
+TASKS = [{"i": i} for i in range(12)]
+
+
+def test_journal_resumes_without_losing_or_repeating(tmp_path):
+    journal = tmp_path / "j.jsonl"
+    calls = []
+
+    def counted(t):
+        calls.append(t["i"])
+        if len(calls) == 5:
+            raise KeyboardInterrupt  # the run dies after four trials
+        return square(t)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_tasks(counted, TASKS, journal=journal)
+    assert len(read_journal(journal, tasks_key(TASKS), len(TASKS))) == 4
+    # a kill can cut the last line short: it is ignored and its trial runs again
+    with open(journal, "a") as fh:
+        fh.write('{"i": 4, "r": {"i": 4, "s')
+    calls.clear()
+    out = run_tasks(lambda t: (calls.append(t["i"]), square(t))[1], TASKS, journal=journal)
+    assert out == [square(t) for t in TASKS]
+    assert sorted(calls) == list(range(4, 12))
+
+
+def test_journal_of_another_run_is_refused(tmp_path):
+    journal = tmp_path / "j.jsonl"
+    run_tasks(square, TASKS[:3], journal=journal)
+    with pytest.raises(JournalError, match="other settings"):
+        run_tasks(square, TASKS, journal=journal)
+    (tmp_path / "junk.jsonl").write_text("hello\n")
+    with pytest.raises(JournalError, match="not a p5"):
+        run_tasks(square, TASKS, journal=tmp_path / "junk.jsonl")
+
+
+def test_processes_and_dask_give_the_serial_results(tmp_path, calibration_file):
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    args = ["repeatability", "--trials", 6, "--calibration", calibration_file, "--seed", 5]
+    outs = {}
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        for name, extra in (("serial", []), ("pool", ["--workers", 2]), ("dask", ["--scheduler", cluster.scheduler_address])):
+            out = tmp_path / name
+            res = CliRunner().invoke(cli, [str(a) for a in [*args, "--out", out, *extra]])
+            assert res.exit_code == 0, res.output
+            outs[name] = (out / "trials.csv").read_text()
+    assert outs["serial"] == outs["pool"] == outs["dask"]
+    assert len(pd.read_csv(tmp_path / "dask" / "trials.csv")) == 6
+
+
+def test_unanswered_scheduler_is_a_one_line_error(tmp_path, calibration_file):
+    res = CliRunner().invoke(cli, ["repeatability", "--trials", "1", "--out", str(tmp_path / "o"), "--calibration",
+                                   str(calibration_file), "--scheduler", "tcp://127.0.0.1:9"])
+    assert res.exit_code == 1 and "no Dask scheduler answers" in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "o" / "trials.csv").exists()
+
+
+def test_bad_scheduler_address_is_a_usage_error(tmp_path):
+    res = CliRunner().invoke(cli, ["repeatability", "--out", str(tmp_path / "o"), "--scheduler", "localhost"])
+    assert res.exit_code == 2 and "tcp://HOST:PORT" in res.output
+
+
+def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path, calibration_file):
+    n = 40
+    base = [sys.executable, "-m", "p5cli.cli", "repeatability", "--trials", str(n), "--seed", "3",
+            "--calibration", str(calibration_file)]
+    whole = tmp_path / "whole"
+    subprocess.run([*base, "--out", str(whole)], check=True, capture_output=True)
+    cut = tmp_path / "cut"
+    proc = subprocess.Popen([*base, "--out", str(cut)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    journal = cut / "trials.partial.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if journal.exists() and journal.read_text().count("\n") > 12:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    kept = journal.read_text().count("\n") - 1
+    assert 0 < kept < n and not (cut / "trials.csv").exists()
+    # without --resume the folder is refused, nothing is lost
+    res = CliRunner().invoke(cli, [*map(str, base[3:]), "--out", str(cut)])
+    assert res.exit_code == 2 and "--force" in res.output and journal.exists()
+    res = CliRunner().invoke(cli, [*map(str, base[3:]), "--out", str(cut), "--resume"])
+    assert res.exit_code == 0, res.output
+    assert (cut / "trials.csv").read_text() == (whole / "trials.csv").read_text()
+    assert (cut / "summary.csv").read_text() == (whole / "summary.csv").read_text()
+    assert not journal.exists()
+    trials = pd.read_csv(cut / "trials.csv")
+    assert sorted(trials.trial) == list(range(n))
+    man = json.loads((cut / "manifest.json").read_text())
+    assert man["counts_by_status"] == {"ok": n}
+    # resuming a complete run changes nothing
+    res = CliRunner().invoke(cli, [*map(str, base[3:]), "--out", str(cut), "--resume"])
+    assert res.exit_code == 0 and "nothing to resume" in res.output

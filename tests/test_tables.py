@@ -1,0 +1,128 @@
+"""CI's table checks on a quick reproduction: every expected row and column, the thesis's
+claims, and agreement with the committed reference run (results/) within statistical
+bounds derived from the trial counts.
+
+Bounds: a mean of n_q quick trials against the reference's mean over n_r trials differs
+by at most Z standard errors, SE = s sqrt(1/n_q + 1/n_r) with s the reference's standard
+deviation; a standard deviation s by at most Z SE with SE(s) = sqrt((m4 - s^4)/n)/(2 s)
+(the delta method, with the reference's fourth central moment m4, so heavy tails widen
+it), combined over both counts.  Z = 4: about 6e-5 two-sided per check for a normal
+statistic.  The quick trials use the same derived seeds as the reference's first trials,
+so the bounds are conservative.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from p5cli.reference import thesis_tables
+
+REFERENCE = Path(__file__).resolve().parents[1] / "results"
+Z = 4.0
+
+
+def _read(root, name, f):
+    return pd.read_csv(root / name / f)
+
+
+def _se_mean(x: pd.Series, n_q: int) -> float:
+    x = x.dropna()
+    return float(x.std(ddof=1) * math.sqrt(1 / n_q + 1 / len(x)))
+
+
+def _se_std(x: pd.Series, n_q: int) -> float:
+    x = x.dropna()
+    s = x.std(ddof=1)
+    m4 = float(np.mean((x - x.mean()) ** 4))
+    per = math.sqrt(max(m4 - s ** 4, 0.0)) / (2 * s) if s > 0 else 0.0
+    return per * math.sqrt(1 / n_q + 1 / len(x))
+
+
+def test_reference_run_is_committed_and_complete():
+    for name in ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman"):
+        for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
+            assert (REFERENCE / name / f).exists(), (name, f)
+    assert (REFERENCE / "REPORT.md").exists()
+    lin = _read(REFERENCE, "intercept-linear", "summary.csv")
+    assert (lin.trials == 100).all()
+    assert (_read(REFERENCE, "static-imaging", "summary.csv").query("row != 'average'").n_ok
+            + _read(REFERENCE, "static-imaging", "summary.csv").query("row != 'average'").n_lost == 1000).all()
+
+
+@pytest.mark.parametrize("name, table", [("static-imaging", "4.1"), ("repeatability", "repeatability"),
+                                         ("timing", "timing"), ("intercept-linear", "4.2"),
+                                         ("intercept-circular", "4.2")])
+def test_every_thesis_row_and_quantity_is_there(quick_results, name, table):
+    comp = _read(quick_results, name, "comparison.csv")
+    ref = thesis_tables()
+    ref = ref[ref.table == table]
+    if name == "intercept-linear":
+        ref = ref[ref.row.str.startswith("linear")]
+    if name == "intercept-circular":
+        ref = ref[ref.row.str.startswith("circular")]
+    assert set(zip(comp.row, comp.quantity)) == set(zip(ref.row, ref.quantity))
+    assert comp.simulated.notna().all() and np.allclose(comp.ratio, comp.simulated / comp.thesis)
+    summary = _read(quick_results, name, "summary.csv")
+    assert set(ref.quantity) <= set(summary.columns) and set(ref.row) <= set(summary.row)
+
+
+def test_thesis_claims(quick_results):
+    # Table 4.1: every standard deviation below 1 px
+    t41 = _read(quick_results, "static-imaging", "summary.csv")
+    assert (t41[["std_x", "std_y", "std_R"]].dropna() < 1.0).all().all()
+    lin = _read(quick_results, "intercept-linear", "summary.csv").set_index("row")
+    circ = _read(quick_results, "intercept-circular", "summary.csv").set_index("row")
+    for axis, other in (("x", "y"), ("y", "x")):
+        active = lin.loc[[f"linear {axis} T={t}" for t in (3, 5, 7, 9)], f"mean_err_{axis}"].to_numpy()
+        inactive = lin.loc[[f"linear {axis} T={t}" for t in (3, 5, 7, 9)], f"mean_err_{other}"].to_numpy()
+        assert inactive.sum() < active.sum()          # the inactive direction errs less
+        assert active[-1] > active[0]                  # error grows with T
+    mag = [math.hypot(circ.at[f"circular T={t}", "mean_err_x"], circ.at[f"circular T={t}", "mean_err_y"])
+           for t in (3, 5, 7, 9)]
+    assert mag[-1] > mag[0]
+    for t in (5, 7, 9):                                # circular worse than linear from T = 5 s
+        assert mag[(t - 3) // 2] > max(lin.at[f"linear x T={t}", "mean_err_x"], lin.at[f"linear y T={t}", "mean_err_y"])
+
+
+@pytest.mark.parametrize("name", ["intercept-linear", "intercept-circular"])
+def test_table_42_agrees_with_the_reference_run(quick_results, name):
+    q = _read(quick_results, name, "summary.csv").set_index("row")
+    r = _read(REFERENCE, name, "summary.csv").set_index("row")
+    rt = _read(REFERENCE, name, "trials.csv")
+    rt = rt[rt.status == "ok"]
+    for row in q.index:
+        g = rt[rt.row == row]
+        for a in ("x", "y"):
+            e = g[f"err_{a}"].abs()
+            n_q = int(q.at[row, "ok"])
+            assert abs(q.at[row, f"mean_err_{a}"] - r.at[row, f"mean_err_{a}"]) <= Z * _se_mean(e, n_q), (row, a)
+            assert abs(q.at[row, f"std_{a}"] - r.at[row, f"std_{a}"]) <= Z * _se_std(e, n_q), (row, a)
+
+
+def test_repeatability_and_timing_agree_with_the_reference_run(quick_results):
+    q = _read(quick_results, "repeatability", "summary.csv").iloc[0]
+    r = _read(REFERENCE, "repeatability", "summary.csv").iloc[0]
+    rt = _read(REFERENCE, "repeatability", "trials.csv").query("status == 'ok'")
+    for a in ("x", "y", "r"):
+        e = rt[f"err_{a}"]
+        assert abs(q[f"mean_err_{a}"] - r[f"mean_err_{a}"]) <= Z * _se_mean(e, int(q.ok)), a
+        assert abs(q[f"std_{a}"] - r[f"std_{a}"]) <= Z * _se_std(e, int(q.ok)), a
+    q = _read(quick_results, "timing", "summary.csv").iloc[0]
+    r = _read(REFERENCE, "timing", "summary.csv").iloc[0]
+    rt = _read(REFERENCE, "timing", "trials.csv")
+    moves = rt[(rt.status == "ok") & ~rt.hold.astype(bool)].robot_move_time_s
+    assert abs(q.robot_move_time - r.robot_move_time) <= Z * _se_mean(moves, int(q.moves))
+    assert 0 < q.calculation_time < 1  # wall time on whatever machine runs the tests
+
+
+def test_static_imaging_agrees_with_the_reference_run(quick_results):
+    # a quick run sees the first seconds of each reference run: its scatter is correlated
+    # over seconds (acf.csv), so the effective count can be ~1 and the bound is Z reference sigmas
+    q = _read(quick_results, "static-imaging", "summary.csv").set_index("row").drop("average")
+    r = _read(REFERENCE, "static-imaging", "summary.csv").set_index("row").drop("average")
+    for row in q.index:
+        for a in ("x", "y"):
+            assert abs(q.at[row, f"mean_{a}"] - r.at[row, f"mean_{a}"]) <= Z * r.at[row, f"std_{a}"], (row, a)
