@@ -23,6 +23,7 @@ reproduce: setup
 
 bench: setup
 	$(BIN)/python benchmarks/bench_plant.py
+	$(BIN)/python benchmarks/bench_runs.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -372,6 +372,33 @@ def kalman(linear_dir, static_dir, seed, out, plant_file, force):
     click.echo(f"wrote {out_dir}: figure-4.1/2/3 .png and .csv")
 
 
+@cli.command()
+@click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
+@click.option("--out", default=str(Path("results") / "sweep"), show_default=True, type=click.Path(file_okay=False),
+              help="Folder for the cells (cell-NNN/), cells.csv and sweep.csv.")
+@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
+              help="Processes per cell (the numbers do not depend on it).")
+@click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
+              help="Run every cell's trials on this Dask cluster.")
+@click.option("--force", is_flag=True, help="Start over in a folder that already holds a sweep.")
+@click.option("--resume", is_flag=True, help="Keep finished cells and continue the interrupted one.")
+def sweep(spec_file, out, workers, scheduler, force, resume):
+    """A grid over settings (horizon, estimator, latency, any plant key) of the Table 4.2
+    trial: one folder per cell and a combined sweep.csv (see experiments/sweep-example.toml)."""
+    from .sweep import cells, load_sweep, run_sweep
+
+    spec = load_sweep(spec_file)
+    out_dir = _run_dir(out, force, resume)
+    n = len(cells(spec))
+
+    def done(i, total, cell):
+        click.echo(f"cell {i + 1}/{total}: " + ", ".join(f"{k}={v}" for k, v in cell.items()))
+
+    combined = run_sweep(spec, out_dir, resume=resume, progress=_progress, on_cell=done, workers=workers,
+                         scheduler=scheduler)
+    click.echo(f"wrote {out_dir}/sweep.csv ({n} cells, {len(combined)} rows)")
+
+
 @cli.group("run")
 def run_group():
     """Run an experiment by name: `p5 run NAME ...` is `p5 NAME ...`."""

@@ -173,3 +173,22 @@ def write_report(root: Path) -> Path:
     path = root / "REPORT.md"
     write_text_atomic(path, "\n".join(parts))
     return path
+
+
+def headline(root: Path) -> str:
+    """The README's headline table from a results folder: Table 4.1's average sigmas and
+    Table 4.2's mean |error| per row, simulated / thesis."""
+    root = Path(root)
+    lines = ["| table | row | simulated | thesis |", "|---|---|---|---|"]
+    c41 = pd.read_csv(root / "static-imaging" / "comparison.csv")
+    for r in c41[c41.row == "average"].itertuples():
+        lines.append(f"| 4.1 | average {r.quantity} (zoomed px) | {r.simulated:.3f} | {r.thesis:.3f} |")
+    for name in ("intercept-linear", "intercept-circular"):
+        c = pd.read_csv(root / name / "comparison.csv")
+        c = c[c.quantity.str.startswith("mean_err")]
+        for row, g in c.groupby("row", sort=False):
+            g = g.set_index("quantity")
+            sim = f"{g.at['mean_err_x', 'simulated']:.1f}, {g.at['mean_err_y', 'simulated']:.1f}"
+            th = f"{g.at['mean_err_x', 'thesis']:.2f}, {g.at['mean_err_y', 'thesis']:.2f}"
+            lines.append(f"| 4.2 | {row}: mean \\|error\\| x, y (full-frame px) | {sim} | {th} |")
+    return "\n".join(lines) + "\n"

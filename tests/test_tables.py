@@ -126,3 +126,16 @@ def test_static_imaging_agrees_with_the_reference_run(quick_results):
     for row in q.index:
         for a in ("x", "y"):
             assert abs(q.at[row, f"mean_{a}"] - r.at[row, f"mean_{a}"]) <= Z * r.at[row, f"std_{a}"], (row, a)
+
+
+def test_readme_headline_is_the_committed_run():
+    import importlib.util
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("update_readme", root / "scripts" / "update_readme.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    from p5cli.report import headline
+
+    text = (root / "README.md").read_text()
+    assert mod.render(text, headline(REFERENCE)) == text, "run scripts/update_readme.py after a reference run"

@@ -79,14 +79,20 @@ class PlantSpec:
         return PlantSpec(data, self.source + " (overridden)")
 
 
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """A TOML file as a dict; SpecError "``what`` file PATH not found / is not valid TOML"."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise SpecError(f"{what} file {path} not found") from None
+    except IsADirectoryError:
+        raise SpecError(f"{what} file {path} is a folder") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{what} file {path} is not valid TOML: {exc}") from None
+
+
 def load_spec(path: str | Path | None = None) -> PlantSpec:
     """Read a plant file (default: the project's ``experiments/plant.toml``)."""
     path = Path(path) if path is not None else DEFAULT_PLANT_TOML
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise SpecError(f"plant file {path} not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"plant file {path} is not valid TOML: {exc}") from None
-    return PlantSpec(data, str(path))
+    return PlantSpec(read_toml(path, "plant"), str(path))

@@ -1,0 +1,114 @@
+"""``p5 sweep SPEC.toml``: the Table 4.2 trial over a grid of settings (DESIGN.md, Scale).
+
+A spec names the experiment (``intercept``), its motions, trials per row and seed, and a
+``[grid]`` table whose keys are ``horizon``, ``estimator``, ``latency`` or any plant key
+as ``plant.SECTION.KEY``, each with a list of values.  Every combination is a cell with
+its own folder ``cell-NNN``: the cell's plant is calibrated there first (a grid over the
+camera or geometry changes the map), then the trials run and write the output contract.
+``sweep.csv`` combines every cell's summary rows with the cell's settings as columns;
+``cells.csv`` lists the cells.  Cells run one after another, each cell's trials in
+parallel (``--workers``, ``--scheduler``); ``--resume`` keeps finished cells.
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import pandas as pd
+
+from .plant.spec import SpecError, load_spec, read_toml
+
+GRID_KEYS = ("horizon", "estimator", "latency")
+ESTIMATORS = ("thesis", "thesis-text")
+MOTIONS = ("linear-x", "linear-y", "circular")
+
+
+def load_sweep(path: str | Path) -> dict:
+    """Read and check a sweep spec; SpecError names what is wrong and what is allowed."""
+    path = Path(path)
+    data = read_toml(path, "sweep")
+    known = {"experiment", "motions", "trials", "seed", "grid"}
+    extra = set(data) - known
+    if extra:
+        raise SpecError(f"{path}: unknown key(s) {', '.join(sorted(extra))}; allowed: {', '.join(sorted(known))}")
+    if data.get("experiment", "intercept") != "intercept":
+        raise SpecError(f"{path}: experiment must be 'intercept' (the only sweepable one), not {data['experiment']!r}")
+    motions = data.get("motions", ["linear-x"])
+    if not isinstance(motions, list) or not motions or any(m not in MOTIONS for m in motions):
+        raise SpecError(f"{path}: motions must be a list of {', '.join(MOTIONS)}")
+    trials = data.get("trials", 100)
+    if not isinstance(trials, int) or trials < 1:
+        raise SpecError(f"{path}: trials must be a whole number >= 1")
+    seed = data.get("seed", 0)
+    if not isinstance(seed, int) or seed < 0:
+        raise SpecError(f"{path}: seed must be a whole number >= 0")
+    grid = data.get("grid", {})
+    if not isinstance(grid, dict) or not grid:
+        raise SpecError(f"{path}: [grid] must give at least one key with a list of values")
+    base = load_spec()
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise SpecError(f"{path}: grid key {key!r} must have a non-empty list of values")
+        if key.startswith("plant."):
+            parts = key.split(".")
+            if len(parts) != 3:
+                raise SpecError(f"{path}: grid key {key!r} must be plant.SECTION.KEY")
+            base.with_overrides({parts[1]: {parts[2]: values[0]}})  # raises SpecError naming an unknown key
+        elif key not in GRID_KEYS:
+            raise SpecError(f"{path}: unknown grid key {key!r}; use {', '.join(GRID_KEYS)} or plant.SECTION.KEY")
+        if key == "horizon" and any(not isinstance(v, (int, float)) or not 0 < v <= 60 for v in values):
+            raise SpecError(f"{path}: horizon values must be seconds in (0, 60]")
+        if key == "estimator" and any(v not in ESTIMATORS for v in values):
+            raise SpecError(f"{path}: estimator values must be {', '.join(ESTIMATORS)}")
+    return {"motions": motions, "trials": trials, "seed": seed, "grid": grid, "source": str(path)}
+
+
+def cells(sweep: dict) -> list[dict]:
+    """Every combination of the grid, in the spec's key order."""
+    keys = list(sweep["grid"])
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(sweep["grid"][k] for k in keys))]
+
+
+def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_cell=None, **run) -> pd.DataFrame:
+    """Run every cell into ``out/cell-NNN``; write cells.csv and sweep.csv; return sweep.csv's frame."""
+    from .calibration import CALIBRATION_FILE, PARTIAL_FILE, clear_calibration, load_calibration, run_calibration
+    from .protocols import load_protocol
+    from .report import write_csv
+    from .suite import is_complete, run_intercept
+
+    base = load_spec()
+    protocol = load_protocol("intercept")
+    grid_cells = cells(sweep)
+    write_csv(out / "cells.csv", pd.DataFrame([{"cell": f"cell-{i:03d}", **c} for i, c in enumerate(grid_cells)]))
+    frames = []
+    for i, cell in enumerate(grid_cells):
+        d = out / f"cell-{i:03d}"
+        d.mkdir(parents=True, exist_ok=True)
+        overrides: dict[str, dict] = {}
+        for key, value in cell.items():
+            if key.startswith("plant."):
+                _, section, name = key.split(".")
+                overrides.setdefault(section, {})[name] = value
+        spec = base.with_overrides(overrides) if overrides else base
+        if not (resume and is_complete(d)):
+            cal_dir = d / "calibration"
+            if not (resume and (cal_dir / CALIBRATION_FILE).exists()):
+                if not (resume and (cal_dir / PARTIAL_FILE).exists()):
+                    clear_calibration(cal_dir)
+                run_calibration(cal_dir, spec, seed=sweep["seed"])
+            cal = load_calibration(cal_dir / CALIBRATION_FILE)
+            horizons = [float(cell["horizon"])] if "horizon" in cell else [float(h) for h in protocol["horizons_s"]]
+            run_intercept(d, spec, cal, sweep["seed"], sweep["motions"], horizons, sweep["trials"],
+                          estimator=cell.get("estimator", "thesis"), latency=cell.get("latency", "thesis"),
+                          experiment="sweep-cell", resume=resume, progress=progress(f"cell-{i:03d}") if progress else None,
+                          **run)
+        summary = pd.read_csv(d / "summary.csv")
+        frames.append(summary.assign(cell=f"cell-{i:03d}", **{k: v for k, v in cell.items()}))
+        if on_cell:
+            on_cell(i, len(grid_cells), cell)
+    combined = pd.concat(frames, ignore_index=True)
+    lead = ["cell", *grid_cells[0].keys()]
+    combined = combined[lead + [c for c in combined.columns if c not in lead]]
+    write_csv(out / "sweep.csv", combined)
+    return combined
