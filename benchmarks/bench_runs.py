@@ -26,12 +26,12 @@ from p5cli.protocols.intercept import calibration_task
 from p5cli.runner import run_tasks
 from p5cli.suite import reproduce_all
 
-#: Profile buckets: a function belongs to the first bucket whose pattern its location holds.
+#: Profile buckets by the Python function that spends the time (cProfile charges PyBullet's
+#: C calls, made through BulletClient's partials, to their caller): the first match wins.
 BUCKETS = [
-    ("rendering", ("getCameraImage",)),
-    ("physics", ("stepSimulation", "physics_step", "_camac_tick", "setJointMotorControlArray",
-                 "getJointStates", "calculateMassMatrix", "applyExternalTorque", "setJointMotorControl")),
-    ("vision", ("p5cli/vision/",)),
+    ("rendering", ("render_clean", "getCameraImage")),
+    ("physics", ("physics_step", "_camac_tick", "_advance", "stepSimulation", "move_to")),
+    ("vision", ("p5cli/vision/", "scipy/ndimage")),
     ("camera noise", ("expose", "binarise", "rgb_to_grey")),
 ]
 

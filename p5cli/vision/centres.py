@@ -59,18 +59,16 @@ def _run(line: np.ndarray, i: int, gap: int = 0) -> tuple[int, int]:
 def _first_chords(img: np.ndarray):
     """Yield (row, start, end) of every horizontal chord of >= MIN_CHORD px met by the
     scan of every 5th line, in scan order."""
-    h, w = img.shape
+    h, _ = img.shape
     for y in range(0, h, SCAN_STEP):
         row = img[y]
-        x = 0
-        while x < w:
-            if row[x]:
-                a, b = _run(row, x, CHORD_GAP)
-                if b - a + 1 >= MIN_CHORD:
-                    yield y, a, b
-                x = b + 1
-            else:
-                x += 1
+        xs = np.flatnonzero(row)  # the scan's walk, jumping straight to each object pixel
+        k = 0
+        while k < len(xs):
+            a, b = _run(row, int(xs[k]), CHORD_GAP)
+            if b - a + 1 >= MIN_CHORD:
+                yield y, a, b
+            k = int(np.searchsorted(xs, b + 1))
 
 
 def _vchord(img, x: int, y: int):
@@ -190,15 +188,16 @@ def centres(binary, method: str = "crosshairs", integer: bool = False,
     if method == "filtered-turtle":
         img = average_filter(img)
     if method == "moments":
+        # ndimage.label numbers components in raster order of their first pixel: scan order
         lab, n = ndimage.label(img)
         if n == 0:
             return []
-        idx = np.arange(1, n + 1)
-        area = ndimage.sum_labels(np.ones_like(lab), lab, idx)
-        keep = idx[area >= min_area]
-        com = ndimage.center_of_mass(img, lab, keep)
-        order = sorted(zip(com, keep), key=lambda t: _first_pixel(lab == t[1]))
-        return [(float(c[1]), float(c[0])) for c, _ in order]
+        flat = lab.ravel()
+        rows, cols = np.divmod(np.arange(flat.size), img.shape[1])
+        area = np.bincount(flat, minlength=n + 1)[1:]
+        sum_y = np.bincount(flat, weights=rows, minlength=n + 1)[1:]
+        sum_x = np.bincount(flat, weights=cols, minlength=n + 1)[1:]
+        return [(float(sum_x[k] / area[k]), float(sum_y[k] / area[k])) for k in np.flatnonzero(area >= min_area)]
     work = img.copy()
     lab, _ = ndimage.label(work)
     out = []
@@ -214,12 +213,6 @@ def centres(binary, method: str = "crosshairs", integer: bool = False,
         if c is not None:
             out.append(c)
         work[lab == lab[y, a]] = False
-
-
-def _first_pixel(mask: np.ndarray) -> tuple[int, int]:
-    ys, xs = np.nonzero(mask)
-    i = np.lexsort((xs, ys))[0]
-    return int(ys[i]), int(xs[i])
 
 
 def zoomed_to_centred(xy) -> np.ndarray:
