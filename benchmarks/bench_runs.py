@@ -40,7 +40,7 @@ def trials_per_second(tmp: Path) -> None:
     spec = load_spec()
     run_calibration(tmp / "cal", spec, seed=0)
     cal = calibration_task(load_calibration(tmp / "cal" / CALIBRATION_FILE))
-    tasks = icp.make_tasks(spec, load_protocol("intercept"), cal, 0, ["linear-x", "circular"], [3.0, 9.0], 12,
+    tasks = icp.make_tasks(spec, load_protocol("intercept"), cal, 0, ["linear-x", "circular"], [3.0, 9.0], 24,
                            "thesis", 0.291)
     rates = {}
     for w in (1, 2):

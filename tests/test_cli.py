@@ -99,3 +99,21 @@ def test_reproduce_refuses_a_full_folder(run, tmp_path):
 def test_help_lists_commands(run):
     res = run("--help")
     assert res.exit_code == 0 and "snapshot" in res.output and "reproduce" in res.output
+
+
+def test_reproduce_resume_keeps_finished_experiments(run, quick_results, tmp_path):
+    import shutil
+
+    root = tmp_path / "r"
+    shutil.copytree(quick_results, root)
+    # the repeatability run "was interrupted": no manifest, a journal of some trials
+    (root / "repeatability" / "manifest.json").unlink()
+    kept = {name: (root / name / "trials.csv").stat().st_mtime_ns
+            for name in ("static-imaging", "timing", "intercept-linear", "intercept-circular")}
+    res = run("reproduce", "--quick", "--out", str(root), "--resume", "--workers", "1")
+    assert res.exit_code == 0, res.output
+    assert json.loads((root / "repeatability" / "manifest.json").read_text())["experiment"] == "repeatability"
+    assert (root / "repeatability" / "trials.csv").read_text() == (quick_results / "repeatability" / "trials.csv").read_text()
+    for name, mtime in kept.items():
+        assert (root / name / "trials.csv").stat().st_mtime_ns == mtime, name
+    assert (root / "REPORT.md").exists()

@@ -1,0 +1,115 @@
+"""Every predictor on synthetic tracks with known truth, the bounds against Monte Carlo,
+and the selector picking the right model."""
+
+import math
+
+import numpy as np
+import pytest
+
+from p5cli.estimation.bounds import crlb_circular, crlb_linear
+from p5cli.estimation.predictors import PREDICTORS, make_predictor
+
+DT = 0.25
+
+
+def linear_track(t, v=(36.0, -12.0), p0=(-40.0, 25.0)):
+    return np.column_stack([p0[0] + v[0] * t, p0[1] + v[1] * t])
+
+
+def circle_track(t, r=162.6, w=2 * math.pi * 1.5 / 60, th0=0.4, c=(5.0, -3.0)):
+    return np.column_stack([c[0] + r * np.cos(th0 + w * t), c[1] + r * np.sin(th0 + w * t)])
+
+
+@pytest.mark.parametrize("name", ["thesis-text", "cv", "ca", "circle", "select"])
+def test_exact_linear_track_is_predicted_exactly(name):
+    n = 3 if name == "thesis-text" else 9
+    t = np.arange(n) * DT
+    p = make_predictor(name, sigma_px=1.0).fit(t, linear_track(t))
+    for T in (3.0, 9.0):
+        assert np.allclose(p.predict(t[-1] + T)[0], linear_track(np.array([t[-1] + T]))[0], atol=1e-4), name
+
+
+@pytest.mark.parametrize("name", ["circle", "select"])
+def test_exact_circle_is_predicted_exactly(name):
+    t = np.arange(9) * DT
+    p = make_predictor(name).fit(t, circle_track(t))
+    for T in (3.0, 9.0):
+        assert np.allclose(p.predict(t[-1] + T)[0], circle_track(np.array([t[-1] + T]))[0], atol=1e-6)
+
+
+def test_linear_models_miss_the_circle_and_the_circle_fit_does_not():
+    rng = np.random.default_rng(2)
+    t = np.arange(9) * DT
+    z = circle_track(t) + rng.normal(0, 0.9, (len(t), 2))
+    truth = circle_track(np.array([t[-1] + 9.0]))[0]
+    err = {n: np.linalg.norm(make_predictor(n, 0.9).fit(t, z).predict(t[-1] + 9.0)[0] - truth)
+           for n in ("cv", "circle")}
+    assert err["circle"] < 0.25 * err["cv"]
+
+
+def test_noisy_cv_prediction_matches_its_covariance_and_the_bound():
+    rng = np.random.default_rng(3)
+    t = np.arange(9) * DT
+    T, sigma = 3.0, 0.9
+    errs, covs = [], []
+    for _ in range(2000):
+        z = linear_track(t) + rng.normal(0, sigma, (len(t), 2))
+        xy, cov = make_predictor("cv", sigma).fit(t, z).predict(t[-1] + T)
+        errs.append(xy - linear_track(np.array([t[-1] + T]))[0])
+        covs.append(cov)
+    rms = math.sqrt(np.mean(np.sum(np.square(errs), axis=1)))
+    bound = crlb_linear(t, t[-1] + T, sigma)
+    assert rms == pytest.approx(bound, rel=0.06)              # the LS line is efficient
+    assert math.sqrt(np.trace(np.mean(covs, axis=0))) == pytest.approx(bound, rel=0.02)
+
+
+def test_circle_bound_against_monte_carlo():
+    rng = np.random.default_rng(4)
+    t = np.arange(9) * 0.25
+    sigma, T = 0.9, 3.0
+    w = 2 * math.pi * 1.5 / 60
+    errs = []
+    for _ in range(800):
+        z = circle_track(t, th0=0.0, c=(0.0, 0.0)) + rng.normal(0, sigma, (len(t), 2))
+        xy, _ = make_predictor("circle", sigma).fit(t, z).predict(t[-1] + T)
+        errs.append(np.linalg.norm(xy - circle_track(np.array([t[-1] + T]), th0=0.0, c=(0.0, 0.0))[0]))
+    rms = math.sqrt(np.mean(np.square(errs)))
+    bound = crlb_circular(t, t[-1] + T, sigma, 162.6, w)
+    assert bound <= rms * 1.1 and rms < 1.6 * bound          # near the bound, never far below it
+
+
+def test_bounds_grow_with_horizon_and_shrink_with_looks():
+    t3 = np.arange(3) * DT
+    t9 = np.arange(9) * DT
+    b = [crlb_linear(t3, t3[-1] + T, 1.0) for T in (3, 5, 9)]
+    assert b[0] < b[1] < b[2]
+    assert crlb_linear(t9, t9[-1] + 9, 1.0) < b[2]
+    # three images 0.25 s apart: sigma^2/3 + (T + dT)^2 sigma^2/(2 dT^2) per axis
+    T = 9.0
+    assert b[2] == pytest.approx(math.sqrt(2 * (1 / 3 + (T + DT) ** 2 / (2 * DT ** 2))), rel=1e-9)
+
+
+def test_selector_picks_the_right_model():
+    rng = np.random.default_rng(5)
+    t = np.arange(9) * DT
+    picks = [make_predictor("select", 0.9).fit(t, linear_track(t) + rng.normal(0, 0.9, (9, 2))).chosen.name
+             for _ in range(50)]
+    assert picks.count("cv") >= 40, picks
+    t = np.arange(12) * 0.5
+    picks = [make_predictor("select", 0.9).fit(t, circle_track(t, w=0.5) + rng.normal(0, 0.9, (12, 2))).chosen.name
+             for _ in range(50)]
+    assert picks.count("circle") >= 48, picks
+
+
+@pytest.mark.parametrize("name", PREDICTORS)
+def test_bad_tracks_raise_value_errors(name):
+    p = make_predictor(name)
+    for t, z in ((np.arange(3.0), np.zeros((2, 2))), (np.array([0.0, 0.0, 1.0]), np.zeros((3, 2))),
+                 (np.arange(3.0), np.full((3, 2), np.nan))):
+        with pytest.raises(ValueError):
+            p.fit(t, z)
+
+
+def test_unknown_predictor():
+    with pytest.raises(ValueError, match="choose from"):
+        make_predictor("imm")
