@@ -12,11 +12,11 @@ import click
 import numpy as np
 
 from . import __version__
-from .kinematics import UnreachableError, check_joint_limits, home_joints
+from .kinematics import UnreachableError, check_joint_limits
 from .calibration import CalibrationError
 from .distributed import SchedulerError
+from .estimation.predictors import PREDICTORS
 from .runner import JournalError
-from .output import write_json_atomic
 from .plant.spec import SpecError, load_spec
 
 #: Errors a user can cause; shown as one line, exit code 1, no traceback (unless --debug).
@@ -193,6 +193,8 @@ def _headline(name: str, comp):
         return comp[comp.row == "average"]
     if name.startswith("intercept"):
         return comp[comp.quantity.str.startswith("mean_err")]
+    if name == "compare-estimators":
+        return comp.iloc[0:0]
     return comp
 
 
@@ -290,7 +292,7 @@ def _latency_option(ctx, param, value):
     return v
 
 
-_ESTIMATORS = ("thesis", "thesis-text")
+_ESTIMATORS = PREDICTORS
 _AXES = {"x": ["linear-x"], "y": ["linear-y"], "both": ["linear-y", "linear-x"]}
 
 
@@ -298,8 +300,13 @@ def _intercept_options(f):
     f = click.option("--latency", default="thesis", show_default=True, callback=_latency_option,
                      help="Sim time the calculation takes: 'thesis' (experiments/intercept.toml), "
                           "'measured' (this machine's wall time) or seconds.")(f)
-    f = click.option("--estimator", type=click.Choice(sorted(_ESTIMATORS)), default="thesis", show_default=True,
-                     help="thesis: the listing's arithmetic (which made Table 4.2); thesis-text: its equations.")(f)
+    f = click.option("--interval", "interval_s", type=click.FloatRange(0.0, 5.0, min_open=True), default=None,
+                     help="Wait between snaps, s (default 0.25, the thesis's).")(f)
+    f = click.option("--images", type=click.IntRange(2, 100), default=None,
+                     help="Images before the prediction (default 3; the thesis's estimator takes exactly 3).")(f)
+    f = click.option("--estimator", type=click.Choice(list(_ESTIMATORS)), default="thesis", show_default=True,
+                     help="thesis: the listing's arithmetic (which made Table 4.2); thesis-text: its equations; "
+                          "cv, ca: Kalman filters; circle: a circle fit; select: the better of cv and circle.")(f)
     f = click.option("--horizon", "horizons", multiple=True, callback=_horizons_option, metavar="T[,T...]",
                      help="Estimation time(s) T in s, repeatable or comma-separated (default 3,5,7,9).")(f)
     return f
@@ -310,8 +317,12 @@ def _intercept(name: str, motions, o: dict) -> None:
     from .suite import run_intercept
 
     hs = o["horizons"] if o["horizons"] is not None else [float(h) for h in load_protocol("intercept")["horizons_s"]]
+    if o["estimator"].startswith("thesis") and o["images"] not in (None, 3):
+        raise click.BadParameter(f"the thesis's estimator takes exactly 3 images, not {o['images']}; "
+                                 f"use --estimator cv, ca, circle or select for more", param_hint="--images")
     _experiment(name, run_intercept, o, motions=motions, horizons=hs, trials_n=o["trials"],
-                estimator=o["estimator"], latency=o["latency"], experiment=name)
+                estimator=o["estimator"], latency=o["latency"], experiment=name, images=o["images"],
+                interval_s=o["interval_s"])
 
 
 @cli.command("intercept-linear")
@@ -372,6 +383,22 @@ def kalman(linear_dir, static_dir, seed, out, plant_file, force):
     click.echo(f"wrote {out_dir}: figure-4.1/2/3 .png and .csv")
 
 
+@cli.command("compare-estimators")
+@_experiment_options("compare-estimators", "Trials per cell (default 20).", calibration=True)
+@click.option("--static", "static_dir", default=str(Path("results") / "static-imaging"), show_default=True,
+              type=click.Path(file_okay=False), help="Folder of a `p5 static-imaging` run (sigma for the bound).")
+def compare_estimators(**o):
+    """Every predictor on the Table 4.2 trial: estimator x motion x horizon, with the
+    thesis's three images and a 2 s look, beside the Cramer-Rao bound (estimators.csv)."""
+    from .suite import run_compare_estimators
+
+    if not (Path(o["static_dir"]) / "summary.csv").exists():
+        raise click.ClickException(f"{Path(o['static_dir']) / 'summary.csv'} not found; make it with "
+                                   f"`p5 static-imaging` (or pass --static DIR)")
+    _experiment("compare-estimators", run_compare_estimators, o, static_dir=Path(o["static_dir"]),
+                trials_n=o["trials"])
+
+
 @cli.command()
 @click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
 @click.option("--out", default=str(Path("results") / "sweep"), show_default=True, type=click.Path(file_okay=False),
@@ -404,13 +431,13 @@ def run_group():
     """Run an experiment by name: `p5 run NAME ...` is `p5 NAME ...`."""
 
 
-for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman):
+for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman, compare_estimators):
     run_group.add_command(_cmd)
 run_group.add_command(run_intercept_cmd)
 
 
 #: Reduced counts for `p5 reproduce --quick` (a look in a minute or two, not the thesis's statistics).
-QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 10}
+QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 10, "compare-estimators": 2}
 
 
 @cli.command()

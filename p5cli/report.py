@@ -89,6 +89,12 @@ _WHY = {
     "intercept-circular": (
         "A linear predictor on the circle misses by the circle's geometry plus the 13% speed error; the "
         "thesis's larger errors at short T exceed that geometry at this plant's 16 px/cm scale."),
+    "compare-estimators": (
+        "Not a thesis table: every predictor on the same trials, with the thesis's three images and with a 2 s "
+        "look, beside the Cramer-Rao bound for white centre noise (bound: Table 4.1's scatter; bound_short: its "
+        "fast part, the Allan deviation at the image spacing). Efficiencies below 1 against `bound` mean the "
+        "scatter is not white: its slow part is common to a look. Uniform circular motion with five unknowns "
+        "seen for 2 s has a bound of tens of pixels at T = 9 s: no unbiased predictor can do better."),
     "kalman": (
         "Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; the "
         "system's variance sits above it by the second-difference noise of Table 4.2 and grows like it."),
@@ -103,6 +109,8 @@ _TITLES = {
     "intercept-circular": ("Table 4.2: overall system error, circular motion (full-frame px, mean |error|)",
                            ["table-4.2.png"]),
     "kalman": ("Figs 4.1-4.3: the Kalman model", ["figure-4.1.png", "figure-4.2.png", "figure-4.3.png"]),
+    "compare-estimators": ("Beyond the thesis: predictors compared (full-frame px, |error| per trial)",
+                           ["estimators.png"]),
 }
 
 
@@ -124,6 +132,21 @@ def _pivot(comp: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _estimators_table(t: pd.DataFrame) -> str:
+    """Mean |error| (efficiency) per estimator, one column per motion, horizon and look."""
+    t = t.assign(col=[f"{r.motion} T={r.horizon:g} n={r.images}" for r in t.itertuples()])
+    cols = list(dict.fromkeys(t.col))
+    lines = ["| estimator | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for est, g in t.groupby("estimator", sort=False):
+        g = g.set_index("col")
+        lines.append(f"| {est} | " + " | ".join(
+            f"{_fmt(g.at[c, 'mean_err'])} ({_fmt(g.at[c, 'efficiency'])})" if c in g.index else "" for c in cols) + " |")
+    b = t.groupby("col", sort=False).agg(bound=("bound", "first"), short=("bound_short", "first"))
+    lines.append("| bound (bound_short) | " + " | ".join(
+        f"{_fmt(b.at[c, 'bound'])} ({_fmt(b.at[c, 'short'])})" for c in cols) + " |")
+    return "Mean |error| (efficiency = RMS error / bound):\n\n" + "\n".join(lines) + "\n"
+
+
 def write_report(root: Path) -> Path:
     """``root/REPORT.md`` from the experiment folders under ``root``."""
     import json
@@ -140,6 +163,12 @@ def write_report(root: Path) -> Path:
         man = json.loads((d / "manifest.json").read_text())
         runs.append((name, man))
         comp = pd.read_csv(d / "comparison.csv")
+        if name == "compare-estimators" and (d / "estimators.csv").exists():
+            parts.append(f"## {title}\n")
+            parts.append(_estimators_table(pd.read_csv(d / "estimators.csv")))
+            parts.append(f"\nWhy it matters: {_WHY[name]}\n")
+            parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+            continue
         if name == "static-imaging":
             comp = comp[comp.quantity.str.startswith("std")]
         parts.append(f"## {title}\n")

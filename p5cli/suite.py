@@ -178,20 +178,23 @@ def run_timing(out: Path, spec: PlantSpec, cal: Calibration, seed: int, runs: in
 
 def run_intercept(out: Path, spec: PlantSpec, cal: Calibration, seed: int, motions, horizons,
                   trials_n: int | None = None, estimator: str = "thesis", latency="thesis",
-                  experiment: str = "intercept", **run) -> tuple[pd.DataFrame, pd.DataFrame]:
+                  experiment: str = "intercept", images: int | None = None, interval_s: float | None = None,
+                  **run) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Table 4.2 rows for ``motions`` (linear-x, linear-y, circular) x ``horizons`` (s):
     trials.csv, summary.csv, comparison.csv, manifest.json, table-4.2.png."""
     t_wall = time.perf_counter()
     protocol = load_protocol("intercept")
     n = int(protocol["trials"] if trials_n is None else trials_n)
     lat = float(protocol["latency_s"]) if latency == "thesis" else latency
-    tasks = icp.make_tasks(spec, protocol, calibration_task(cal), seed, motions, horizons, n, estimator, lat)
+    tasks = icp.make_tasks(spec, protocol, calibration_task(cal), seed, motions, horizons, n, estimator, lat,
+                           images, interval_s)
     trials = pd.DataFrame(_run(icp.intercept_trial, tasks, out, run))
     summary = icp.summarise(trials)
     _plot_table_42(summary, out / "table-4.2.png")
     man = manifest(experiment, seed, spec.as_dict(), status_counts(trials), float(trials.sim_s.sum()),
                    time.perf_counter() - t_wall, protocol={**protocol, "trials": n}, **_run_info(run),
                    motions=list(motions), horizons_s=[float(h) for h in horizons], estimator=estimator,
+                   images=tasks[0]["images"], interval_s=tasks[0]["interval_s"],
                    latency_s=lat, calibration=cal.source, summary_columns=icp.SUMMARY_COLUMNS,
                    units="full-frame px (X = 2x - 256, Y = 2y - 240); err = object centre minus laser spot")
     comp = write_results(out, experiment, icp.TABLE, trials, summary, man)
@@ -279,7 +282,8 @@ def _read_results(path: Path, command: str) -> pd.DataFrame:
 
 
 #: The experiments `p5 reproduce` runs after the snapshot and the calibration, in order.
-REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman")
+REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
+                   "compare-estimators")
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers: int = 1, scheduler=None,
@@ -327,6 +331,9 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
                                                       progress=bar("intercept-circular")),
         "kalman": lambda d: run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging",
                                        progress=bar("kalman")),
+        "compare-estimators": lambda d: run_compare_estimators(d, spec, cal, seed, root / "static-imaging",
+                                                               q.get("compare-estimators"), **run,
+                                                               progress=bar("compare-estimators")),
     }
     for name in REPRODUCE_ORDER:
         t = time.perf_counter()
@@ -338,3 +345,90 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
             _, comp = steps[name](d)
         done(name, time.perf_counter() - t, comp)
     return write_report(root)
+
+
+def run_compare_estimators(out: Path, spec: PlantSpec, cal: Calibration, seed: int, static_dir: Path,
+                           trials_n: int | None = None, **run) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Estimator x motion x horizon x look on the Table 4.2 trial: estimators.csv (mean and
+    RMS error magnitude, the Cramer-Rao bound, efficiency), trials.csv, estimators.png."""
+    from .estimation.bounds import crlb_circular, crlb_linear
+
+    t_wall = time.perf_counter()
+    protocol = load_protocol("compare-estimators")
+    intercept = load_protocol("intercept")
+    n = int(protocol["trials"] if trials_n is None else trials_n)
+    static = _read_results(static_dir / "summary.csv", "static-imaging")
+    sigma = kal.measurement_sigma_px(static, int(spec.camera.zoom))
+    allan = _read_results(static_dir / "allan.csv", "static-imaging")
+    cal_task = calibration_task(cal)
+    tasks = []
+    for est in protocol["estimators"]:
+        for images, interval in protocol["looks"]:
+            if est.startswith("thesis") and int(images) != 3:
+                continue
+            tasks += icp.make_tasks(spec, intercept, cal_task, seed, protocol["motions"], protocol["horizons_s"], n,
+                                    est, float(intercept["latency_s"]), int(images), float(interval))
+    trials = pd.DataFrame(_run(icp.intercept_trial, tasks, out, run))
+    trials["motion_name"] = [f"{m}-{a}" if a else m for m, a in zip(trials.motion, trials.axis.fillna(""))]
+    trials["err"] = np.hypot(trials.err_x, trials.err_y)
+    r_px = float(spec.targets.circle_radius_cm) * float(spec.camera.px_per_cm_full)
+    w = 2 * np.pi * float(spec.targets.circle_rpm) / 60.0
+    lines = []
+    keys = ["estimator", "motion_name", "horizon", "images", "interval_s"]
+    for (est, motion, T, images, interval), g in trials.groupby(keys, sort=False):
+        ok = g[g.status == "ok"]
+        spacing = float(((g.t3_s - g.t1_s) / max(images - 1, 1)).median())
+        t_img = np.arange(images) * spacing - (images - 1) * spacing
+        sigma_short = short_term_sigma_px(allan, spacing, int(spec.camera.zoom))
+        crlb = (lambda s_px: crlb_circular(t_img, T, s_px, r_px, w)) if motion == "circular" else \
+            (lambda s_px: crlb_linear(t_img, T, s_px))
+        bound, bound_short = crlb(sigma), crlb(sigma_short)
+        rms = float(np.sqrt(np.mean(ok.err ** 2))) if len(ok) else np.nan
+        lines.append({"estimator": est, "motion": motion, "horizon": T, "images": int(images), "interval": interval,
+                      "trials": len(g), "mean_err": float(ok.err.mean()) if len(ok) else np.nan, "rms_err": rms,
+                      "bound": bound, "efficiency": rms / bound, "ok": len(ok), "lost": int((g.status == "lost").sum()),
+                      "look_s": round(spacing * (images - 1), 4), "sigma_short_px": sigma_short,
+                      "bound_short": bound_short, "efficiency_short": rms / bound_short})
+    table = pd.DataFrame(lines)
+    write_csv(out / "estimators.csv", table)
+    _plot_estimators(table, out / "estimators.png")
+    man = manifest("compare-estimators", seed, spec.as_dict(), status_counts(trials), float(trials.sim_s.sum()),
+                   time.perf_counter() - t_wall, protocol={**protocol, "trials": n}, **_run_info(run),
+                   calibration=cal.source, measurement_sigma_px=sigma,
+                   units="full-frame px; err = |object centre minus laser spot| per trial; bound: Cramer-Rao "
+                         "RMS bound for white centre noise of measurement_sigma_px (Table 4.1's scatter); "
+                         "bound_short: the same for sigma_short_px, the static run's Allan deviation at the "
+                         "image spacing (the scatter's fast part; the slow part is common to a look)")
+    summary = table.assign(row=[f"{r.estimator} {r.motion} T={r.horizon:g} n={r.images}" for r in table.itertuples()])
+    comp = write_results(out, "compare-estimators", "none", trials.drop(columns=["motion_name"]), summary, man)
+    return table, comp
+
+
+def short_term_sigma_px(allan: pd.DataFrame, tau_s: float, zoom: int) -> float:
+    """The static run's Allan deviation at averaging time ``tau_s`` (log-log interpolation,
+    mean over runs and axes), in full-frame px: the frame-to-frame part of the scatter."""
+    a = allan.groupby("tau_s").allan_dev_px.mean()
+    tau = float(np.clip(tau_s, a.index.min(), a.index.max()))
+    return float(zoom * np.exp(np.interp(np.log(tau), np.log(a.index.to_numpy()), np.log(a.to_numpy()))))
+
+
+def _plot_estimators(table: pd.DataFrame, path: Path) -> None:
+    plt = _plt()
+    looks = table[["images", "look_s"]].drop_duplicates().sort_values("images")
+    motions = list(dict.fromkeys(table.motion))
+    fig, axes = plt.subplots(len(looks), len(motions), figsize=(4.5 * len(motions), 3.8 * len(looks)),
+                             squeeze=False, sharey="col")
+    for i, lk in enumerate(looks.itertuples()):
+        for j, motion in enumerate(motions):
+            ax = axes[i][j]
+            g = table[(table.images == lk.images) & (table.motion == motion)]
+            for est, h in g.groupby("estimator", sort=False):
+                ax.semilogy(h.horizon, h.mean_err, marker="o", label=est)
+            b = g.groupby("horizon").bound.first()
+            ax.semilogy(b.index, b.values, "k--", label="Cramer-Rao bound (RMS)")
+            ax.set(title=f"{motion}, {lk.images} images over {lk.look_s:.2f} s", xlabel="T (s)",
+                   ylabel="mean |error| (full-frame px)")
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

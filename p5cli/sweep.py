@@ -17,10 +17,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from .estimation.predictors import PREDICTORS
 from .plant.spec import SpecError, load_spec, read_toml
 
 GRID_KEYS = ("horizon", "estimator", "latency")
-ESTIMATORS = ("thesis", "thesis-text")
+ESTIMATORS = PREDICTORS
 MOTIONS = ("linear-x", "linear-y", "circular")
 
 

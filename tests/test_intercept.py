@@ -118,3 +118,43 @@ def test_kalman_figures(tmp_path, reduced):
 def test_kalman_needs_the_linear_run(tmp_path):
     res = _run("kalman", "--linear", tmp_path / "none", "--static", tmp_path / "none", "--out", tmp_path / "k")
     assert res.exit_code == 1 and "p5 intercept-linear" in res.output and "Traceback" not in res.output
+
+
+def test_other_predictors_and_longer_looks(tmp_path, calibration_file):
+    out = tmp_path / "cv"
+    res = _run("intercept-linear", "--axis", "x", "--estimator", "cv", "--images", 6, "--interval", 0.1,
+               "--horizon", 3, "--trials", 2, "--out", out, "--calibration", calibration_file)
+    assert res.exit_code == 0, res.output
+    trials = pd.read_csv(out / "trials.csv")
+    assert (trials.estimator == "cv").all() and (trials.images == 6).all()
+    # snap, wait 0.1 s, snap: the next sync after 1/30 + 0.1 s is 8/60 s later
+    assert np.allclose(trials.t3_s - trials.t1_s, 5 * 8 / 60, atol=1e-9)
+    # timestamps, not the nominal dT: the constant-velocity filter has no 13% speed error
+    assert (np.hypot(trials.err_x, trials.err_y) < 10).all()
+
+
+def test_thesis_estimator_refuses_other_image_counts(tmp_path):
+    res = _run("intercept-linear", "--images", 5, "--out", tmp_path / "o")
+    assert res.exit_code == 2 and "exactly 3 images" in res.output
+
+
+def test_compare_estimators(tmp_path, reduced, calibration_file):
+    static = tmp_path / "si"
+    assert _run("static-imaging", "--trials", 8, "--out", static).exit_code == 0
+    out = tmp_path / "cmp"
+    res = _run("run", "compare-estimators", "--trials", 1, "--out", out, "--static", static,
+               "--calibration", calibration_file, "--workers", 2)
+    assert res.exit_code == 0, res.output
+    table = pd.read_csv(out / "estimators.csv")
+    cols = "estimator,motion,horizon,images,interval,trials,mean_err,rms_err,bound,efficiency".split(",")
+    assert list(table.columns[:len(cols)]) == cols
+    assert set(table.motion) == {"linear-x", "linear-y", "circular"}
+    assert set(table.estimator) == {"thesis", "thesis-text", "cv", "ca", "circle", "select"}
+    # 6 estimators x 3 motions x 2 horizons x 2 looks, less the thesis's two without a longer look
+    assert len(table) == 60 and (table.trials == 1).all()
+    assert (table[table.estimator.str.startswith("thesis")].images == 3).all()
+    assert np.allclose(table.efficiency, table.rms_err / table.bound, equal_nan=True)
+    # the bound shrinks with the longer look and grows with T
+    b = table.groupby(["motion", "horizon", "images"]).bound.first()
+    assert b["linear-x", 9.0, 8] < b["linear-x", 9.0, 3] and b["linear-x", 3.0, 3] < b["linear-x", 9.0, 3]
+    assert (out / "estimators.png").stat().st_size > 0

@@ -18,7 +18,8 @@ import numpy as np
 import pandas as pd
 
 from ..calibration import Calibration, CameraToLink5
-from ..estimation import catch_up_hold, thesis_predict
+from ..estimation import catch_up_hold
+from ..estimation.predictors import PREDICTORS, make_predictor
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
 from ..plant import Plant, PlantSpec
 from ..plant.targets import thesis_circular, thesis_linear
@@ -56,17 +57,21 @@ def centre_px(frame):
     return None if c is None else zoomed_to_centred(np.array(c))
 
 
-def calculate(frames, cal: Calibration, T_base_link5, interval_s: float, horizon_s: float, estimator: str):
-    """Three frames to joint angles (the timed part): centres, estimate, calibration, IK.
+def calculate(frames, cal: Calibration, T_base_link5, task: dict):
+    """The images to joint angles (the timed part): centres, estimate, calibration, IK.
 
-    Returns (q or None, predicted px or None, base target or None, status)."""
+    The thesis's estimator uses the nominal interval as its dT (as the PDP-11 did); the
+    other predictors use the frames' exposure times.  The prediction is for
+    ``horizon_s`` after the last image.  Returns (q, predicted px, base target, status)."""
     obs = []
     for f in frames:
         c = centre_px(f)
         if c is None:
             return None, None, None, "lost"
         obs.append(c)
-    pred = thesis_predict(np.array(obs), interval_s, horizon_s, variant=estimator)
+    t = np.array([f.t_s for f in frames]) - frames[-1].t_s
+    predictor = make_predictor(task["estimator"], sigma_px=task["sigma_px"], dt_s=task["interval_s"])
+    pred, _cov = predictor.fit(t, np.array(obs)).predict(task["horizon_s"])
     target = cal.pointer_target(pred, T_base_link5)
     try:
         q = working_joints(*target)
@@ -91,7 +96,7 @@ def look_and_move(task: dict, plant: Plant, cal: Calibration, rng: np.random.Gen
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
-    q, pred, target, status = calculate(frames, cal, T05, task["interval_s"], task["horizon_s"], task["estimator"])
+    q, pred, target, status = calculate(frames, cal, T05, task)
     calc_wall_s = time.perf_counter() - t_wall
     latency = calc_wall_s if task["latency_s"] == "measured" else float(task["latency_s"])
     plant.step(latency)
@@ -120,7 +125,7 @@ def look_and_move(task: dict, plant: Plant, cal: Calibration, rng: np.random.Gen
 
 def intercept_trial(task: dict) -> dict:
     """One Table 4.2 trial (``task``: spec, calibration, seed, trial, motion, horizon_s,
-    images, interval_s, latency_s, estimator, settle_s, start_box_cm)."""
+    images, interval_s, latency_s, estimator, sigma_px, settle_s, start_box_cm)."""
     spec = PlantSpec(task["spec"], "<task>")
     cal = calibration_from_task(task["calibration"])
     rng = np.random.default_rng([task["seed"], 1])
@@ -141,7 +146,8 @@ def intercept_trial(task: dict) -> dict:
     motion = task["motion"]
     return {"row": task.get("row", ""), "trial": task["trial"], "seed": task["seed"], "motion": motion.split("-")[0],
             "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task["horizon_s"],
-            "status": rec["status"], "err_x": err[0], "err_y": err[1],
+            "status": rec["status"], "err_x": err[0], "err_y": err[1], "estimator": task["estimator"],
+            "images": task["images"], "interval_s": task["interval_s"],
             **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},
             "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}
 
@@ -149,7 +155,7 @@ def intercept_trial(task: dict) -> dict:
 # ----------------------------------------------------------------- Table 4.2
 EXPERIMENT = "intercept"
 TABLE = "4.2"
-ESTIMATORS = {"thesis": "listing", "thesis-text": "text"}
+ESTIMATORS = PREDICTORS
 SUMMARY_COLUMNS = {
     "mean_err_x": "mean of |err_x| over ok trials, full-frame px (the thesis's 'mean error': see docs/experiments.md)",
     "mean_err_y": "mean of |err_y|",
@@ -171,9 +177,15 @@ def row_name(motion: str, horizon: float) -> str:
 
 
 def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, motions, horizons, trials: int,
-               estimator: str, latency) -> list[dict]:
+               estimator: str, latency, images: int | None = None, interval_s: float | None = None) -> list[dict]:
     """One task per (motion, horizon, trial), in Table 4.2's row order; each trial's seed
     derives from (seed, row name, trial index) alone."""
+    n_images = int(protocol["images"] if images is None else images)
+    dt = float(protocol["interval_s"] if interval_s is None else interval_s)
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"unknown estimator {estimator!r}; choose from {', '.join(ESTIMATORS)}")
+    if estimator.startswith("thesis") and n_images != 3:
+        raise ValueError(f"the thesis's estimator takes exactly 3 images, not {n_images}")
     tasks = []
     for motion in motions:
         for T in horizons:
@@ -181,9 +193,9 @@ def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, motio
             for i in range(trials):
                 tasks.append({"spec": spec.as_dict(), "calibration": cal_task, "trial": i, "row": row,
                               "seed": derive_seed(seed, EXPERIMENT, row, i), "motion": motion,
-                              "horizon_s": float(T), "images": int(protocol["images"]),
-                              "interval_s": float(protocol["interval_s"]), "latency_s": latency,
-                              "estimator": ESTIMATORS[estimator], "settle_s": float(protocol["settle_s"]),
+                              "horizon_s": float(T), "images": n_images, "interval_s": dt,
+                              "latency_s": latency, "estimator": estimator, "sigma_px": float(protocol["sigma_px"]),
+                              "settle_s": float(protocol["settle_s"]),
                               "start_box_cm": float(protocol["start_box_cm"])})
     return tasks
 

@@ -41,6 +41,7 @@ def make_tasks(spec: PlantSpec, protocol: dict, intercept: dict, cal_task: dict,
              "motion": motions[i % len(motions)], "horizon_s": horizons[(i // len(motions)) % len(horizons)],
              "images": int(intercept["images"]), "interval_s": float(intercept["interval_s"]),
              "latency_s": intercept["latency_s"], "estimator": intercept["estimator"],
+             "sigma_px": float(intercept["sigma_px"]),
              "settle_s": float(intercept["settle_s"]), "start_box_cm": float(intercept["start_box_cm"])}
             for i in range(runs)]
 
