@@ -193,7 +193,7 @@ def _headline(name: str, comp):
         return comp[comp.row == "average"]
     if name.startswith("intercept"):
         return comp[comp.quantity.str.startswith("mean_err")]
-    if name == "compare-estimators":
+    if name in ("compare-estimators", "shape-bias"):
         return comp.iloc[0:0]
     return comp
 
@@ -399,6 +399,16 @@ def compare_estimators(**o):
                 trials_n=o["trials"])
 
 
+@cli.command("shape-bias")
+@_experiment_options("shape-bias", "Frames per shape (default 100).", calibration=False)
+def shape_bias(**o):
+    """Centre bias of every method on the disk, a turned square and a turned rectangle
+    (thesis ch. V: the turtle's true centroid where the cross-hairs are biased)."""
+    from .suite import run_shape_bias
+
+    _experiment("shape-bias", run_shape_bias, o, measurements=o["trials"])
+
+
 @cli.command()
 @click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
 @click.option("--out", default=str(Path("results") / "sweep"), show_default=True, type=click.Path(file_okay=False),
@@ -431,13 +441,15 @@ def run_group():
     """Run an experiment by name: `p5 run NAME ...` is `p5 NAME ...`."""
 
 
-for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman, compare_estimators):
+for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman, compare_estimators,
+             shape_bias):
     run_group.add_command(_cmd)
 run_group.add_command(run_intercept_cmd)
 
 
 #: Reduced counts for `p5 reproduce --quick` (a look in a minute or two, not the thesis's statistics).
-QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 10, "compare-estimators": 2}
+QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 10, "compare-estimators": 2,
+         "shape-bias": 10}
 
 
 @cli.command()

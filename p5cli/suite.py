@@ -283,7 +283,7 @@ def _read_results(path: Path, command: str) -> pd.DataFrame:
 
 #: The experiments `p5 reproduce` runs after the snapshot and the calibration, in order.
 REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                   "compare-estimators")
+                   "compare-estimators", "shape-bias")
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers: int = 1, scheduler=None,
@@ -331,6 +331,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
                                                       progress=bar("intercept-circular")),
         "kalman": lambda d: run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging",
                                        progress=bar("kalman")),
+        "shape-bias": lambda d: run_shape_bias(d, spec, seed, q.get("shape-bias"), **run, progress=bar("shape-bias")),
         "compare-estimators": lambda d: run_compare_estimators(d, spec, cal, seed, root / "static-imaging",
                                                                q.get("compare-estimators"), **run,
                                                                progress=bar("compare-estimators")),
@@ -432,3 +433,36 @@ def _plot_estimators(table: pd.DataFrame, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def run_shape_bias(out: Path, spec: PlantSpec, seed: int, measurements: int | None = None,
+                   **run) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Centre bias of every method on the disk, a turned square and a turned rectangle:
+    trials.csv, summary.csv, shapes.png, manifest.json (no thesis numbers to compare)."""
+    from .protocols import shape_bias as shp
+
+    t_wall = time.perf_counter()
+    protocol = load_protocol(shp.EXPERIMENT)
+    n = int(protocol["measurements"] if measurements is None else measurements)
+    results = _run(shp.shape_run, shp.make_tasks(spec, protocol, seed, n), out, run)
+    trials = pd.DataFrame([r for res in results for r in res["rows"]])
+    summary = shp.summarise(trials)
+    plt = _plt()
+    shapes = list(dict.fromkeys(summary["shape"]))
+    fig, ax = plt.subplots(figsize=(7, 4))
+    width = 0.8 / len(protocol["methods"])
+    for k, m in enumerate(protocol["methods"]):
+        g = summary[summary.method == m].set_index("shape").reindex(shapes)
+        ax.bar(np.arange(len(shapes)) + k * width, g.bias, width, label=m)
+    ax.set_xticks(np.arange(len(shapes)) + 0.4 - width / 2, shapes, fontsize=8)
+    ax.set(ylabel="|mean centre - true centre| (zoomed px)", title="centre bias by shape and method")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "shapes.png", dpi=110)
+    plt.close(fig)
+    man = manifest(shp.EXPERIMENT, seed, spec.as_dict(), status_counts(trials), sum(r["sim_s"] for r in results),
+                   time.perf_counter() - t_wall, protocol={**protocol, "measurements": n}, **_run_info(run),
+                   units="zoomed px from the top-left; bias = mean centre minus the pinhole projection of the "
+                         "true centre; off_moments = distance from the moments centroid's mean")
+    comp = write_results(out, shp.EXPERIMENT, "none", trials, summary, man)
+    return summary, comp

@@ -132,3 +132,27 @@ def test_acf_and_allan_tell_white_from_slow_noise():
     gappy = white.copy()
     gappy[::7] = np.nan
     assert np.isfinite(stat._acf(gappy, 3)).all()
+
+
+def test_shape_bias_shows_the_cross_hairs_bias_and_its_removal(run, tmp_path):
+    out = tmp_path / "shapes"
+    res = run("shape-bias", "--trials", 4, "--out", out)
+    assert res.exit_code == 0, res.output
+    s = pd.read_csv(out / "summary.csv").set_index(["shape", "method"])
+    rect = "rectangle 4 x 1.5 cm at 30 deg"
+    # chord midpoints are pulled off a turned rectangle; boundary and area centroids are not
+    assert s.loc[(rect, "crosshairs"), "off_moments"] > 3.0
+    for m in ("turtle", "filtered-turtle"):
+        assert s.loc[(rect, m), "off_moments"] < 1.0
+    for m in ("crosshairs", "turtle", "filtered-turtle"):
+        assert s.loc[("disk", m), "off_moments"] < 1.0
+    # every method is near the pinhole truth on the disk
+    assert (s.loc["disk", "bias"] < 1.0).all()
+    assert (out / "shapes.png").exists() and len(pd.read_csv(out / "trials.csv")) == 3 * 4 * 4
+
+
+def test_unknown_object_shape_is_refused(spec):
+    from p5cli.plant import Plant
+
+    with pytest.raises(ValueError, match="disk, square or rectangle"):
+        Plant(seed=0, spec=spec, shape={"kind": "triangle"})

@@ -80,7 +80,7 @@ class Plant:
     same seed and the same calls give the same frames, byte for byte.
     """
 
-    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0):
+    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, shape: dict | None = None):
         self.spec = spec if spec is not None else load_spec()
         self.seed = int(seed)
         cam_ss, dist_ss = np.random.SeedSequence(self.seed).spawn(2)
@@ -97,6 +97,7 @@ class Plant:
         self._frames = 0
         self._frame_steps = self._whole_steps(1.0 / self.spec.camera.fps, "the video frame period 1/fps")
         self._sync_steps = self._whole_steps(1.0 / self.spec.camera.sync_hz, "the vertical sync period 1/sync_hz")
+        self._shape = dict(shape) if shape else {"kind": "disk"}
         with quiet_fds():
             self._build_world(d5_cm)
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
@@ -143,14 +144,27 @@ class Plant:
         links = {bc.getJointInfo(self.robot, j)[12].decode(): j for j in range(bc.getNumJoints(self.robot))}
         self._link5_idx = links[LINK5_NAME]
         self._bracket_idx = links[BRACKET_NAME]
-        # the white disk (kinematic: moved by the target motion, massless to the solver)
+        # the white object (kinematic: moved by the target motion, massless to the solver): the
+        # thesis's disk, or for the ch. V shape experiments a square (side_cm) or rectangle
+        # (sides_cm) turned by yaw_deg
         obj = spec.object
-        r, th = obj.radius_cm * M_PER_CM, obj.thickness_cm * M_PER_CM
+        th = obj.thickness_cm * M_PER_CM
         self._obj_half_h = th / 2
-        self.object = bc.createMultiBody(
-            0, bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=th),
-            bc.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=th, rgbaColor=[*obj.rgb, 1]),
-            basePosition=[0, 0, th / 2])
+        self._obj_quat = [0.0, 0.0, 0.0, 1.0]
+        kind = self._shape.get("kind", "disk")
+        if kind == "disk":
+            r = obj.radius_cm * M_PER_CM
+            col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=th)
+            vis = bc.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=th, rgbaColor=[*obj.rgb, 1])
+        elif kind in ("square", "rectangle"):
+            w, h = (self._shape["side_cm"],) * 2 if kind == "square" else self._shape["sides_cm"]
+            half = [w * M_PER_CM / 2, h * M_PER_CM / 2, th / 2]
+            col = bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
+            vis = bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[*obj.rgb, 1])
+            self._obj_quat = list(pb.getQuaternionFromEuler([0.0, 0.0, math.radians(self._shape.get("yaw_deg", 0.0))]))
+        else:
+            raise ValueError(f"unknown object shape {kind!r}; choose disk, square or rectangle")
+        self.object = bc.createMultiBody(0, col, vis, basePosition=[0, 0, th / 2], baseOrientation=self._obj_quat)
         # the laser spot: a visual-only thin disk, placed where the laser ray hits
         las = spec.laser
         self._spot_h = 0.0004
@@ -206,7 +220,7 @@ class Plant:
     def _update_object(self) -> None:
         x, y = self.target.xy_cm(self.now)
         self._bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM, self._obj_half_h],
-                                                 [0, 0, 0, 1])
+                                                 self._obj_quat)
 
     def _advance(self, n_steps: int) -> None:
         moving = getattr(self.target, "moving", False)
