@@ -148,11 +148,12 @@ def _scheduler_option(ctx, param, value):
     return value
 
 
-def _experiment_options(name: str, trials_help: str, calibration: bool):
-    """The options every experiment command shares."""
+def _experiment_options(name: str, trials_help: str | None, calibration: bool):
+    """The options every experiment command shares (no --trials when ``trials_help`` is None)."""
     def deco(f):
-        opts = [
-            click.option("--trials", type=click.IntRange(min=1), default=None, help=trials_help),
+        opts = [] if trials_help is None else [
+            click.option("--trials", type=click.IntRange(min=1), default=None, help=trials_help)]
+        opts += [
             click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
                          help="Experiment seed; every trial's seed derives from it and the trial's index."),
             click.option("--out", default=str(Path("results") / name), show_default=True,
@@ -193,7 +194,7 @@ def _headline(name: str, comp):
         return comp[comp.row == "average"]
     if name.startswith("intercept"):
         return comp[comp.quantity.str.startswith("mean_err")]
-    if name in ("compare-estimators", "shape-bias"):
+    if name in ("compare-estimators", "shape-bias", "laser-depth"):
         return comp.iloc[0:0]
     return comp
 
@@ -409,6 +410,16 @@ def shape_bias(**o):
     _experiment("shape-bias", run_shape_bias, o, measurements=o["trials"])
 
 
+@cli.command("laser-depth")
+@_experiment_options("laser-depth", None, calibration=True)
+def laser_depth(**o):
+    """Hold a fixed height over a step and a ramp from the laser spot's image shift
+    (thesis ch. V, Fig 5.2); height and standoff errors in cm."""
+    from .suite import run_laser_depth
+
+    _experiment("laser-depth", run_laser_depth, o)
+
+
 @cli.command()
 @click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
 @click.option("--out", default=str(Path("results") / "sweep"), show_default=True, type=click.Path(file_okay=False),
@@ -442,7 +453,7 @@ def run_group():
 
 
 for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman, compare_estimators,
-             shape_bias):
+             shape_bias, laser_depth):
     run_group.add_command(_cmd)
 run_group.add_command(run_intercept_cmd)
 

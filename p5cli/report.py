@@ -95,6 +95,16 @@ _WHY = {
         "fast part, the Allan deviation at the image spacing). Efficiencies below 1 against `bound` mean the "
         "scatter is not white: its slow part is common to a look. Uniform circular motion with five unknowns "
         "seen for 2 s has a bound of tens of pixels at T = 9 s: no unbiased predictor can do better."),
+    "shape-bias": (
+        "The thesis's ch. V: the cross-hairs take chord midpoints, the centre only of shapes symmetric about "
+        "the chords; on a turned rectangle they are pulled off, while the turtle's boundary centroid (and the "
+        "3 x 3 filtered turtle) stay on the area centroid. The common offset of all methods from the pinhole "
+        "truth is the camera's pose, not the methods."),
+    "laser-depth": (
+        "The thesis's ch. V, Fig 5.2: the spot's image column shifts as f b / Z with the range Z; two snaps at "
+        "known heights calibrate it; the spot maps the surface 4 cm ahead of the camera, and each move "
+        "commands the standoff above the mapped height. The error comes from the spot's sub-pixel centre "
+        "(about 0.6 zoomed px per cm of height at this baseline) and from the spot straddling an edge."),
     "kalman": (
         "Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; the "
         "system's variance sits above it by the second-difference noise of Table 4.2 and grows like it."),
@@ -111,6 +121,8 @@ _TITLES = {
     "kalman": ("Figs 4.1-4.3: the Kalman model", ["figure-4.1.png", "figure-4.2.png", "figure-4.3.png"]),
     "compare-estimators": ("Beyond the thesis: predictors compared (full-frame px, |error| per trial)",
                            ["estimators.png"]),
+    "shape-bias": ("Beyond the thesis: centre bias on non-symmetric objects (zoomed px)", ["shapes.png"]),
+    "laser-depth": ("Beyond the thesis: holding a height with the laser (cm)", ["laser-depth.png"]),
 }
 
 
@@ -163,6 +175,16 @@ def write_report(root: Path) -> Path:
         man = json.loads((d / "manifest.json").read_text())
         runs.append((name, man))
         comp = pd.read_csv(d / "comparison.csv")
+        if name in ("shape-bias", "laser-depth"):
+            parts.append(f"## {title}\n")
+            sm = pd.read_csv(d / "summary.csv")
+            keep = [c for c in sm.columns if c not in ("shape", "method", "seed")]
+            parts.append("| " + " | ".join(keep) + " |\n|" + "---|" * len(keep) + "\n" + "\n".join(
+                "| " + " | ".join(_fmt(v) if isinstance(v, float) else str(v) for v in r) + " |"
+                for r in sm[keep].itertuples(index=False)) + "\n")
+            parts.append(f"\nWhy it matters: {_WHY[name]}\n")
+            parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+            continue
         if name == "compare-estimators" and (d / "estimators.csv").exists():
             parts.append(f"## {title}\n")
             parts.append(_estimators_table(pd.read_csv(d / "estimators.csv")))

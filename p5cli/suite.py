@@ -283,7 +283,7 @@ def _read_results(path: Path, command: str) -> pd.DataFrame:
 
 #: The experiments `p5 reproduce` runs after the snapshot and the calibration, in order.
 REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                   "compare-estimators", "shape-bias")
+                   "compare-estimators", "shape-bias", "laser-depth")
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers: int = 1, scheduler=None,
@@ -331,6 +331,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
                                                       progress=bar("intercept-circular")),
         "kalman": lambda d: run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging",
                                        progress=bar("kalman")),
+        "laser-depth": lambda d: run_laser_depth(d, spec, cal, seed, **run, progress=bar("laser-depth")),
         "shape-bias": lambda d: run_shape_bias(d, spec, seed, q.get("shape-bias"), **run, progress=bar("shape-bias")),
         "compare-estimators": lambda d: run_compare_estimators(d, spec, cal, seed, root / "static-imaging",
                                                                q.get("compare-estimators"), **run,
@@ -465,4 +466,35 @@ def run_shape_bias(out: Path, spec: PlantSpec, seed: int, measurements: int | No
                    units="zoomed px from the top-left; bias = mean centre minus the pinhole projection of the "
                          "true centre; off_moments = distance from the moments centroid's mean")
     comp = write_results(out, shp.EXPERIMENT, "none", trials, summary, man)
+    return summary, comp
+
+
+def run_laser_depth(out: Path, spec: PlantSpec, cal: Calibration, seed: int, **run) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Holding a fixed height over a step and a ramp from the laser spot's image shift:
+    trials.csv (one row per traverse step), summary.csv, laser-depth.png, manifest.json."""
+    from .protocols import laser_depth as ld
+
+    t_wall = time.perf_counter()
+    protocol = load_protocol(ld.EXPERIMENT)
+    results = _run(ld.depth_run, ld.make_tasks(spec, protocol, calibration_task(cal), seed), out, run)
+    trials = pd.DataFrame([r for res in results for r in res["rows"]])
+    summary = ld.summarise(trials)
+    plt = _plt()
+    surfaces = list(dict.fromkeys(trials.surface))
+    fig, axes = plt.subplots(1, len(surfaces), figsize=(5.5 * len(surfaces), 4), squeeze=False)
+    for ax, surf in zip(axes[0], surfaces):
+        g = trials[trials.surface == surf]
+        ax.plot(g.x_cm, g.surface_under_camera_cm, "k-", label="surface under the camera")
+        ax.plot(g.spot_x_cm, g.height_measured_cm, "o", ms=3, label="height from the laser spot")
+        ax.plot(g.x_cm, g.z_link5_cm - protocol["standoff_cm"], "-", label="link 5 minus the standoff")
+        ax.set(title=surf, xlabel="base x (cm)", ylabel="height (cm)")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "laser-depth.png", dpi=110)
+    plt.close(fig)
+    man = manifest(ld.EXPERIMENT, seed, spec.as_dict(), status_counts(trials), sum(r["sim_s"] for r in results),
+                   time.perf_counter() - t_wall, protocol=protocol, **_run_info(run), calibration=cal.source,
+                   depth_calibration=[{k: r[k] for k in ("k", "cx", "spot_dx_cm")} for r in results],
+                   units="cm; standoff_error = link-5 height above the surface under it minus the standoff")
+    comp = write_results(out, ld.EXPERIMENT, "none", trials, summary, man)
     return summary, comp

@@ -156,3 +156,17 @@ def test_unknown_object_shape_is_refused(spec):
 
     with pytest.raises(ValueError, match="disk, square or rectangle"):
         Plant(seed=0, spec=spec, shape={"kind": "triangle"})
+
+
+def test_laser_depth_holds_the_height_over_a_step_and_a_ramp(run, tmp_path, calibration_file):
+    out = tmp_path / "ld"
+    res = run("laser-depth", "--out", out, "--calibration", calibration_file)
+    assert res.exit_code == 0, res.output
+    trials = pd.read_csv(out / "trials.csv")
+    assert set(trials.surface) == {"step 5 cm", "ramp 6 cm over 12 cm"} and (trials.status == "ok").all()
+    s = pd.read_csv(out / "summary.csv").set_index("row")
+    # the arm climbs the 5 and 6 cm reliefs: without the laser the standoff error would reach them
+    assert (s.standoff_error_rms_cm < 0.5).all() and (s.standoff_error_max_cm < 2.0).all()
+    high = trials[trials.surface_under_camera_cm >= 5.0]
+    assert (high.z_cmd_cm > 64.0).all()
+    assert (out / "laser-depth.png").exists()

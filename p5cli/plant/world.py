@@ -80,7 +80,8 @@ class Plant:
     same seed and the same calls give the same frames, byte for byte.
     """
 
-    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, shape: dict | None = None):
+    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, shape: dict | None = None,
+                 surface: dict | None = None):
         self.spec = spec if spec is not None else load_spec()
         self.seed = int(seed)
         cam_ss, dist_ss = np.random.SeedSequence(self.seed).spawn(2)
@@ -98,6 +99,7 @@ class Plant:
         self._frame_steps = self._whole_steps(1.0 / self.spec.camera.fps, "the video frame period 1/fps")
         self._sync_steps = self._whole_steps(1.0 / self.spec.camera.sync_hz, "the vertical sync period 1/sync_hz")
         self._shape = dict(shape) if shape else {"kind": "disk"}
+        self._surface = dict(surface) if surface else None
         with quiet_fds():
             self._build_world(d5_cm)
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
@@ -129,6 +131,8 @@ class Plant:
             0, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
             bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[*spec.table.rgb, 1]),
             basePosition=[tcx, tcy, floor_z / 2])
+        if self._surface is not None:
+            self._add_surface(self._surface)
         # the robot, from a URDF generated from the DH table
         fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
         os.close(fd)
@@ -173,6 +177,55 @@ class Plant:
                                         length=self._spot_h, rgbaColor=[*las.rgb, 1]),
             basePosition=[0, 0, -10])
         self._laser_offset_m = np.array([*las.offset_cm, spec.mount.drop_cm]) * M_PER_CM
+
+    def _add_surface(self, surf: dict) -> None:
+        """Black relief on the table for the laser-depth experiment (ch. V, Fig 5.2): a
+        ``step`` of ``height_cm`` from ``x_cm`` on, or a ``ramp`` rising from ``x0_cm`` to
+        ``height_cm`` at ``x1_cm`` and flat beyond; across the table's whole width."""
+        bc, geo = self._bc, self.spec.geometry
+        rgba = [*self.spec.table.rgb, 1]
+        x_end = geo.table_centre_xy_cm[0] + geo.table_size_cm[0] / 2
+        half_w = geo.table_size_cm[1] / 2 * M_PER_CM
+        h = float(surf["height_cm"])
+
+        def box(x0, x1, z_top, pitch=0.0, thick=None):
+            t = (z_top if thick is None else thick) * M_PER_CM
+            half = [(x1 - x0) / 2 * M_PER_CM, half_w, t / 2]
+            centre = [(x0 + x1) / 2 * M_PER_CM, geo.table_centre_xy_cm[1] * M_PER_CM, z_top * M_PER_CM - t / 2]
+            quat = pb.getQuaternionFromEuler([0.0, pitch, 0.0])
+            bc.createMultiBody(0, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
+                               bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
+                               basePosition=centre, baseOrientation=quat)
+
+        if surf["kind"] == "step":
+            box(float(surf["x_cm"]), x_end, h)
+        elif surf["kind"] == "ramp":
+            x0, x1 = float(surf["x0_cm"]), float(surf["x1_cm"])
+            ang = math.atan2(h, x1 - x0)
+            length = math.hypot(x1 - x0, h)
+            thick = 0.5
+            # a thin slab whose top face runs from (x0, 0) to (x1, h)
+            mid_x, mid_z = (x0 + x1) / 2, h / 2
+            half = [length / 2 * M_PER_CM, half_w, thick / 2 * M_PER_CM]
+            centre = [(mid_x + math.sin(ang) * thick / 2) * M_PER_CM, geo.table_centre_xy_cm[1] * M_PER_CM,
+                      (mid_z - math.cos(ang) * thick / 2) * M_PER_CM]
+            bc.createMultiBody(0, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
+                               bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
+                               basePosition=centre, baseOrientation=pb.getQuaternionFromEuler([0.0, -ang, 0.0]))
+            box(x1, x_end, h)
+        else:
+            raise ValueError(f"unknown surface {surf['kind']!r}; choose step or ramp")
+
+    def surface_height_cm(self, x_cm: float) -> float:
+        """Height of the relief's top at base x (0 where there is none), cm."""
+        s = self._surface
+        if s is None:
+            return 0.0
+        h = float(s["height_cm"])
+        if s["kind"] == "step":
+            return h if x_cm >= float(s["x_cm"]) else 0.0
+        x0, x1 = float(s["x0_cm"]), float(s["x1_cm"])
+        return 0.0 if x_cm <= x0 else (h if x_cm >= x1 else h * (x_cm - x0) / (x1 - x0))
 
     # ----------------------------------------------------------------- state
     @property
