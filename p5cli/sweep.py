@@ -1,8 +1,9 @@
 """``p5 sweep SPEC.toml``: the Table 4.2 trial over a grid of settings (DESIGN.md, Scale).
 
 A spec names the experiment (``intercept``), its motions, trials per row and seed, and a
-``[grid]`` table whose keys are ``horizon``, ``estimator``, ``latency`` or any plant key
-as ``plant.SECTION.KEY``, each with a list of values.  Every combination is a cell with
+``[grid]`` table whose keys are ``horizon``, ``estimator``, ``latency``, ``images``,
+``interval`` or any plant key as ``plant.SECTION.KEY``, each with a list of values (a
+cell with the thesis's estimator and images other than 3 is refused).  Every combination is a cell with
 its own folder ``cell-NNN``: the cell's plant is calibrated there first (a grid over the
 camera or geometry changes the map), then the trials run and write the output contract.
 ``sweep.csv`` combines every cell's summary rows with the cell's settings as columns;
@@ -20,7 +21,7 @@ import pandas as pd
 from .estimation.predictors import PREDICTORS
 from .plant.spec import SpecError, load_spec, read_toml
 
-GRID_KEYS = ("horizon", "estimator", "latency")
+GRID_KEYS = ("horizon", "estimator", "latency", "images", "interval")
 ESTIMATORS = PREDICTORS
 MOTIONS = ("linear-x", "linear-y", "circular")
 
@@ -62,6 +63,14 @@ def load_sweep(path: str | Path) -> dict:
             raise SpecError(f"{path}: horizon values must be seconds in (0, 60]")
         if key == "estimator" and any(v not in ESTIMATORS for v in values):
             raise SpecError(f"{path}: estimator values must be {', '.join(ESTIMATORS)}")
+        if key == "images" and any(not isinstance(v, int) or not 2 <= v <= 100 for v in values):
+            raise SpecError(f"{path}: images values must be whole numbers in [2, 100]")
+        if key == "interval" and any(not isinstance(v, (int, float)) or not 0 < v <= 5 for v in values):
+            raise SpecError(f"{path}: interval values must be seconds in (0, 5]")
+    ests = grid.get("estimator", ["thesis"])
+    if any(e.startswith("thesis") for e in ests) and any(n != 3 for n in grid.get("images", [3])):
+        raise SpecError(f"{path}: the thesis's estimator takes exactly 3 images; grid images other than 3 need "
+                        f"estimators cv, ca, circle or select only")
     return {"motions": motions, "trials": trials, "seed": seed, "grid": grid, "source": str(path)}
 
 
@@ -102,6 +111,7 @@ def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_ce
             horizons = [float(cell["horizon"])] if "horizon" in cell else [float(h) for h in protocol["horizons_s"]]
             run_intercept(d, spec, cal, sweep["seed"], sweep["motions"], horizons, sweep["trials"],
                           estimator=cell.get("estimator", "thesis"), latency=cell.get("latency", "thesis"),
+                          images=cell.get("images"), interval_s=cell.get("interval"),
                           experiment="sweep-cell", resume=resume, progress=progress(f"cell-{i:03d}") if progress else None,
                           **run)
         summary = pd.read_csv(d / "summary.csv")

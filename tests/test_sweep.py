@@ -56,6 +56,7 @@ def test_sweep_runs_every_cell(tmp_path):
     ('trials=0\n[grid]\nhorizon=[3.0]\n', "trials"),
     ('colour="red"\n[grid]\nhorizon=[3.0]\n', "unknown key"),
     ('[grid\n', "not valid TOML"),
+    ('[grid]\nimages=[8]\n', "exactly 3 images"),
 ])
 def test_bad_sweep_specs(tmp_path, text, needle):
     spec = tmp_path / "bad.toml"
