@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..plant import Plant, PlantSpec, Static
 from ..seeding import derive_seed
-from .static_imaging import centre_of
+from .static_imaging import measure_still
 
 EXPERIMENT = "shape-bias"
 
@@ -34,17 +34,10 @@ def shape_run(task: dict) -> dict:
         # the true centre's pixel: the shape's centre (top face) through the pinhole model
         p_cam = np.linalg.solve(plant.camera_pose(), [x, y, spec.object.thickness_cm, 1.0])[:3]
         tx, ty = plant.intrinsics.project(p_cam)
-        t0 = plant.now
-        for i in range(int(task["measurements"])):
-            plant.step(max(0.0, t0 + i * task["interval_s"] - plant.now))
-            frame = plant.snap()
-            for method in task["methods"]:
-                c = centre_of(frame.binary, method)
-                ok = c is not None
-                cx, cy = c if ok else (math.nan, math.nan)
-                rows.append({"shape": task["shape"]["name"], "seed": task["seed"], "measurement": i, "method": method,
-                             "status": "ok" if ok else "lost", "x": cx, "y": cy, "true_x": float(tx),
-                             "true_y": float(ty)})
+        for m in measure_still(plant, task["measurements"], task["interval_s"], task["methods"]):
+            m.pop("t_s")
+            rows.append({"shape": task["shape"]["name"], "seed": task["seed"], **m, "true_x": float(tx),
+                         "true_y": float(ty)})
         return {"rows": rows, "sim_s": plant.now}
 
 

@@ -66,19 +66,25 @@ def static_run(task: dict) -> dict:
         plant.step(task["settle_s"])  # the drives settle (and the mount sags) before the disk is placed
         xy = object_xy_for_pixel(plant, task["target_px"])
         plant.place_object(Static(*xy))
-        t0 = plant.now
-        for i in range(int(task["measurements"])):
-            plant.step(max(0.0, t0 + i * task["interval_s"] - plant.now))
-            frame = plant.snap()
-            for method in task["methods"]:
-                c = centre_of(frame.binary, method)
-                ok = c is not None
-                x, y = c if ok else (math.nan, math.nan)
-                rows.append({"row": task["row"], "position": task["position"], "run": task["run"],
-                             "seed": task["seed"], "measurement": i, "t_s": round(frame.t_s, 6),
-                             "method": method, "status": "ok" if ok else "lost",
-                             "x": x, "y": y, "R": math.hypot(x, y), "object_x_cm": xy[0], "object_y_cm": xy[1]})
+        for m in measure_still(plant, task["measurements"], task["interval_s"], task["methods"]):
+            rows.append({"row": task["row"], "position": task["position"], "run": task["run"],
+                         "seed": task["seed"], **m, "R": math.hypot(m["x"], m["y"]),
+                         "object_x_cm": xy[0], "object_y_cm": xy[1]})
         return {"rows": rows, "sim_s": plant.now}
+
+
+def measure_still(plant: Plant, measurements: int, interval_s: float, methods):
+    """Fresh frames ``interval_s`` apart, each through every centre method: yields
+    {measurement, t_s, method, status, x, y} (zoomed px; NaN when lost)."""
+    t0 = plant.now
+    for i in range(int(measurements)):
+        plant.step(max(0.0, t0 + i * interval_s - plant.now))
+        frame = plant.snap()
+        for method in methods:
+            c = centre_of(frame.binary, method)
+            x, y = c if c is not None else (math.nan, math.nan)
+            yield {"measurement": i, "t_s": round(frame.t_s, 6), "method": method,
+                   "status": "ok" if c is not None else "lost", "x": x, "y": y}
 
 
 def make_tasks(spec: PlantSpec, protocol: dict, seed: int, measurements: int) -> list[dict]:
