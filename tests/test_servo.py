@@ -1,0 +1,109 @@
+"""Servoing parts: the interaction matrix against finite differences, singular
+configurations, the inverse-depth estimator, and the control law on a free-flying camera."""
+
+import numpy as np
+import pytest
+
+from p5cli.servo import (ControlLaw, InverseDepthEstimator, SingularityError, check_configuration,
+                         interaction_matrix, point_interaction, reduced, stability_measure)
+
+
+def _skew(w):
+    return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+
+
+def _project(P):
+    return P[:, :2] / P[:, 2:3]
+
+
+def test_interaction_matrix_matches_finite_differences():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        P = rng.uniform([-0.3, -0.3, 0.5], [0.3, 0.3, 2.0], (1, 3))
+        twist = rng.normal(0, 0.2, 6)
+        t, w = twist[:3], twist[3:]
+        # a point fixed in the world, seen from a camera moving with (t, w): dP/dt = -t - w x P
+        h = 1e-6
+        P_next = P + h * (-t - np.cross(w, P))
+        numeric = (_project(P_next) - _project(P))[0] / h
+        x, y = _project(P)[0]
+        assert np.allclose(point_interaction(x, y, P[0, 2]) @ twist, numeric, rtol=1e-4, atol=1e-7)
+
+
+def test_singular_configurations_are_reported():
+    with pytest.raises(SingularityError, match="collinear"):
+        check_configuration([[0.0, 0.0], [0.1, 0.1], [0.2, 0.2]], [1, 1, 1])
+    with pytest.raises(SingularityError, match="equations"):
+        check_configuration([[0.0, 0.1], [0.1, 0.0]], [1, 1])
+    with pytest.raises(SingularityError, match="image centre"):
+        check_configuration([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]], [1, 1, 1])
+    assert check_configuration([[0.1, 0.1], [-0.1, 0.1], [-0.1, -0.1], [0.1, -0.12]], [1, 1.1, 0.9, 1]) < 1e4
+    # the P-5's four motions: two points suffice
+    assert check_configuration([[0.1, 0.05], [-0.1, -0.02]], [1, 1], columns=(0, 1, 2, 5)) < 1e4
+
+
+def test_inverse_depth_converges_on_a_constant_depth_pass():
+    Z_true, T = 0.8, 0.02
+    est = InverseDepthEstimator(zeta0=1 / 2.0, p0=10.0, noise=1e-8)  # starts believing 2 m
+    rng = np.random.default_rng(1)
+    P = np.array([0.1, -0.05, Z_true])
+    t = np.array([0.05, 0.02, 0.0])  # lateral translation: the depth stays Z_true
+    for _ in range(60):
+        x, y = P[:2] / P[2]
+        P2 = P - T * t
+        dy = P2[:2] / P2[2] - np.array([x, y]) + rng.normal(0, 1e-5, 2)
+        est.update(x, y, dy, t, np.zeros(3), T)
+        P = P2
+    assert est.depth == pytest.approx(Z_true, rel=0.02)
+    assert est.p < 1.0
+
+
+def _simulate(world, pose_R, pose_t, des, columns, steps=200, T=0.05, Gl=0.0, delay=1):
+    """A free-flying camera servoing ``world`` points to the desired features ``des``."""
+    n_dof = len(columns)
+    law = ControlLaw(np.eye(2 * len(world)), Gl * np.eye(n_dof), delay)
+    pending = []
+    errors, stab = [], []
+    for _ in range(steps):
+        P = (world - pose_t) @ pose_R  # camera-frame coordinates (R columns: camera axes in the world)
+        y = _project(P)
+        errors.append(np.linalg.norm(y - des))
+        L = reduced(interaction_matrix(y, P[:, 2]), columns)
+        J = T * L
+        stab.append((stability_measure(J, law.Gw, law.Gl), stability_measure(J, law.Gw, law.Gl, on_range=True)))
+        u = law.command(y.reshape(-1), des.reshape(-1), J)
+        pending.append(u)
+        u_now = pending.pop(0) if len(pending) >= delay else np.zeros(n_dof)
+        twist = np.zeros(6)
+        twist[list(columns)] = u_now
+        v, w = twist[:3], twist[3:]
+        pose_t = pose_t + T * pose_R @ v
+        pose_R = pose_R @ (np.eye(3) + T * _skew(w))
+        U, _, Vt = np.linalg.svd(pose_R)
+        pose_R = U @ Vt
+    return np.array(errors), np.array(stab).T
+
+
+@pytest.mark.parametrize("n_points", [3, 4])
+def test_six_column_law_converges_on_a_free_flying_camera(n_points):
+    world = np.array([[0.1, 0.1, 1.0], [-0.1, 0.1, 1.05], [-0.1, -0.1, 0.95], [0.12, -0.1, 1.0]])[:n_points]
+    des = _project(world - np.array([0.0, 0.0, 0.0]))  # seen from the origin, looking along z
+    R0 = np.eye(3) + 0.1 * _skew([0.05, -0.04, 0.3])
+    U, _, Vt = np.linalg.svd(R0)
+    errors, stab = _simulate(world, U @ Vt, np.array([0.03, -0.02, -0.1]), des, (0, 1, 2, 3, 4, 5))
+    assert errors[-1] < 1e-4 * errors[0] + 1e-9
+    full, acting = stab
+    assert (full <= 1 + 1e-9).all() and (acting < 1.0).all()
+    if n_points == 3:  # a square J: the paper's measure itself is below 1
+        assert (full < 1.0).all()
+
+
+def test_p5_four_column_law_with_delay_converges():
+    world = np.array([[0.1, 0.05, 0.0], [-0.1, -0.03, 0.0], [0.02, 0.1, 0.0]]) + [0.0, 0.0, 0.55]
+    des = _project(world)
+    Rz = np.array([[np.cos(0.2), -np.sin(0.2), 0], [np.sin(0.2), np.cos(0.2), 0], [0, 0, 1]])
+    errors, stab = _simulate(world, Rz, np.array([0.04, 0.03, -0.08]), des, (0, 1, 2, 5), steps=300, Gl=0.01,
+                             delay=2)
+    assert errors[-1] < 1e-3 * errors[0]
+    full, acting = stab
+    assert (full <= 1 + 1e-9).all() and (acting < 1.0).all()
