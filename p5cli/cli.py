@@ -194,7 +194,7 @@ def _headline(name: str, comp):
         return comp[comp.row == "average"]
     if name.startswith("intercept"):
         return comp[comp.quantity.str.startswith("mean_err")]
-    if name in ("compare-estimators", "shape-bias", "laser-depth"):
+    if name in ("compare-estimators", "shape-bias", "laser-depth", "servo"):
         return comp.iloc[0:0]
     return comp
 
@@ -421,6 +421,21 @@ def laser_depth(**o):
 
 
 @cli.command()
+@click.option("--target", "targets", type=click.Choice(["static", "linear", "circular"]), multiple=True,
+              help="Target motion(s), repeatable (default: all three).")
+@click.option("--duration", "duration_s", type=click.FloatRange(1.0, 600.0), default=None,
+              help="Sim seconds per run (default: experiments/servo.toml's).")
+@_experiment_options("servo", None, calibration=True)
+def servo(**o):
+    """Closed-loop eye-in-hand servoing: the laser driven onto the disk frame by frame
+    (eq 4.13 on the P-5's tx, ty with on-line depth); error, commands and depth over time."""
+    from .suite import run_servo
+
+    _experiment("servo", run_servo, o, targets=o["targets"] or ("static", "linear", "circular"),
+                duration_s=o["duration_s"])
+
+
+@cli.command()
 @click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
 @click.option("--out", default=str(Path("results") / "sweep"), show_default=True, type=click.Path(file_okay=False),
               help="Folder for the cells (cell-NNN/), cells.csv and sweep.csv.")
@@ -453,7 +468,7 @@ def run_group():
 
 
 for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman, compare_estimators,
-             shape_bias, laser_depth):
+             shape_bias, laser_depth, servo):
     run_group.add_command(_cmd)
 run_group.add_command(run_intercept_cmd)
 

@@ -498,3 +498,53 @@ def run_laser_depth(out: Path, spec: PlantSpec, cal: Calibration, seed: int, **r
                    units="cm; standoff_error = link-5 height above the surface under it minus the standoff")
     comp = write_results(out, ld.EXPERIMENT, "none", trials, summary, man)
     return summary, comp
+
+
+def run_servo(out: Path, spec: PlantSpec, cal: Calibration, seed: int, targets=("static", "linear", "circular"),
+              duration_s: float | None = None, **run) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Closed-loop servoing of the laser onto the disk for each target motion: trials.csv
+    (one row per frame), summary.csv, servo.png, manifest.json."""
+    from .seeding import derive_seed
+    from .servo.loop import servo_run
+
+    t_wall = time.perf_counter()
+    protocol = load_protocol("servo")
+    if duration_s is not None:
+        protocol = {**protocol, "duration_s": float(duration_s)}
+    tasks = [{"spec": spec.as_dict(), "calibration": calibration_task(cal), "seed": derive_seed(seed, "servo", tg),
+              "target": tg, **protocol} for tg in targets]
+    results = _run(servo_run, tasks, out, run)
+    trials = pd.DataFrame([{"target": r["target"], "seed": r["seed"], "status": r["status"], **row}
+                           for r in results for row in r["rows"]])
+    lines = []
+    for r in results:
+        g = trials[trials.target == r["target"]]
+        steady = g[g.t_s >= protocol["steady_after_s"]]
+        below = g[g.err_px < 1.0]
+        lines.append({"row": r["target"], "status": r["status"], "frames": len(g),
+                      "time_to_1px_s": float(below.t_s.min()) if len(below) else np.nan,
+                      "steady_rms_px": float(np.sqrt(np.mean(steady.err_px ** 2))) if len(steady) else np.nan,
+                      "steady_max_px": float(steady.err_px.max()) if len(steady) else np.nan,
+                      "final_depth_cm": float(g.depth_est_cm.iloc[-1]) if len(g) else np.nan})
+    summary = pd.DataFrame(lines)
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    for tg, g in trials.groupby("target", sort=False):
+        axes[0].semilogy(g.t_s, g.err_px.clip(lower=1e-2), lw=0.8, label=tg)
+        axes[1].plot(g.t_s, np.hypot(g.u_x_cm_s, g.u_y_cm_s), lw=0.8, label=tg)
+        axes[2].plot(g.t_s, g.depth_est_cm, lw=0.8, label=tg)
+    axes[0].set(xlabel="t (s)", ylabel="|disk - laser| (full-frame px)", title="servo error")
+    axes[1].set(xlabel="t (s)", ylabel="|camera velocity command| (cm/s)", title="commands")
+    axes[2].set(xlabel="t (s)", ylabel="estimated depth (cm)", title="on-line depth (true: 55 cm)")
+    for ax in axes:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "servo.png", dpi=110)
+    plt.close(fig)
+    man = manifest("servo", seed, spec.as_dict(), {r["target"]: len(r["rows"]) for r in results},
+                   sum(r["sim_s"] for r in results), time.perf_counter() - t_wall, protocol=protocol,
+                   **_run_info(run), calibration=cal.source, targets=list(targets),
+                   statuses={r["target"]: r["status"] for r in results},
+                   units="full-frame px (error = disk centre minus the laser's calibrated pixel); cm/s; cm")
+    comp = write_results(out, "servo", "none", trials, summary, man)
+    return summary, comp

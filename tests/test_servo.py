@@ -107,3 +107,25 @@ def test_p5_four_column_law_with_delay_converges():
     assert errors[-1] < 1e-3 * errors[0]
     full, acting = stab
     assert (full <= 1 + 1e-9).all() and (acting < 1.0).all()
+
+
+def test_servo_end_to_end_on_the_plant(tmp_path, calibration_file):
+    import pandas as pd
+    from click.testing import CliRunner
+
+    from p5cli.cli import cli
+
+    out = tmp_path / "servo"
+    res = CliRunner().invoke(cli, ["servo", "--target", "static", "--target", "circular", "--duration", "6",
+                                   "--out", str(out), "--calibration", str(calibration_file)])
+    assert res.exit_code == 0, res.output
+    s = pd.read_csv(out / "summary.csv").set_index("row")
+    assert list(s.index) == ["static", "circular"] and (s.status == "ok").all()
+    # the laser reaches the still disk (from 3 cm away) well within 5 s and stays within a few px
+    assert s.at["static", "time_to_1px_s"] < 5.0 and s.at["static", "steady_max_px"] < 5.0
+    # it follows the circle with a small steady lag, far below look-then-move's tens of px
+    assert s.at["circular", "steady_rms_px"] < 8.0
+    trace = pd.read_csv(out / "trials.csv")
+    for col in ("t_s", "err_px", "u_x_cm_s", "depth_est_cm", "stability"):
+        assert col in trace.columns
+    assert (trace.stability <= 1.0 + 1e-9).all() and (out / "servo.png").exists()

@@ -309,6 +309,13 @@ class Plant:
             if self.now - t0 >= timeout:
                 return MoveResult(self.now - t0, False, np.array(rows) if trace else None)
 
+    def command(self, q) -> None:
+        """Stream a new joint target to the drive and return at once (a servo loop's
+        command; sim time passes only through ``step`` and ``snap``)."""
+        q = np.asarray(q, dtype=float).reshape(5)
+        check_joint_limits(q)
+        self.drive.command(q)
+
     # ---------------------------------------------------------------- camera
     def _place_laser_spot(self) -> None:
         if not self.laser_on:
