@@ -475,7 +475,7 @@ run_group.add_command(run_intercept_cmd)
 
 #: Reduced counts for `p5 reproduce --quick` (a look in a minute or two, not the thesis's statistics).
 QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 10, "compare-estimators": 2,
-         "shape-bias": 10}
+         "shape-bias": 10, "servo": 6.0}
 
 
 @cli.command()

@@ -105,6 +105,11 @@ _WHY = {
         "known heights calibrate it; the spot maps the surface 4 cm ahead of the camera, and each move "
         "commands the standoff above the mapped height. The error comes from the spot's sub-pixel centre "
         "(about 0.6 zoomed px per cm of height at this baseline) and from the spot straddling an edge."),
+    "servo": (
+        "The second source's closed loop on the same plant and motions: the laser follows the disk frame by "
+        "frame, so the error is the loop's steady lag (a proportional law on a moving target), not a "
+        "prediction T seconds ahead. The look-then-move columns are Table 4.2's mean |error| at T = 5 s "
+        "(pure x row for the linear motion; the vector magnitude of the x and y means for the circle)."),
     "kalman": (
         "Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; the "
         "system's variance sits above it by the second-difference noise of Table 4.2 and grows like it."),
@@ -123,6 +128,7 @@ _TITLES = {
                            ["estimators.png"]),
     "shape-bias": ("Beyond the thesis: centre bias on non-symmetric objects (zoomed px)", ["shapes.png"]),
     "laser-depth": ("Beyond the thesis: holding a height with the laser (cm)", ["laser-depth.png"]),
+    "servo": ("Beyond the thesis: closed-loop servoing against look-then-move (full-frame px)", ["servo.png"]),
 }
 
 
@@ -141,6 +147,29 @@ def _pivot(comp: pd.DataFrame) -> str:
         cells = [f"{_fmt(g.at[q, 'simulated'])} / {_fmt(g.at[q, 'thesis'])} ({_fmt(g.at[q, 'ratio'])})"
                  if q in g.index else "" for q in qs]
         lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _servo_table(root: Path, servo: pd.DataFrame) -> str:
+    """Servo steady error beside look-then-move at T = 5 s (simulated run and thesis)."""
+    ref = thesis_tables()
+    ref = ref[ref.table == "4.2"].set_index(["row", "quantity"]).value
+    rows = {"linear": ("intercept-linear", "linear x T=5", ("mean_err_x",)),
+            "circular": ("intercept-circular", "circular T=5", ("mean_err_x", "mean_err_y"))}
+    lines = ["| target | servo steady RMS | servo max | time to 1 px (s) | look-then-move T=5, simulated | "
+             "look-then-move T=5, thesis |", "|---|---|---|---|---|---|"]
+    for r in servo.itertuples():
+        sim = th = ""
+        if r.row in rows:
+            name, row, qs = rows[r.row]
+            f = root / name / "summary.csv"
+            if f.exists():
+                s = pd.read_csv(f).set_index("row")
+                if row in s.index:
+                    sim = _fmt(float(np.hypot.reduce([s.at[row, q] for q in qs])))
+            th = _fmt(float(np.hypot.reduce([ref[(row, q)] for q in qs])))
+        lines.append(f"| {r.row} | {_fmt(r.steady_rms_px)} | {_fmt(r.steady_max_px)} | {_fmt(r.time_to_1px_s)} | "
+                     f"{sim} | {th} |")
     return "\n".join(lines) + "\n"
 
 
@@ -175,6 +204,12 @@ def write_report(root: Path) -> Path:
         man = json.loads((d / "manifest.json").read_text())
         runs.append((name, man))
         comp = pd.read_csv(d / "comparison.csv")
+        if name == "servo":
+            parts.append(f"## {title}\n")
+            parts.append(_servo_table(root, pd.read_csv(d / "summary.csv")))
+            parts.append(f"\nWhy it matters: {_WHY[name]}\n")
+            parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+            continue
         if name in ("shape-bias", "laser-depth"):
             parts.append(f"## {title}\n")
             sm = pd.read_csv(d / "summary.csv")

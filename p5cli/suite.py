@@ -283,7 +283,7 @@ def _read_results(path: Path, command: str) -> pd.DataFrame:
 
 #: The experiments `p5 reproduce` runs after the snapshot and the calibration, in order.
 REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                   "compare-estimators", "shape-bias", "laser-depth")
+                   "compare-estimators", "shape-bias", "laser-depth", "servo")
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers: int = 1, scheduler=None,
@@ -331,6 +331,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
                                                       progress=bar("intercept-circular")),
         "kalman": lambda d: run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging",
                                        progress=bar("kalman")),
+        "servo": lambda d: run_servo(d, spec, cal, seed, duration_s=q.get("servo"), **run, progress=bar("servo")),
         "laser-depth": lambda d: run_laser_depth(d, spec, cal, seed, **run, progress=bar("laser-depth")),
         "shape-bias": lambda d: run_shape_bias(d, spec, seed, q.get("shape-bias"), **run, progress=bar("shape-bias")),
         "compare-estimators": lambda d: run_compare_estimators(d, spec, cal, seed, root / "static-imaging",

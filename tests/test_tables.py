@@ -43,7 +43,7 @@ def _se_std(x: pd.Series, n_q: int) -> float:
 
 def test_reference_run_is_committed_and_complete():
     for name in ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                 "compare-estimators", "shape-bias", "laser-depth"):
+                 "compare-estimators", "shape-bias", "laser-depth", "servo"):
         for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
             assert (REFERENCE / name / f).exists(), (name, f)
     assert (REFERENCE / "REPORT.md").exists()
