@@ -542,10 +542,12 @@ def run_servo(out: Path, spec: PlantSpec, cal: Calibration, seed: int, targets=(
     fig.tight_layout()
     fig.savefig(out / "servo.png", dpi=110)
     plt.close(fig)
-    man = manifest("servo", seed, spec.as_dict(), {r["target"]: len(r["rows"]) for r in results},
+    runs_by_status = pd.Series([r["status"] for r in results]).value_counts().sort_index()
+    man = manifest("servo", seed, spec.as_dict(), {str(k): int(v) for k, v in runs_by_status.items()},
                    sum(r["sim_s"] for r in results), time.perf_counter() - t_wall, protocol=protocol,
                    **_run_info(run), calibration=cal.source, targets=list(targets),
                    statuses={r["target"]: r["status"] for r in results},
+                   frames={r["target"]: len(r["rows"]) for r in results},
                    units="full-frame px (error = disk centre minus the laser's calibrated pixel); cm/s; cm")
     comp = write_results(out, "servo", "none", trials, summary, man)
     return summary, comp
