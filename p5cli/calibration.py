@@ -282,6 +282,17 @@ def run_calibration(out: Path, spec, seed: int = 0, object_xy=None, settle_s: fl
     return fit
 
 
+def ensure_calibration(out: Path, spec, seed: int = 0, resume: bool = False) -> Calibration:
+    """The calibration in ``out``: made afresh, or with ``resume`` kept when finished and
+    continued from its partial data when interrupted."""
+    out = Path(out)
+    if not (resume and (out / CALIBRATION_FILE).exists()):
+        if not (resume and (out / PARTIAL_FILE).exists()):
+            clear_calibration(out)
+        run_calibration(out, spec, seed=seed)
+    return load_calibration(out / CALIBRATION_FILE)
+
+
 def base_error_cm(cal: Calibration, spec, seed: int, object_xy, robot_xy, settle_s: float = 1.0) -> float:
     """How far the calibration puts the disk from its true base position: move over
     ``robot_xy``, snap, carry the disk's pixel through the map and T05 (cm)."""

@@ -372,13 +372,11 @@ def run_intercept_cmd(**o):
 def kalman(linear_dir, static_dir, seed, out, plant_file, force):
     """Figs 4.1-4.3: the Kalman model's error variance against the linear runs, and the
     filter and the thesis's predictor on circular motion."""
-    from .suite import run_kalman
+    from .suite import require_results, run_kalman
 
     spec = load_spec(plant_file)
-    for path, command in ((Path(linear_dir) / "trials.csv", "intercept-linear"),
-                          (Path(static_dir) / "summary.csv", "static-imaging")):
-        if not path.exists():
-            raise click.ClickException(f"{path} not found; make it with `p5 {command}` (or point to its folder)")
+    require_results(Path(linear_dir) / "trials.csv", "intercept-linear")
+    require_results(Path(static_dir) / "summary.csv", "static-imaging")
     out_dir = _out_dir(out, force)
     run_kalman(out_dir, spec, seed, Path(linear_dir), Path(static_dir), progress=_progress("kalman"))
     click.echo(f"wrote {out_dir}: figure-4.1/2/3 .png and .csv")
@@ -391,11 +389,9 @@ def kalman(linear_dir, static_dir, seed, out, plant_file, force):
 def compare_estimators(**o):
     """Every predictor on the Table 4.2 trial: estimator x motion x horizon, with the
     thesis's three images and a 2 s look, beside the Cramer-Rao bound (estimators.csv)."""
-    from .suite import run_compare_estimators
+    from .suite import require_results, run_compare_estimators
 
-    if not (Path(o["static_dir"]) / "summary.csv").exists():
-        raise click.ClickException(f"{Path(o['static_dir']) / 'summary.csv'} not found; make it with "
-                                   f"`p5 static-imaging` (or pass --static DIR)")
+    require_results(Path(o["static_dir"]) / "summary.csv", "static-imaging")
     _experiment("compare-estimators", run_compare_estimators, o, static_dir=Path(o["static_dir"]),
                 trials_n=o["trials"])
 

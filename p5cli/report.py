@@ -188,6 +188,14 @@ def _estimators_table(t: pd.DataFrame) -> str:
     return "Mean |error| (efficiency = RMS error / bound):\n\n" + "\n".join(lines) + "\n"
 
 
+def _section(title, body, why_label: str, name: str, plots, d: Path) -> list[str]:
+    """A section's parts: heading and body (when given), the why-paragraph, the plots."""
+    out = [] if title is None else [f"## {title}\n", body]
+    out.append(f"\n{why_label}: {_WHY[name]}\n")
+    out.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+    return out
+
+
 def write_report(root: Path) -> Path:
     """``root/REPORT.md`` from the experiment folders under ``root``."""
     import json
@@ -205,26 +213,20 @@ def write_report(root: Path) -> Path:
         runs.append((name, man))
         comp = pd.read_csv(d / "comparison.csv")
         if name == "servo":
-            parts.append(f"## {title}\n")
-            parts.append(_servo_table(root, pd.read_csv(d / "summary.csv")))
-            parts.append(f"\nWhy it matters: {_WHY[name]}\n")
-            parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+            parts += _section(title, _servo_table(root, pd.read_csv(d / "summary.csv")), "Why it matters", name,
+                              plots, d)
             continue
         if name in ("shape-bias", "laser-depth"):
-            parts.append(f"## {title}\n")
             sm = pd.read_csv(d / "summary.csv")
             keep = [c for c in sm.columns if c not in ("shape", "method", "seed")]
-            parts.append("| " + " | ".join(keep) + " |\n|" + "---|" * len(keep) + "\n" + "\n".join(
+            table = ("| " + " | ".join(keep) + " |\n|" + "---|" * len(keep) + "\n" + "\n".join(
                 "| " + " | ".join(_fmt(v) if isinstance(v, float) else str(v) for v in r) + " |"
                 for r in sm[keep].itertuples(index=False)) + "\n")
-            parts.append(f"\nWhy it matters: {_WHY[name]}\n")
-            parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+            parts += _section(title, table, "Why it matters", name, plots, d)
             continue
         if name == "compare-estimators" and (d / "estimators.csv").exists():
-            parts.append(f"## {title}\n")
-            parts.append(_estimators_table(pd.read_csv(d / "estimators.csv")))
-            parts.append(f"\nWhy it matters: {_WHY[name]}\n")
-            parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+            parts += _section(title, _estimators_table(pd.read_csv(d / "estimators.csv")), "Why it matters", name,
+                              plots, d)
             continue
         if name == "static-imaging":
             comp = comp[comp.quantity.str.startswith("std")]
@@ -239,8 +241,7 @@ def write_report(root: Path) -> Path:
                          "| method | std_x | std_y | std_R |\n|---|---|---|---|\n"
                          + "\n".join(f"| {r.method} | {_fmt(r.std_x)} | {_fmt(r.std_y)} | {_fmt(r.std_R)} |"
                                      for r in m.itertuples()) + "\n")
-        parts.append(f"\nWhy it differs: {_WHY[name]}\n")
-        parts.append("\n" + " ".join(f"![{p}]({name}/{p})" for p in plots if (d / p).exists()) + "\n")
+        parts += _section(None, None, "Why it differs", name, plots, d)
     if runs:
         man0 = runs[0][1]
         total_sim = sum(m["sim_seconds"] for _, m in runs)

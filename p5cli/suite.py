@@ -275,10 +275,15 @@ def run_kalman(out: Path, spec: PlantSpec, seed: int, linear_dir: Path, static_d
     return fig41, comp
 
 
-def _read_results(path: Path, command: str) -> pd.DataFrame:
-    if not path.exists():
+def require_results(path: Path, command: str) -> Path:
+    """``path``, or FileNotFoundError naming the command that makes it."""
+    if not Path(path).exists():
         raise FileNotFoundError(f"{path} not found; make it with `p5 {command}` (or point to its folder)")
-    return pd.read_csv(path)
+    return Path(path)
+
+
+def _read_results(path: Path, command: str) -> pd.DataFrame:
+    return pd.read_csv(require_results(path, command))
 
 
 #: The experiments `p5 reproduce` runs after the snapshot and the calibration, in order.
@@ -291,8 +296,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: reduced
     counts by name; ``resume``: keep complete experiments, continue the interrupted one;
     ``progress(label)`` gives a progress factory; ``on_step(name, seconds, comparison)``."""
-    from .calibration import (CALIBRATION_FILE, PARTIAL_FILE, clear_calibration, load_calibration,
-                              run_calibration)
+    from .calibration import ensure_calibration
     from .plant import load_spec
     from .report import write_report
 
@@ -310,12 +314,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
         run_snapshot(snap, spec, seed)
     done("snapshot", time.perf_counter() - t, None)
     t = time.perf_counter()
-    cal_dir = root / "calibration"
-    if not (resume and (cal_dir / CALIBRATION_FILE).exists()):
-        if not (resume and (cal_dir / PARTIAL_FILE).exists()):
-            clear_calibration(cal_dir)
-        run_calibration(cal_dir, spec, seed=seed)
-    cal = load_calibration(cal_dir / CALIBRATION_FILE)
+    cal = ensure_calibration(root / "calibration", spec, seed, resume)
     done("calibration", time.perf_counter() - t, None)
     steps = {
         "static-imaging": lambda d: run_static_imaging(d, spec, seed, q.get("static-imaging"), **run,

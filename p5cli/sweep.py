@@ -82,7 +82,7 @@ def cells(sweep: dict) -> list[dict]:
 
 def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_cell=None, **run) -> pd.DataFrame:
     """Run every cell into ``out/cell-NNN``; write cells.csv and sweep.csv; return sweep.csv's frame."""
-    from .calibration import CALIBRATION_FILE, PARTIAL_FILE, clear_calibration, load_calibration, run_calibration
+    from .calibration import ensure_calibration
     from .protocols import load_protocol
     from .report import write_csv
     from .suite import is_complete, run_intercept
@@ -102,12 +102,7 @@ def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_ce
                 overrides.setdefault(section, {})[name] = value
         spec = base.with_overrides(overrides) if overrides else base
         if not (resume and is_complete(d)):
-            cal_dir = d / "calibration"
-            if not (resume and (cal_dir / CALIBRATION_FILE).exists()):
-                if not (resume and (cal_dir / PARTIAL_FILE).exists()):
-                    clear_calibration(cal_dir)
-                run_calibration(cal_dir, spec, seed=sweep["seed"])
-            cal = load_calibration(cal_dir / CALIBRATION_FILE)
+            cal = ensure_calibration(d / "calibration", spec, sweep["seed"], resume)
             horizons = [float(cell["horizon"])] if "horizon" in cell else [float(h) for h in protocol["horizons_s"]]
             run_intercept(d, spec, cal, sweep["seed"], sweep["motions"], horizons, sweep["trials"],
                           estimator=cell.get("estimator", "thesis"), latency=cell.get("latency", "thesis"),

@@ -186,18 +186,24 @@ def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, motio
         raise ValueError(f"unknown estimator {estimator!r}; choose from {', '.join(ESTIMATORS)}")
     if estimator.startswith("thesis") and n_images != 3:
         raise ValueError(f"the thesis's estimator takes exactly 3 images, not {n_images}")
+    spec_dict = spec.as_dict()
     tasks = []
     for motion in motions:
         for T in horizons:
             row = row_name(motion, T)
             for i in range(trials):
-                tasks.append({"spec": spec.as_dict(), "calibration": cal_task, "trial": i, "row": row,
-                              "seed": derive_seed(seed, EXPERIMENT, row, i), "motion": motion,
-                              "horizon_s": float(T), "images": n_images, "interval_s": dt,
-                              "latency_s": latency, "estimator": estimator, "sigma_px": float(protocol["sigma_px"]),
-                              "settle_s": float(protocol["settle_s"]),
-                              "start_box_cm": float(protocol["start_box_cm"])})
+                tasks.append({**trial_task(spec_dict, cal_task, protocol, i, derive_seed(seed, EXPERIMENT, row, i),
+                                           motion, T, estimator, latency, n_images, dt), "row": row})
     return tasks
+
+
+def trial_task(spec_dict: dict, cal_task: dict, protocol: dict, trial: int, seed: int, motion: str, horizon_s: float,
+               estimator: str, latency, images: int, interval_s: float) -> dict:
+    """The task of one look-then-move trial (Table 4.2's and the timing experiment's)."""
+    return {"spec": spec_dict, "calibration": cal_task, "trial": trial, "seed": seed, "motion": motion,
+            "horizon_s": float(horizon_s), "images": int(images), "interval_s": float(interval_s),
+            "latency_s": latency, "estimator": estimator, "sigma_px": float(protocol["sigma_px"]),
+            "settle_s": float(protocol["settle_s"]), "start_box_cm": float(protocol["start_box_cm"])}
 
 
 def summarise(trials: pd.DataFrame) -> pd.DataFrame:

@@ -55,7 +55,8 @@ def repeat_trial(task: dict) -> dict:
 
 
 def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, trials: int) -> list[dict]:
-    return [{"spec": spec.as_dict(), "calibration": cal_task, "trial": i, "seed": derive_seed(seed, EXPERIMENT, i),
+    spec_dict = spec.as_dict()
+    return [{"spec": spec_dict, "calibration": cal_task, "trial": i, "seed": derive_seed(seed, EXPERIMENT, i),
              "object_xy_cm": list(protocol["object_xy_cm"]), "settle_s": float(protocol["settle_s"]),
              "post_move_s": float(protocol["post_move_s"])} for i in range(trials)]
 

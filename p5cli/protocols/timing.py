@@ -16,7 +16,7 @@ import pandas as pd
 
 from ..plant import Plant, PlantSpec
 from ..seeding import derive_seed
-from .intercept import calibration_from_task, look_and_move
+from .intercept import calibration_from_task, look_and_move, trial_task
 
 EXPERIMENT = "timing"
 TABLE = "timing"
@@ -37,13 +37,10 @@ def timing_run(task: dict) -> dict:
 
 def make_tasks(spec: PlantSpec, protocol: dict, intercept: dict, cal_task: dict, seed: int, runs: int) -> list[dict]:
     motions, horizons = list(protocol["motions"]), [float(h) for h in protocol["horizons_s"]]
-    return [{"spec": spec.as_dict(), "calibration": cal_task, "trial": i, "seed": derive_seed(seed, EXPERIMENT, i),
-             "motion": motions[i % len(motions)], "horizon_s": horizons[(i // len(motions)) % len(horizons)],
-             "images": int(intercept["images"]), "interval_s": float(intercept["interval_s"]),
-             "latency_s": intercept["latency_s"], "estimator": intercept["estimator"],
-             "sigma_px": float(intercept["sigma_px"]),
-             "settle_s": float(intercept["settle_s"]), "start_box_cm": float(intercept["start_box_cm"])}
-            for i in range(runs)]
+    spec_dict = spec.as_dict()
+    return [trial_task(spec_dict, cal_task, intercept, i, derive_seed(seed, EXPERIMENT, i), motions[i % len(motions)],
+                       horizons[(i // len(motions)) % len(horizons)], intercept["estimator"], intercept["latency_s"],
+                       intercept["images"], intercept["interval_s"]) for i in range(runs)]
 
 
 def summarise(trials: pd.DataFrame) -> pd.DataFrame:
