@@ -194,7 +194,7 @@ def _headline(name: str, comp):
         return comp[comp.row == "average"]
     if name.startswith("intercept"):
         return comp[comp.quantity.str.startswith("mean_err")]
-    if name in ("compare-estimators", "shape-bias", "laser-depth", "servo"):
+    if name in ("compare-estimators", "shape-bias", "laser-depth", "servo", "grasp"):
         return comp.iloc[0:0]
     return comp
 
@@ -207,8 +207,9 @@ def _run_dir(path: str, force: bool, resume: bool) -> Path:
     return _out_dir(path, force or resume)
 
 
-def _experiment(name: str, run_fn, o: dict, **kw) -> None:
-    """Load the plant (and calibration), check the folder, run, print the comparison."""
+def _experiment(name: str, run_fn, o: dict, **kw):
+    """Load the plant (and calibration), check the folder, run, print the comparison;
+    returns the summary (None when there was nothing to resume)."""
     from .calibration import load_calibration
     from .suite import is_complete
 
@@ -218,11 +219,12 @@ def _experiment(name: str, run_fn, o: dict, **kw) -> None:
     out_dir = _run_dir(o["out"], o["force"], o["resume"])
     if o["resume"] and is_complete(out_dir):
         click.echo(f"{out_dir} holds a complete run; nothing to resume")
-        return
-    _, comp = run_fn(out_dir, spec, seed=o["seed"], workers=o["workers"], scheduler=o["scheduler"],
-                     resume=o["resume"], progress=_progress(name), **kw)
+        return None
+    summary, comp = run_fn(out_dir, spec, seed=o["seed"], workers=o["workers"], scheduler=o["scheduler"],
+                           resume=o["resume"], progress=_progress(name), **kw)
     click.echo(f"wrote {out_dir}")
     _echo_comparison(_headline(name, comp))
+    return summary
 
 
 @cli.command("static-imaging")
@@ -432,6 +434,23 @@ def servo(**o):
 
 
 @cli.command()
+@click.option("--target", "targets", type=click.Choice(["static", "linear", "circular"]), multiple=True,
+              help="Target motion(s), repeatable (default: all three).")
+@_experiment_options("grasp", "Attempts per target (default: experiments/grasp.toml's 100).", calibration=False)
+def grasp(**o):
+    """Grasp a static or moving object by visual servoing: align, coarse reach, fine
+    features, fine reach, grasp, withdraw (the second source's Fig. 2); success rate, time
+    to grasp and failures by class per target."""
+    from .suite import run_grasp
+
+    summary = _experiment("grasp", run_grasp, o, targets=o["targets"] or ("static", "linear", "circular"),
+                          trials=o["trials"])
+    for r in [] if summary is None else summary.itertuples():
+        click.echo(f"  {r.target:>9}: {r.successes}/{r.trials} grasped ({r.success_rate:.0%}), mean time "
+                   f"{r.mean_time_s:.2f} s" + (f"; failures: {r.failures}" if r.failures else ""))
+
+
+@cli.command()
 @click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
 @click.option("--out", default=str(Path("results") / "sweep"), show_default=True, type=click.Path(file_okay=False),
               help="Folder for the cells (cell-NNN/), cells.csv and sweep.csv.")
@@ -464,14 +483,14 @@ def run_group():
 
 
 for _cmd in (static_imaging, repeatability, timing, intercept_linear, intercept_circular, kalman, compare_estimators,
-             shape_bias, laser_depth, servo):
+             shape_bias, laser_depth, servo, grasp):
     run_group.add_command(_cmd)
 run_group.add_command(run_intercept_cmd)
 
 
 #: Reduced counts for `p5 reproduce --quick` (a look in a minute or two, not the thesis's statistics).
 QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 10, "compare-estimators": 2,
-         "shape-bias": 10, "servo": 6.0}
+         "shape-bias": 10, "servo": 6.0, "grasp": 2}
 
 
 @cli.command()

@@ -33,6 +33,8 @@ def comparison(experiment: str, table: str, summary: pd.DataFrame) -> pd.DataFra
     numbers the thesis does not give are left out (they stay in ``summary.csv``); rows the
     run did not make (a run of some horizons only) are left out.
     """
+    if "row" not in summary.columns:  # an experiment beyond the thesis (grasp): nothing to compare
+        return pd.DataFrame([], columns=COMPARISON_COLUMNS)
     ref = thesis_tables()
     sim = summary.set_index("row")
     ref = ref[(ref.table == table) & ref.row.isin(sim.index)]
@@ -110,6 +112,13 @@ _WHY = {
         "frame, so the error is the loop's steady lag (a proportional law on a moving target), not a "
         "prediction T seconds ahead. The look-then-move columns are Table 4.2's mean |error| at T = 5 s "
         "(pure x row for the linear motion; the vector magnitude of the x and y means for the circle)."),
+    "grasp": (
+        "The second source's phases on the grasp plant (a two-finger hand on link 5, the object a 3 cm puck "
+        "riding a carriage or turntable plate): align on the centroid, reach on SSD features with the depth "
+        "estimated on line from the outline's expansion and the encoders' approach, fine features in a central "
+        "window once the object fills the frame, close on contact, lift and hold for a second. A moving object "
+        "is grasped because the law keeps centring it while the fingers close; the look-then-move of Table 4.2 "
+        "would have to predict its place seconds ahead."),
     "kalman": (
         "Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; the "
         "system's variance sits above it by the second-difference noise of Table 4.2 and grows like it."),
@@ -129,6 +138,7 @@ _TITLES = {
     "shape-bias": ("Beyond the thesis: centre bias on non-symmetric objects (zoomed px)", ["shapes.png"]),
     "laser-depth": ("Beyond the thesis: holding a height with the laser (cm)", ["laser-depth.png"]),
     "servo": ("Beyond the thesis: closed-loop servoing against look-then-move (full-frame px)", ["servo.png"]),
+    "grasp": ("Beyond the thesis: grasping static and moving objects by visual servoing", ["grasp.png"]),
 }
 
 
@@ -216,7 +226,7 @@ def write_report(root: Path) -> Path:
             parts += _section(title, _servo_table(root, pd.read_csv(d / "summary.csv")), "Why it matters", name,
                               plots, d)
             continue
-        if name in ("shape-bias", "laser-depth"):
+        if name in ("shape-bias", "laser-depth", "grasp"):
             sm = pd.read_csv(d / "summary.csv")
             keep = [c for c in sm.columns if c not in ("shape", "method", "seed")]
             table = ("| " + " | ".join(keep) + " |\n|" + "---|" * len(keep) + "\n" + "\n".join(

@@ -288,7 +288,7 @@ def _read_results(path: Path, command: str) -> pd.DataFrame:
 
 #: The experiments `p5 reproduce` runs after the snapshot and the calibration, in order.
 REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                   "compare-estimators", "shape-bias", "laser-depth", "servo")
+                   "compare-estimators", "shape-bias", "laser-depth", "servo", "grasp")
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers: int = 1, scheduler=None,
@@ -331,6 +331,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
         "kalman": lambda d: run_kalman(d, spec, seed, root / "intercept-linear", root / "static-imaging",
                                        progress=bar("kalman")),
         "servo": lambda d: run_servo(d, spec, cal, seed, duration_s=q.get("servo"), **run, progress=bar("servo")),
+        "grasp": lambda d: run_grasp(d, spec, seed, trials=q.get("grasp"), **run, progress=bar("grasp")),
         "laser-depth": lambda d: run_laser_depth(d, spec, cal, seed, **run, progress=bar("laser-depth")),
         "shape-bias": lambda d: run_shape_bias(d, spec, seed, q.get("shape-bias"), **run, progress=bar("shape-bias")),
         "compare-estimators": lambda d: run_compare_estimators(d, spec, cal, seed, root / "static-imaging",
@@ -549,4 +550,63 @@ def run_servo(out: Path, spec: PlantSpec, cal: Calibration, seed: int, targets=(
                    frames={r["target"]: len(r["rows"]) for r in results},
                    units="full-frame px (error = disk centre minus the laser's calibrated pixel); cm/s; cm")
     comp = write_results(out, "servo", "none", trials, summary, man)
+    return summary, comp
+
+
+#: grasp summary.csv's columns (issue 7's contract), then the failures by class.
+GRASP_SUMMARY_COLUMNS = ["target", "trials", "successes", "success_rate", "mean_time_s"]
+
+
+def run_grasp(out: Path, spec: PlantSpec, seed: int, targets=("static", "linear", "circular"),
+              trials: int | None = None, **run) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Grasp attempts on each target motion (p5cli/servo/grasp.py): trials.csv (one row per
+    attempt), summary.csv (per target: success rate, mean time to grasp, failures by class),
+    trace.csv (every frame of each target's first attempt), grasp.png, manifest.json."""
+    from .seeding import derive_seed
+    from .servo.grasp import grasp_attempt
+
+    t_wall = time.perf_counter()
+    protocol = load_protocol("grasp")
+    n = int(protocol["trials"] if trials is None else trials)
+    tasks = [{"spec": spec.as_dict(), "seed": derive_seed(seed, "grasp", tg, i), "trial": i, "target": tg,
+              "keep_trace": i == 0, **protocol} for tg in targets for i in range(n)]
+    results = _run(grasp_attempt, tasks, out, run)
+    cols = ["trial", "seed", "target", "status", "time_s", "phase_reached", "frames", "sim_s"]
+    trials_df = pd.DataFrame([{k: r[k] for k in cols} for r in results], columns=cols)
+    trace = pd.DataFrame([{"target": r["target"], "trial": r["trial"], **row} for r in results for row in r["trace"]])
+    lines = []
+    for tg in targets:
+        g = trials_df[trials_df.target == tg]
+        ok = g[g.status == "ok"]
+        fails = g[g.status != "ok"].status.value_counts().sort_index()
+        lines.append({"target": tg, "trials": len(g), "successes": len(ok),
+                      "success_rate": len(ok) / len(g) if len(g) else np.nan,
+                      "mean_time_s": float(ok.time_s.mean()) if len(ok) else np.nan,
+                      "std_time_s": float(ok.time_s.std(ddof=1)) if len(ok) > 1 else np.nan,
+                      "failures": "; ".join(f"{k} {v}" for k, v in fails.items())})
+    summary = pd.DataFrame(lines)
+    write_csv(out / "trace.csv", trace)
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    for tg, g in trace.groupby("target", sort=False):
+        axes[0].plot(g.t_s, g.z_true_cm, lw=0.9, label=f"{tg} true")
+        axes[0].plot(g.t_s, g.z_est_cm, lw=0.9, ls="--", label=f"{tg} estimated")
+        axes[1].semilogy(g.t_s, g.err_px.clip(lower=1e-2), lw=0.8, label=tg)
+    axes[0].axhline(spec.gripper.finger_length_cm - spec.mount.drop_cm - protocol["grip_depth_cm"], color="k",
+                    lw=0.6, ls=":")
+    axes[0].set(xlabel="t (s)", ylabel="depth of the object's top (cm)", title="first attempt: approach (goal dotted)")
+    axes[1].set(xlabel="t (s)", ylabel="|centroid - axis| (full-frame px)", title="first attempt: centring")
+    ok = trials_df[trials_df.status == "ok"]
+    for tg, g in ok.groupby("target", sort=False):
+        axes[2].hist(g.time_s, bins=20, alpha=0.6, label=tg)
+    axes[2].set(xlabel="time to grasp (s)", ylabel="attempts", title="successful attempts")
+    for ax in axes:
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "grasp.png", dpi=110)
+    plt.close(fig)
+    man = manifest("grasp", seed, spec.as_dict(), status_counts(trials_df), float(trials_df.sim_s.sum()),
+                   time.perf_counter() - t_wall, protocol=protocol, **_run_info(run), targets=list(targets),
+                   trials_per_target=n, units="s (sim time from the attempt's start to both fingers on the object)")
+    comp = write_results(out, "grasp", "none", trials_df, summary, man)
     return summary, comp

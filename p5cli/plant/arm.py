@@ -76,8 +76,9 @@ class CamacDrive:
     """Joint drives + CAMAC coordinated-velocity loop + compliant camera mount."""
 
     def __init__(self, bc, robot: int, arm_idx: list[int], mount_idx: list[int], spec: PlantSpec,
-                 rng: np.random.Generator, dt_s: float):
+                 rng: np.random.Generator, dt_s: float, n_extra_dofs: int = 0):
         self.bc, self.robot = bc, robot
+        self._extra = [0.0] * int(n_extra_dofs)  # further joints (the gripper's), driven elsewhere
         self.arm_idx, self.mount_idx = list(arm_idx), list(mount_idx)
         self.all_idx = self.arm_idx + self.mount_idx
         self.dt = dt_s
@@ -97,7 +98,7 @@ class CamacDrive:
         # switch off PyBullet's default velocity motors: torques are ours
         bc.setJointMotorControlArray(robot, self.all_idx, pb.VELOCITY_CONTROL, forces=[0.0] * len(self.all_idx))
         # gains from the joint-space inertia at home (mass-matrix diagonal)
-        q_home = list(home_joints()) + [0.0, 0.0]
+        q_home = list(home_joints()) + [0.0, 0.0] + self._extra
         M = np.array(bc.calculateMassMatrix(robot, q_home))
         inertia = np.diag(M)
         w_v = 2 * math.pi * float(c.velocity_loop_hz)
@@ -105,7 +106,7 @@ class CamacDrive:
         self.kp = inertia[:5] * w_v
         self.ki = self.kp * w_i
         w_m = 2 * math.pi * float(m.natural_hz)
-        self.mount_inertia = inertia[5:]
+        self.mount_inertia = inertia[5:7]
         self.k_mount = self.mount_inertia * w_m * w_m
         self.c_mount = 2 * float(m.damping_ratio) * w_m * self.mount_inertia
         # disturbances, updated every CAMAC tick
@@ -144,8 +145,9 @@ class CamacDrive:
         self.target_counts = self.counts_of(q)
         self.v_cmd[:] = 0.0
         # preload the integrators with the gravity torque so the hold starts balanced
-        full = list(q) + [float(v) for v in self.mount_rest.x]
-        tau_g = np.array(self.bc.calculateInverseDynamics(self.robot, full, [0.0] * 7, [0.0] * 7))
+        full = list(q) + [float(v) for v in self.mount_rest.x] + self._extra
+        zeros = [0.0] * len(full)
+        tau_g = np.array(self.bc.calculateInverseDynamics(self.robot, full, zeros, zeros))
         self.integral = tau_g[:5] / self.ki
         self.settled = True
         self._correcting = False

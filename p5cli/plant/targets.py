@@ -26,6 +26,9 @@ class Static:
     def xy_cm(self, t_s: float) -> tuple[float, float]:
         return (self.x_cm, self.y_cm)
 
+    def yaw_rad(self, t_s: float) -> float:
+        return 0.0
+
 
 @dataclass(frozen=True)
 class Linear:
@@ -41,6 +44,9 @@ class Linear:
     def xy_cm(self, t_s: float) -> tuple[float, float]:
         dt = t_s - self.t0_s
         return (self.x0_cm + self.vx_cm_s * dt, self.y0_cm + self.vy_cm_s * dt)
+
+    def yaw_rad(self, t_s: float) -> float:
+        return 0.0  # a carriage translates
 
 
 @dataclass(frozen=True)
@@ -62,6 +68,10 @@ class Circular:
     def xy_cm(self, t_s: float) -> tuple[float, float]:
         a = self.phase0_rad + self.omega_rad_s * (t_s - self.t0_s)
         return (self.cx_cm + self.radius_cm * math.cos(a), self.cy_cm + self.radius_cm * math.sin(a))
+
+    def yaw_rad(self, t_s: float) -> float:
+        """A turntable turns what it carries: the object's heading, from phase0."""
+        return self.omega_rad_s * (t_s - self.t0_s)
 
 
 def linear_speed_cm_s(spec: PlantSpec) -> float:

@@ -30,6 +30,9 @@ M_PER_CM = 0.01
 #: URDF joint names in PyBullet joint-index order (fixed joints included).
 ARM_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5")
 MOUNT_JOINTS = ("mount_x", "mount_y")
+#: The two-finger gripper's prismatic joints (only in ``p5_urdf(..., gripper=True)``).
+FINGER_JOINTS = ("finger_left", "finger_right")
+FINGER_LINKS = ("finger_left_link", "finger_right_link")
 LINK5_NAME = "link5"
 BRACKET_NAME = "bracket"
 
@@ -77,8 +80,29 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz, rpy, axis=(0, 0, 
     return "\n".join(s)
 
 
-def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0) -> str:
-    """The URDF text of the P-5 with its camera bracket, for ``spec``'s masses."""
+def _gripper(spec: PlantSpec) -> list[str]:
+    """Two fingers hanging from link 5 (z down the approach), one each side along link-5 y,
+    closing towards the axis on prismatic joints (0 = open, ``open_half_gap_cm`` = shut).
+    Dark like the table, so the input LUT never sees them."""
+    g = spec.gripper
+    L, w, t = (v * M_PER_CM for v in (g.finger_length_cm, g.finger_width_cm, g.finger_thickness_cm))
+    gap = g.open_half_gap_cm * M_PER_CM
+    m = float(g.finger_mass_kg)
+    ixx = m * (t * t + L * L) / 12.0
+    iyy = m * (w * w + L * L) / 12.0
+    izz = m * (w * w + t * t) / 12.0
+    out = []
+    for name, link, side in zip(FINGER_JOINTS, FINGER_LINKS, (1.0, -1.0)):
+        out.append(_link(link, m, (ixx, iyy, izz), com=(0, 0, L / 2),
+                         geometry=f'<box size="{_f(w)} {_f(t)} {_f(L)}"/>', colour="0.08 0.08 0.08 1"))
+        out.append(_joint(name, "prismatic", LINK5_NAME, link, (0.0, side * (gap + t / 2), 0.0), (0, 0, 0),
+                          axis=(0.0, -side, 0.0), limit=(0.0, gap), damping=float(g.finger_damping_Ns_m)))
+    return out
+
+
+def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False) -> str:
+    """The URDF text of the P-5 with its camera bracket, for ``spec``'s masses; with
+    ``gripper`` also the two-finger hand of ``spec.gripper`` on link 5 (issue 7)."""
     arm, mount = spec.arm, spec.mount
     masses = arm.link_mass_kg
     radii = [r * M_PER_CM for r in arm.link_radius_cm]
@@ -126,12 +150,14 @@ def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0) -> str:
                      colour="0.2 0.2 0.25 1", collision=False))
     out.append(_joint("mount_y", "revolute", "mount_gimbal", BRACKET_NAME, (0, 0, 0), (0, 0, 0),
                       axis=(0, 1, 0), limit=(-0.2, 0.2)))
+    if gripper:  # after the mount, so the fingers are the last two degrees of freedom
+        out.extend(_gripper(spec))
     out.append("</robot>")
     return "\n".join(out) + "\n"
 
 
-def write_p5_urdf(spec: PlantSpec, path: str | Path, d5_cm: float = 0.0) -> Path:
-    """Write ``p5_urdf(spec)`` to ``path`` and return it."""
+def write_p5_urdf(spec: PlantSpec, path: str | Path, d5_cm: float = 0.0, gripper: bool = False) -> Path:
+    """Write ``p5_urdf(spec, d5_cm, gripper)`` to ``path`` and return it."""
     path = Path(path)
-    path.write_text(p5_urdf(spec, d5_cm))
+    path.write_text(p5_urdf(spec, d5_cm, gripper))
     return path

@@ -30,7 +30,7 @@ from .arm import CamacDrive, MoveResult
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
 from .spec import PlantSpec, load_spec
 from .targets import Static
-from .urdf import ARM_JOINTS, BRACKET_NAME, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
+from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, FINGER_LINKS, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0
@@ -81,7 +81,7 @@ class Plant:
     """
 
     def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, shape: dict | None = None,
-                 surface: dict | None = None):
+                 surface: dict | None = None, gripper: bool = False):
         self.spec = spec if spec is not None else load_spec()
         self.seed = int(seed)
         cam_ss, dist_ss = np.random.SeedSequence(self.seed).spawn(2)
@@ -100,10 +100,13 @@ class Plant:
         self._sync_steps = self._whole_steps(1.0 / self.spec.camera.sync_hz, "the vertical sync period 1/sync_hz")
         self._shape = dict(shape) if shape else {"kind": "disk"}
         self._surface = dict(surface) if surface else None
+        self.gripper = bool(gripper)
         with quiet_fds():
             self._build_world(d5_cm)
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
-                                np.random.default_rng(dist_ss), self.dt)
+                                np.random.default_rng(dist_ss), self.dt, n_extra_dofs=len(self._finger_idx))
+        if self.gripper:
+            self.open_gripper()
         self.target = Static(*self.spec.geometry.home_xyz_cm[:2])
         self.laser_on = True
         self.set_joints(home_joints())
@@ -137,7 +140,7 @@ class Plant:
         fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
         os.close(fd)
         try:
-            write_p5_urdf(spec, path, d5_cm)
+            write_p5_urdf(spec, path, d5_cm, self.gripper)
             self.robot = bc.loadURDF(path, [0, 0, 0], useFixedBase=True,
                                      flags=pb.URDF_USE_INERTIA_FROM_FILE)
         finally:
@@ -148,6 +151,10 @@ class Plant:
         links = {bc.getJointInfo(self.robot, j)[12].decode(): j for j in range(bc.getNumJoints(self.robot))}
         self._link5_idx = links[LINK5_NAME]
         self._bracket_idx = links[BRACKET_NAME]
+        self._finger_idx = [names[n] for n in FINGER_JOINTS] if self.gripper else []
+        if self.gripper:
+            self._build_grasp_object()
+            return
         # the white object (kinematic: moved by the target motion, massless to the solver): the
         # thesis's disk, or for the ch. V shape experiments a square (side_cm) or rectangle
         # (sides_cm) turned by yaw_deg
@@ -177,6 +184,98 @@ class Plant:
                                         length=self._spot_h, rgbaColor=[*las.rgb, 1]),
             basePosition=[0, 0, -10])
         self._laser_offset_m = np.array([*las.offset_cm, spec.mount.drop_cm]) * M_PER_CM
+
+    def _build_grasp_object(self) -> None:
+        """The grasp world's object (issue 7): the white disk as a dynamic puck of
+        ``gripper.object_height_cm`` with dark dots on its top (texture for the SSD
+        tracker), resting on a black carrier plate that a stiff drive (a fixed constraint of
+        ``carrier_max_force_N``) moves along the target path: the carriage of the linear
+        motion, or a patch of the turntable of the circular one.  Lifted, the puck leaves it."""
+        bc, spec = self._bc, self.spec
+        g, obj = spec.gripper, spec.object
+        r = obj.radius_cm * M_PER_CM
+        h = g.object_height_cm * M_PER_CM
+        ct = g.carrier_thickness_cm * M_PER_CM
+        half_c = [g.carrier_side_cm * M_PER_CM / 2] * 2 + [ct / 2]
+        self._carrier_top = ct
+        self.carrier = bc.createMultiBody(
+            float(g.carrier_mass_kg), bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half_c),
+            bc.createVisualShape(pb.GEOM_BOX, halfExtents=half_c, rgbaColor=[*spec.table.rgb, 1]),
+            basePosition=[0, 0, ct / 2 + 0.0005])
+        bc.changeDynamics(self.carrier, -1, lateralFriction=float(g.object_friction))
+        self._carrier_cid = bc.createConstraint(self.carrier, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
+                                                [0, 0, ct / 2 + 0.0005])
+        self._carrier_z = ct / 2 + 0.0005
+        # the dots: thin cylinders standing on the top face (the tiny renderer draws no boxes in a shape array)
+        d = g.texture_dot_diameter_cm * M_PER_CM / 2
+        dots = [tuple(v * M_PER_CM for v in xy) for xy in g.texture_dots_cm]
+        vis = bc.createVisualShapeArray(
+            shapeTypes=[pb.GEOM_CYLINDER] * (1 + len(dots)), radii=[r] + [d] * len(dots),
+            lengths=[h] + [0.0006] * len(dots),
+            rgbaColors=[[*obj.rgb, 1]] + [[*g.texture_rgb, 1]] * len(dots),
+            visualFramePositions=[[0, 0, 0]] + [[x, y, h / 2 + 0.0002] for x, y in dots])
+        col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h)
+        self._obj_half_h = h / 2
+        self._obj_quat = [0.0, 0.0, 0.0, 1.0]
+        self.object = bc.createMultiBody(float(g.object_mass_kg), col, vis, basePosition=[0, 0, ct + h / 2])
+        bc.changeDynamics(self.object, -1, lateralFriction=float(g.object_friction))
+        for j in self._finger_idx:
+            bc.changeDynamics(self.robot, j, lateralFriction=float(g.finger_friction))
+        las = spec.laser
+        self._spot_h = 0.0004
+        self.spot = bc.createMultiBody(
+            0, -1, bc.createVisualShape(pb.GEOM_CYLINDER, radius=las.spot_radius_cm * M_PER_CM,
+                                        length=self._spot_h, rgbaColor=[*las.rgb, 1]),
+            basePosition=[0, 0, -10])
+        self._laser_offset_m = np.array([*las.offset_cm, spec.mount.drop_cm]) * M_PER_CM
+
+    # --------------------------------------------------------------- gripper
+    def _require_gripper(self) -> None:
+        if not self.gripper:
+            raise RuntimeError("this plant has no gripper: build it with Plant(..., gripper=True)")
+
+    def open_gripper(self) -> None:
+        """Drive both fingers out to their open stops."""
+        self._require_gripper()
+        g = self.spec.gripper
+        self._bc.setJointMotorControlArray(self.robot, self._finger_idx, pb.VELOCITY_CONTROL,
+                                           targetVelocities=[-g.close_speed_cm_s * M_PER_CM] * 2,
+                                           forces=[float(g.grip_force_N)] * 2)
+
+    def close_gripper(self) -> None:
+        """Drive both fingers in at ``close_speed_cm_s`` with the motor's force limit: they
+        stop where they touch and squeeze with ``grip_force_N`` (closing on contact)."""
+        self._require_gripper()
+        g = self.spec.gripper
+        self._bc.setJointMotorControlArray(self.robot, self._finger_idx, pb.VELOCITY_CONTROL,
+                                           targetVelocities=[g.close_speed_cm_s * M_PER_CM] * 2,
+                                           forces=[float(g.grip_force_N)] * 2)
+
+    def finger_travel_cm(self) -> tuple[float, float]:
+        """How far each finger has closed from its open stop, cm (``open_half_gap_cm`` = shut)."""
+        self._require_gripper()
+        return tuple(s[0] * CM_PER_M for s in self._bc.getJointStates(self.robot, self._finger_idx))
+
+    def finger_contacts(self) -> tuple[set, set]:
+        """Per finger, what it touches: a set of "object", "carrier", "table" or "other"."""
+        self._require_gripper()
+        names = {self.object: "object", self.carrier: "carrier", self.table: "table"}
+        out = []
+        for j in self._finger_idx:
+            hits = self._bc.getContactPoints(bodyA=self.robot, linkIndexA=j)
+            out.append({names.get(c[2], "other") for c in hits if c[2] != self.robot})
+        return out[0], out[1]
+
+    def object_pose_cm(self) -> np.ndarray:
+        """T_base_object of the puck as PyBullet has it now, cm (the grasp world)."""
+        pos, quat = self._bc.getBasePositionAndOrientation(self.object)
+        return _pose_matrix(pos, quat, CM_PER_M)
+
+    @property
+    def carrier_top_cm(self) -> float:
+        """Height of the carrier plate's top (where the puck rests), cm."""
+        self._require_gripper()
+        return self._carrier_top * CM_PER_M
 
     def _add_surface(self, surf: dict) -> None:
         """Black relief on the table for the laser-depth experiment (ch. V, Fig 5.2): a
@@ -266,17 +365,32 @@ class Plant:
         self.drive.teleport(q)
 
     def place_object(self, target) -> None:
-        """Give the disk a motion (``targets.Static``/``Linear``/``Circular``), from now."""
+        """Give the disk a motion (``targets.Static``/``Linear``/``Circular``), from now.
+        In the grasp world the carrier and the puck on it are put at the path's start."""
         self.target = target
+        if self.gripper:
+            x, y = target.xy_cm(self.now)
+            quat = pb.getQuaternionFromEuler([0.0, 0.0, target.yaw_rad(self.now)])
+            self._bc.resetBasePositionAndOrientation(self.carrier, [x * M_PER_CM, y * M_PER_CM, self._carrier_z],
+                                                     quat)
+            self._bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM,
+                                                                   self._carrier_top + self._obj_half_h], quat)
+            for body in (self.carrier, self.object):
+                self._bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
         self._update_object()
 
     def _update_object(self) -> None:
         x, y = self.target.xy_cm(self.now)
+        if self.gripper:  # the carrier's drive follows the path; the puck rides on it
+            quat = pb.getQuaternionFromEuler([0.0, 0.0, self.target.yaw_rad(self.now)])
+            self._bc.changeConstraint(self._carrier_cid, [x * M_PER_CM, y * M_PER_CM, self._carrier_z], quat,
+                                      maxForce=float(self.spec.gripper.carrier_max_force_N))
+            return
         self._bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM, self._obj_half_h],
                                                  self._obj_quat)
 
     def _advance(self, n_steps: int) -> None:
-        moving = getattr(self.target, "moving", False)
+        moving = getattr(self.target, "moving", False) or self.gripper
         for _ in range(n_steps):
             self.drive.physics_step(self._steps)
             self._steps += 1

@@ -41,9 +41,10 @@ class ControlLaw:
 
     def command(self, y, y_des, J: np.ndarray) -> np.ndarray:
         e = np.asarray(y, dtype=float).reshape(-1) - np.asarray(y_des, dtype=float).reshape(-1)
-        # + sum_{m=1}^{d-1} J(k-m) u(k-m): the commands already sent but not yet seen
+        # + sum_{m=1}^{d-1} J(k-m) u(k-m): the commands already sent but not yet seen (when the
+        # feature set has changed since, the current J stands in for the old one)
         for J_old, u_old in self.history:
-            e = e + J_old @ u_old
+            e = e + (J_old if J_old.shape == J.shape else J) @ u_old
         A = J.T @ self.Gw @ J + self.Gl
         u = -np.linalg.solve(A, J.T @ self.Gw @ e)
         if self.d > 1:

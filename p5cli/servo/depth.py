@@ -26,6 +26,22 @@ class InverseDepthEstimator:
     def depth(self) -> float:
         return 1.0 / self.zeta if self.zeta > 0 else np.inf
 
+    def advance(self, approach: float) -> float:
+        """Carry the estimate through a known approach of the camera along its optical axis
+        by ``approach`` (the units of Z; + towards the feature): Z- = Z+ - approach, with p
+        scaled by (dzeta-/dzeta+)^2.  The paper's prediction keeps zeta (a random walk),
+        which lags a fast approach (Z falls five-fold in a grasp's 3-s reach); the encoders
+        measure the camera's own travel, so the grasp loop uses it here."""
+        if not self.zeta > 0:
+            return self.zeta
+        z_new = 1.0 / self.zeta - float(approach)
+        if z_new <= 0:
+            return self.zeta  # the feature would be behind the camera: keep the estimate, the update will correct it
+        zeta_new = 1.0 / z_new
+        self.p *= (zeta_new / self.zeta) ** 4  # d(1/(1/zeta - a))/dzeta = (zeta-/zeta+)^2
+        self.zeta = zeta_new
+        return self.zeta
+
     def update(self, x: float, y: float, dy, t, r, T: float) -> float:
         """One period: the feature was at normalised (x, y) and moved by ``dy`` (2,) while
         the camera had translation ``t`` (3,) and rotation ``r`` (3,) for ``T`` s."""
