@@ -62,6 +62,33 @@ def _joints_option(ctx, param, value):
     return q
 
 
+def _check_on_table(spec, xy, hint: str = "--object") -> None:
+    """A usage error unless the disk at ``xy`` (base cm) lies wholly on the table."""
+    if xy is None:
+        return
+    g = spec.geometry
+    (cx, cy), (sx, sy) = g.table_centre_xy_cm, g.table_size_cm
+    r = spec.object.radius_cm
+    lo_x, hi_x, lo_y, hi_y = cx - sx / 2 + r, cx + sx / 2 - r, cy - sy / 2 + r, cy + sy / 2 - r
+    if not (lo_x <= xy[0] <= hi_x and lo_y <= xy[1] <= hi_y):
+        raise click.BadParameter(f"the disk at ({xy[0]:g}, {xy[1]:g}) cm would be off the table: "
+                                 f"x {lo_x:g}..{hi_x:g}, y {lo_y:g}..{hi_y:g} cm", param_hint=hint)
+
+
+def _faults_option(ctx, param, value):
+    from .faults import FaultSpecError, parse_faults
+
+    try:
+        return parse_faults(value)
+    except FaultSpecError as exc:
+        raise click.BadParameter(str(exc)) from None
+
+
+_FAULTS_HELP = ("Inject faults, KIND=PROBABILITY,...: drop, burst, hide (per frame), stall (per drive tick), "
+                "kill (per trial), e.g. drop=0.05,burst=0.01,stall=0.002. Touched trials get status fault:KIND "
+                "and are left out of the statistics.")
+
+
 def _out_dir(path: str, force: bool) -> Path:
     out = Path(path)
     if out.exists() and not out.is_dir():
@@ -69,7 +96,10 @@ def _out_dir(path: str, force: bool) -> Path:
     if out.exists() and any(out.iterdir()) and not force:
         raise click.BadParameter(f"{out} already holds results; pass --force to overwrite them",
                                  param_hint="--out")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise click.BadParameter(f"cannot make the folder {out}: {exc.strerror or exc}", param_hint="--out") from None
     if not os.access(out, os.W_OK):
         raise click.BadParameter(f"{out} is not writable", param_hint="--out")
     return out
@@ -98,6 +128,7 @@ def snapshot(out, joints, object_xy, seed, settle_s, plant_file, force):
     from .suite import run_snapshot
 
     spec = load_spec(plant_file)
+    _check_on_table(spec, object_xy)
     out_dir = _out_dir(out, force)
     info = run_snapshot(out_dir, spec, seed, joints, object_xy, settle_s)
     click.echo(f"wrote {out_dir}/grey.png, binary.png, snapshot.json "
@@ -121,9 +152,14 @@ def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
     from .calibration import CALIBRATION_FILE, PARTIAL_FILE, clear_calibration, run_calibration
 
     spec = load_spec(plant_file)
+    _check_on_table(spec, object_xy)
     out_dir = Path(out)
     if out_dir.exists() and not out_dir.is_dir():
         raise click.BadParameter(f"{out_dir} exists and is not a folder", param_hint="--out")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise click.BadParameter(f"cannot make the folder {out_dir}: {exc.strerror or exc}", param_hint="--out") from None
     if force:
         clear_calibration(out_dir)
     elif (out_dir / CALIBRATION_FILE).exists():
@@ -167,6 +203,7 @@ def _experiment_options(name: str, trials_help: str | None, calibration: bool):
             click.option("--force", is_flag=True, help="Start over in a folder that already holds results."),
             click.option("--resume", is_flag=True,
                          help="Continue an interrupted run in --out (same options) from its trial journal."),
+            click.option("--faults", callback=_faults_option, metavar="KIND=P,...", help=_FAULTS_HELP),
         ]
         if calibration:
             opts.append(click.option("--calibration", "calibration_file", type=click.Path(dir_okay=False),
@@ -213,7 +250,7 @@ def _experiment(name: str, run_fn, o: dict, **kw):
     from .calibration import load_calibration
     from .suite import is_complete
 
-    spec = load_spec(o["plant_file"])
+    spec = load_spec(o["plant_file"]).with_faults(o["faults"])
     if "calibration_file" in o:
         kw["cal"] = load_calibration(o["calibration_file"])
     out_dir = _run_dir(o["out"], o["force"], o["resume"])
@@ -460,7 +497,8 @@ def grasp(**o):
               help="Run every cell's trials on this Dask cluster.")
 @click.option("--force", is_flag=True, help="Start over in a folder that already holds a sweep.")
 @click.option("--resume", is_flag=True, help="Keep finished cells and continue the interrupted one.")
-def sweep(spec_file, out, workers, scheduler, force, resume):
+@click.option("--faults", callback=_faults_option, metavar="KIND=P,...", help=_FAULTS_HELP)
+def sweep(spec_file, out, workers, scheduler, force, resume, faults):
     """A grid over settings (horizon, estimator, latency, any plant key) of the Table 4.2
     trial: one folder per cell and a combined sweep.csv (see experiments/sweep-example.toml)."""
     from .sweep import cells, load_sweep, run_sweep
@@ -473,7 +511,7 @@ def sweep(spec_file, out, workers, scheduler, force, resume):
         click.echo(f"cell {i + 1}/{total}: " + ", ".join(f"{k}={v}" for k, v in cell.items()))
 
     combined = run_sweep(spec, out_dir, resume=resume, progress=_progress, on_cell=done, workers=workers,
-                         scheduler=scheduler)
+                         scheduler=scheduler, faults=faults)
     click.echo(f"wrote {out_dir}/sweep.csv ({n} cells, {len(combined)} rows)")
 
 
@@ -504,10 +542,12 @@ QUICK = {"static-imaging": 50, "repeatability": 20, "timing": 60, "intercept": 1
               help="Run the trials on this Dask cluster instead.")
 @click.option("--force", is_flag=True, help="Replace the results already in --out.")
 @click.option("--resume", is_flag=True, help="Keep finished experiments in --out and continue the interrupted one.")
-def reproduce(out, seed, quick, workers, scheduler, force, resume):
+@click.option("--faults", callback=_faults_option, metavar="KIND=P,...", help=_FAULTS_HELP)
+def reproduce(out, seed, quick, workers, scheduler, force, resume, faults):
     """Run every experiment: snapshot, calibration, Table 4.1 (static imaging),
-    repeatability, timing, Table 4.2 (linear and circular) and the Kalman figures, at the
-    thesis's counts unless --quick; then write REPORT.md."""
+    repeatability, timing, Table 4.2 (linear and circular), the Kalman figures, and the
+    experiments beyond the thesis (predictors, shape bias, laser depth, servo, grasp), at
+    the thesis's counts unless --quick; then write REPORT.md."""
     from .suite import reproduce_all
 
     root = _run_dir(out, force, resume)
@@ -519,7 +559,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume):
             _echo_comparison(_headline(name, comp))
 
     report = reproduce_all(root, seed=seed, quick=QUICK if quick else None, workers=workers, scheduler=scheduler,
-                           resume=resume, progress=_progress, on_step=step)
+                           resume=resume, progress=_progress, on_step=step, faults=faults)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
 
 

@@ -97,17 +97,70 @@ class _Journal:
             self.fh = None
 
 
+#: Workers seen dying in this process's runs (a kill fault's proof that the death was real).
+DEATHS = {"serial": 0, "pool_breaks": 0}
+
+
+class _Trial:
+    """``fn(task)`` as the runner calls it: the faults injected while it ran mark its
+    result (p5cli.faults.mark); with ``die`` (the kill fault's first attempt) the process
+    running it exits half-way, as a killed worker would.  Picklable for every runner."""
+
+    def __init__(self, fn: Callable[[dict], Any], die: bool = False):
+        self.fn, self.die = fn, die
+
+    def __call__(self, task: dict) -> Any:
+        from . import faults
+
+        faults.take_log()
+        if self.die and faults.kill_decided(task):
+            os._exit(137)  # the worker is killed mid-trial: nothing comes back
+        result = self.fn(task)
+        kinds = faults.take_log()
+        if faults.kill_decided(task):
+            kinds.append("kill")
+        return faults.mark(result, kinds)
+
+
 def _serial(fn, items) -> Iterator[tuple[int, Any]]:
+    from .faults import kill_decided
+
+    trial = _Trial(fn)
     for i, t in items:
-        yield i, fn(t)
+        if kill_decided(t):  # a real kill needs a process of its own to die in: the trial's first attempt
+            ctx = mp.get_context("spawn")
+            proc = ctx.Process(target=_Trial(fn, die=True), args=(t,))
+            proc.start()
+            proc.join()
+            DEATHS["serial"] += int(proc.exitcode != 0)
+        yield i, trial(t)
 
 
 def _processes(fn, items, workers: int) -> Iterator[tuple[int, Any]]:
-    # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = {pool.submit(fn, t): i for i, t in items}
-        for fut in as_completed(futures):
-            yield futures[fut], fut.result()
+    # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited.
+    # A worker killed mid-trial breaks the pool: every trial it had not returned is run
+    # again in a fresh pool (the kill fault strikes a trial's first attempt only).
+    from concurrent.futures.process import BrokenProcessPool
+
+    pending = list(items)
+    first = True
+    while pending:
+        retry = []
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(_Trial(fn, die=first), t): (i, t) for i, t in pending}
+            for fut in as_completed(futures):
+                i, t = futures[fut]
+                try:
+                    result = fut.result()
+                except BrokenProcessPool:
+                    if not retry:
+                        DEATHS["pool_breaks"] += 1
+                    retry.append((i, t))
+                    continue
+                yield i, result
+        if len(retry) == len(pending) and not first:
+            raise RuntimeError("worker processes keep dying on trials the kill fault does not touch")
+        pending, first = sorted(retry), False
 
 
 def _dask(fn, items, scheduler: str) -> Iterator[tuple[int, Any]]:
@@ -122,6 +175,8 @@ def _dask(fn, items, scheduler: str) -> Iterator[tuple[int, Any]]:
 
     for fut in dask_completed(list(futures)):
         yield futures[fut], fut.result()
+    # (on Dask a killed worker's tasks are rescheduled by the scheduler itself; the kill
+    # fault's first attempt is left to the process runner, so Dask runs the trial once)
 
 
 def run_tasks(fn: Callable[[dict], Any], tasks: Sequence[dict], workers: int = 1,
@@ -136,7 +191,7 @@ def run_tasks(fn: Callable[[dict], Any], tasks: Sequence[dict], workers: int = 1
         progress(len(done))
     items = [(i, tasks[i]) for i in range(n) if i not in done]
     if scheduler:
-        stream = _dask(fn, items, scheduler)
+        stream = _dask(_Trial(fn), items, scheduler)
     elif workers > 1 and len(items) > 1:
         stream = _processes(fn, items, workers)
     else:

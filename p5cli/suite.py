@@ -292,7 +292,7 @@ REPRODUCE_ORDER = ("static-imaging", "repeatability", "timing", "intercept-linea
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers: int = 1, scheduler=None,
-                  resume: bool = False, progress=None, on_step=None) -> Path:
+                  resume: bool = False, progress=None, on_step=None, faults: dict | None = None) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: reduced
     counts by name; ``resume``: keep complete experiments, continue the interrupted one;
     ``progress(label)`` gives a progress factory; ``on_step(name, seconds, comparison)``."""
@@ -300,7 +300,8 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
     from .plant import load_spec
     from .report import write_report
 
-    spec = load_spec()
+    clean = load_spec()
+    spec = clean.with_faults(faults or {})  # the experiments run under the faults, the calibration clean
     q = quick or {}
     run = {"workers": workers, "scheduler": scheduler, "resume": resume}
     horizons = [float(h) for h in load_protocol("intercept")["horizons_s"]]
@@ -311,10 +312,10 @@ def reproduce_all(root: Path, seed: int = 0, quick: dict | None = None, workers:
     snap = root / "snapshot"
     if not (resume and (snap / "snapshot.json").exists()):
         snap.mkdir(parents=True, exist_ok=True)
-        run_snapshot(snap, spec, seed)
+        run_snapshot(snap, clean, seed)
     done("snapshot", time.perf_counter() - t, None)
     t = time.perf_counter()
-    cal = ensure_calibration(root / "calibration", spec, seed, resume)
+    cal = ensure_calibration(root / "calibration", clean, seed, resume)
     done("calibration", time.perf_counter() - t, None)
     steps = {
         "static-imaging": lambda d: run_static_imaging(d, spec, seed, q.get("static-imaging"), **run,

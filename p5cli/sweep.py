@@ -80,7 +80,18 @@ def cells(sweep: dict) -> list[dict]:
     return [dict(zip(keys, combo)) for combo in itertools.product(*(sweep["grid"][k] for k in keys))]
 
 
-def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_cell=None, **run) -> pd.DataFrame:
+def _cell_spec(base, cell: dict):
+    """The cell's plant: the base with the cell's plant.SECTION.KEY values."""
+    overrides: dict[str, dict] = {}
+    for key, value in cell.items():
+        if key.startswith("plant."):
+            _, section, name = key.split(".")
+            overrides.setdefault(section, {})[name] = value
+    return base.with_overrides(overrides) if overrides else base
+
+
+def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_cell=None, faults: dict | None = None,
+              **run) -> pd.DataFrame:
     """Run every cell into ``out/cell-NNN``; write cells.csv and sweep.csv; return sweep.csv's frame."""
     from .calibration import ensure_calibration
     from .protocols import load_protocol
@@ -90,19 +101,21 @@ def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_ce
     base = load_spec()
     protocol = load_protocol("intercept")
     grid_cells = cells(sweep)
+    specs = [_cell_spec(base, cell) for cell in grid_cells]
+    # every cell checked before any runs: a bad cell stops the sweep before it starts
+    from .protocols.intercept import check_in_view
+
+    for cell, spec in zip(grid_cells, specs):
+        check_in_view(spec, protocol, sweep["motions"], int(cell.get("images", protocol["images"])),
+                      float(cell.get("interval", protocol["interval_s"])))
     write_csv(out / "cells.csv", pd.DataFrame([{"cell": f"cell-{i:03d}", **c} for i, c in enumerate(grid_cells)]))
     frames = []
-    for i, cell in enumerate(grid_cells):
+    for i, (cell, spec) in enumerate(zip(grid_cells, specs)):
         d = out / f"cell-{i:03d}"
         d.mkdir(parents=True, exist_ok=True)
-        overrides: dict[str, dict] = {}
-        for key, value in cell.items():
-            if key.startswith("plant."):
-                _, section, name = key.split(".")
-                overrides.setdefault(section, {})[name] = value
-        spec = base.with_overrides(overrides) if overrides else base
         if not (resume and is_complete(d)):
-            cal = ensure_calibration(d / "calibration", spec, sweep["seed"], resume)
+            cal = ensure_calibration(d / "calibration", spec, sweep["seed"], resume)  # a setup step: run clean
+            spec = spec.with_faults(faults or {})
             horizons = [float(cell["horizon"])] if "horizon" in cell else [float(h) for h in protocol["horizons_s"]]
             run_intercept(d, spec, cal, sweep["seed"], sweep["motions"], horizons, sweep["trials"],
                           estimator=cell.get("estimator", "thesis"), latency=cell.get("latency", "thesis"),

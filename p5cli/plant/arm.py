@@ -44,7 +44,7 @@ with quiet_fds():
     import pybullet as pb
 
 from ..kinematics import Q_ENCODER_ZERO_RAD, home_joints
-from .spec import PlantSpec
+from .spec import PlantSpec, SpecError
 
 
 @dataclass
@@ -76,16 +76,17 @@ class CamacDrive:
     """Joint drives + CAMAC coordinated-velocity loop + compliant camera mount."""
 
     def __init__(self, bc, robot: int, arm_idx: list[int], mount_idx: list[int], spec: PlantSpec,
-                 rng: np.random.Generator, dt_s: float, n_extra_dofs: int = 0):
+                 rng: np.random.Generator, dt_s: float, n_extra_dofs: int = 0, faults=None):
         self.bc, self.robot = bc, robot
         self._extra = [0.0] * int(n_extra_dofs)  # further joints (the gripper's), driven elsewhere
+        self.faults = faults  # an injected joint stall (p5cli.faults), or None
         self.arm_idx, self.mount_idx = list(arm_idx), list(mount_idx)
         self.all_idx = self.arm_idx + self.mount_idx
         self.dt = dt_s
         c, d, m = spec.controller, spec.disturbance, spec.mount
         tick = c.tick_s / dt_s
         if abs(tick - round(tick)) > 1e-6:
-            raise ValueError("controller.tick_s must be a whole number of physics steps")
+            raise SpecError(f"controller.tick_s = {c.tick_s} must be a whole number of physics steps of {dt_s} s")
         self.tick_steps = int(round(tick))
         self.tick_s = self.tick_steps * dt_s
         self.cpr = float(c.counts_per_rad)
@@ -180,6 +181,10 @@ class CamacDrive:
         qd = np.array([s[1] for s in states])
         if step_index % self.tick_steps == 0:
             self._camac_tick(q[:5])
+            if self.faults is not None:
+                j = self.faults.stalled_joint(step_index, self.tick_steps, self.dt)
+                if j is not None:
+                    self.v_cmd[j] = 0.0  # the stalled joint's drive ignores the CAMAC
         # tachometer loop with integral action; integrate only when not saturated
         ev = self.v_cmd - (qd[:5] + self.tach_bias.x)
         integ = self.integral + ev * self.dt

@@ -8,6 +8,7 @@ missing key is an error that names the file and the key.
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -62,6 +63,18 @@ class PlantSpec:
         except KeyError:
             raise SpecError(f"{self.source}: no section [{key}]") from None
 
+    def fault_rates(self) -> dict[str, float]:
+        """The injected faults' probabilities (``p5cli.faults``; {} when none)."""
+        return dict(self._data.get("faults") or {})
+
+    def with_faults(self, faults: dict[str, float]) -> "PlantSpec":
+        """A copy whose plants inject ``faults`` (kind -> probability; {} for none)."""
+        data = self.as_dict()
+        data.pop("faults", None)
+        if faults:
+            data["faults"] = dict(faults)
+        return PlantSpec(data, self.source)
+
     def as_dict(self) -> dict[str, Any]:
         """A deep copy of the raw values, for manifests."""
         return copy.deepcopy(self._data)
@@ -75,6 +88,7 @@ class PlantSpec:
             for key, value in values.items():
                 if key not in data[section]:
                     raise SpecError(f"{self.source}: [{section}] has no key {key!r} to override")
+                _check_value(value, data[section][key], f"override [{section}] {key}")
                 data[section][key] = value
         return PlantSpec(data, self.source + " (overridden)")
 
@@ -92,7 +106,87 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
         raise SpecError(f"{what} file {path} is not valid TOML: {exc}") from None
 
 
+#: Sections a plant file may leave out (read only by the experiments that need them).
+OPTIONAL_SECTIONS = ("gripper",)
+
+
+def _kind(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true/false"
+    if isinstance(v, (int, float)):
+        return "a number"
+    if isinstance(v, str):
+        return "a string"
+    if isinstance(v, list):
+        return "a list"
+    if isinstance(v, dict):
+        return "a table"
+    return type(v).__name__
+
+
+def check_values(data: dict[str, Any], reference: dict[str, Any], source: str) -> None:
+    """SpecError unless ``data`` has the sections and keys of ``reference`` (the project's
+    plant.toml; ``OPTIONAL_SECTIONS`` may be absent), no others, and values of the same
+    kind: finite numbers where it has numbers, lists of the same length of the same kinds."""
+    for sec in data:
+        if sec not in reference:
+            raise SpecError(f"{source}: unknown section [{sec}]; plant files have "
+                            f"{', '.join('[' + k + ']' for k in reference)}")
+    for sec, ref_keys in reference.items():
+        if sec not in data:
+            if sec in OPTIONAL_SECTIONS:
+                continue
+            raise SpecError(f"{source}: missing section [{sec}]")
+        got = data[sec]
+        if not isinstance(got, dict):
+            raise SpecError(f"{source}: [{sec}] must be a table of keys, not {_kind(got)}")
+        for key in got:
+            if key not in ref_keys:
+                raise SpecError(f"{source}: [{sec}] has an unknown key {key!r}; allowed: {', '.join(ref_keys)}")
+        for key, ref in ref_keys.items():
+            if key not in got:
+                raise SpecError(f"{source}: [{sec}] is missing the key {key!r}")
+            _check_value(got[key], ref, f"{source}: [{sec}] {key}")
+
+
+def _check_value(v: Any, ref: Any, where: str) -> None:
+    if _kind(v) != _kind(ref):
+        raise SpecError(f"{where} must be {_kind(ref)}, not {v!r}")
+    if _kind(v) == "a number" and not math.isfinite(v):
+        raise SpecError(f"{where} must be a finite number, not {v!r}")
+    if isinstance(ref, list):
+        if ref and all(not isinstance(r, list) for r in ref) and len(v) != len(ref):
+            raise SpecError(f"{where} must be a list of {len(ref)}, not {len(v)}")
+        for i, item in enumerate(v):
+            _check_value(item, ref[min(i, len(ref) - 1)], f"{where}[{i}]") if ref else None
+
+
 def load_spec(path: str | Path | None = None) -> PlantSpec:
-    """Read a plant file (default: the project's ``experiments/plant.toml``)."""
+    """Read a plant file (default: the project's ``experiments/plant.toml``), checked
+    against the project's file: the same sections and keys with values of the same kinds."""
     path = Path(path) if path is not None else DEFAULT_PLANT_TOML
-    return PlantSpec(read_toml(path, "plant"), str(path))
+    data = read_toml(path, "plant")
+    reference = data if path == DEFAULT_PLANT_TOML else read_toml(DEFAULT_PLANT_TOML, "plant")
+    check_values(data, reference, str(path))
+    check_geometry(data, str(path))
+    return PlantSpec(data, str(path))
+
+
+def check_geometry(data: dict[str, Any], source: str) -> None:
+    """SpecError unless the home pose is on the table and within the arm's reach, looking
+    down from above it (every experiment starts there)."""
+    from ..kinematics import UnreachableError, working_joints
+
+    g = data["geometry"]
+    x, y, z = g["home_xyz_cm"]
+    (cx, cy), (sx, sy) = g["table_centre_xy_cm"], g["table_size_cm"]
+    if not (abs(x - cx) <= sx / 2 and abs(y - cy) <= sy / 2):
+        raise SpecError(f"{source}: [geometry] home_xyz_cm {g['home_xyz_cm']} is off the table "
+                        f"(x {cx - sx / 2:g}..{cx + sx / 2:g}, y {cy - sy / 2:g}..{cy + sy / 2:g} cm)")
+    if z <= data["mount"]["drop_cm"]:
+        raise SpecError(f"{source}: [geometry] home_xyz_cm puts the camera at or below the table "
+                        f"(z {z:g} cm, the camera hangs {data['mount']['drop_cm']:g} cm below link 5)")
+    try:
+        working_joints(x, y, z)
+    except UnreachableError as exc:
+        raise SpecError(f"{source}: [geometry] home_xyz_cm {g['home_xyz_cm']} is out of the arm's reach ({exc})") from None

@@ -26,9 +26,10 @@ with quiet_fds():
     from pybullet_utils.bullet_client import BulletClient
 
 from ..kinematics import check_joint_limits, home_joints
+from ..faults import FaultInjector
 from .arm import CamacDrive, MoveResult
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
-from .spec import PlantSpec, load_spec
+from .spec import PlantSpec, SpecError, load_spec
 from .targets import Static
 from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, FINGER_LINKS, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
 
@@ -51,6 +52,7 @@ class Frame:
     index: int
     T_base_link5: np.ndarray
     laser_on: bool = True
+    fault: str | None = None  # the injected fault that touched this frame (p5cli.faults), if any
 
 
 def _pose_matrix(pos, quat, scale: float = 1.0) -> np.ndarray:
@@ -103,8 +105,10 @@ class Plant:
         self.gripper = bool(gripper)
         with quiet_fds():
             self._build_world(d5_cm)
+        self.faults = FaultInjector(self.spec.fault_rates(), self.seed)
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
-                                np.random.default_rng(dist_ss), self.dt, n_extra_dofs=len(self._finger_idx))
+                                np.random.default_rng(dist_ss), self.dt, n_extra_dofs=len(self._finger_idx),
+                                faults=self.faults if self.faults.p.get("stall") else None)
         if self.gripper:
             self.open_gripper()
         self.target = Static(*self.spec.geometry.home_xyz_cm[:2])
@@ -115,7 +119,7 @@ class Plant:
     def _whole_steps(self, period_s: float, what: str) -> int:
         n = period_s / self.dt
         if abs(n - round(n)) > 1e-6:
-            raise ValueError(f"physics.dt_s must divide {what} exactly")
+            raise SpecError(f"physics.dt_s = {self.dt} must divide {what} ({period_s} s) exactly")
         return int(round(n))
 
     # ----------------------------------------------------------------- world
@@ -468,8 +472,23 @@ class Plant:
         self._advance((-self._steps) % self._sync_steps)
         t_exp = self.now
         T05 = self.link5_pose()
-        grey = self.vidicon.expose(self.render_clean())
-        frame = Frame(grey, self.vidicon.binarise(grey), t_exp, self._frames, T05, self.laser_on)
+        drop, burst, hide = self.faults.frame_faults() if self.faults.active else (False, False, False)
+        if hide:  # something passes over the target: it is not in this image (no physics step in between)
+            pos, orn = self._bc.getBasePositionAndOrientation(self.object)
+            vel = self._bc.getBaseVelocity(self.object)
+            self._bc.resetBasePositionAndOrientation(self.object, [pos[0], pos[1], -5.0], orn)
+            clean = self.render_clean()
+            self._bc.resetBasePositionAndOrientation(self.object, pos, orn)
+            self._bc.resetBaseVelocity(self.object, *vel)
+        else:
+            clean = self.render_clean()
+        grey = self.vidicon.expose(clean)
+        if burst:
+            grey = self.faults.burst(grey)
+        if drop:  # the digitiser missed the frame
+            grey = np.zeros_like(grey)
+        fault = "drop" if drop else ("burst" if burst else ("hide" if hide else None))
+        frame = Frame(grey, self.vidicon.binarise(grey), t_exp, self._frames, T05, self.laser_on, fault)
         self._frames += 1
         self._advance(fs * int(self.spec.camera.readout_frames))
         return frame

@@ -176,6 +176,32 @@ def row_name(motion: str, horizon: float) -> str:
     return f"circular T={t}" if motion == "circular" else f"linear {motion[-1]} T={t}"
 
 
+def check_in_view(spec: PlantSpec, protocol: dict, motions, images: int, interval_s: float) -> None:
+    """SpecError unless the disk stays inside the camera's field for the whole look (the
+    images a trial takes from home), wherever the protocol may start it: a linear motion
+    from start_box_cm off home moving away for the look; the circle about its centre."""
+    from ..plant.spec import SpecError
+
+    cam, geo, tg = spec.camera, spec.geometry, spec.targets
+    half = [n / 2 / cam.px_per_cm_full for n in cam.full_size_px]  # the field's half-width, half-height at the table
+    room = min(half) - spec.object.radius_cm
+    # the look: the images' spacing, plus a frame of sync wait and readout before each
+    look_s = (images - 1) * interval_s + images * 2.0 / cam.fps
+    if any(m.startswith("linear") for m in motions):
+        v = tg.linear_speed_px_s / cam.px_per_cm_full
+        reach = float(protocol["start_box_cm"]) + v * look_s
+        if reach > room:
+            v_max = max(room - float(protocol["start_box_cm"]), 0.0) / look_s * cam.px_per_cm_full
+            raise SpecError(f"targets.linear_speed_px_s = {tg.linear_speed_px_s:g} takes the disk out of the "
+                            f"{2 * half[0]:g} x {2 * half[1]:g} cm field during the {look_s:.2f} s look (it may start "
+                            f"{protocol['start_box_cm']:g} cm off home): at most {v_max:.0f} px/s is allowed here")
+    if "circular" in motions:
+        off = math.hypot(tg.circle_centre_xy_cm[0] - geo.home_xyz_cm[0], tg.circle_centre_xy_cm[1] - geo.home_xyz_cm[1])
+        if off + tg.circle_radius_cm > room:
+            raise SpecError(f"targets.circle_radius_cm = {tg.circle_radius_cm:g} with the shaft {off:.1f} cm off home "
+                            f"leaves the field: radius + offset must be at most {room:.1f} cm")
+
+
 def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, motions, horizons, trials: int,
                estimator: str, latency, images: int | None = None, interval_s: float | None = None) -> list[dict]:
     """One task per (motion, horizon, trial), in Table 4.2's row order; each trial's seed
@@ -186,6 +212,7 @@ def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, motio
         raise ValueError(f"unknown estimator {estimator!r}; choose from {', '.join(ESTIMATORS)}")
     if estimator.startswith("thesis") and n_images != 3:
         raise ValueError(f"the thesis's estimator takes exactly 3 images, not {n_images}")
+    check_in_view(spec, protocol, motions, n_images, dt)
     spec_dict = spec.as_dict()
     tasks = []
     for motion in motions:
@@ -222,6 +249,8 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
             line[f"mean_signed_err_{a}"] = float(e.mean()) if len(e) else math.nan
             line[f"std_signed_{a}"] = float(e.std(ddof=1)) if len(e) > 1 else math.nan
         line.update(trials=len(g), ok=len(ok), lost=int((g.status == "lost").sum()),
-                    unreachable=int((g.status == "unreachable").sum()))
+                    unreachable=int((g.status == "unreachable").sum()),
+                    **({"faults": int(g.status.str.startswith("fault:").sum())}
+                       if g.status.str.startswith("fault:").any() else {}))
         lines.append(line)
     return pd.DataFrame(lines)

@@ -75,16 +75,24 @@ def static_run(task: dict) -> dict:
 
 def measure_still(plant: Plant, measurements: int, interval_s: float, methods):
     """Fresh frames ``interval_s`` apart, each through every centre method: yields
-    {measurement, t_s, method, status, x, y} (zoomed px; NaN when lost)."""
+    {measurement, t_s, method, status, x, y} (zoomed px; NaN when lost).  With injected
+    faults each row also has ``fault``: the frame fault that touched it ("" if none), and
+    such a row's status is ``fault:KIND`` (p5cli.faults)."""
     t0 = plant.now
+    marked = plant.faults.active
     for i in range(int(measurements)):
         plant.step(max(0.0, t0 + i * interval_s - plant.now))
         frame = plant.snap()
         for method in methods:
             c = centre_of(frame.binary, method)
             x, y = c if c is not None else (math.nan, math.nan)
-            yield {"measurement": i, "t_s": round(frame.t_s, 6), "method": method,
+            row = {"measurement": i, "t_s": round(frame.t_s, 6), "method": method,
                    "status": "ok" if c is not None else "lost", "x": x, "y": y}
+            if marked:
+                row["fault"] = frame.fault or ""
+                if frame.fault:
+                    row["status"] = f"fault:{frame.fault}"
+            yield row
 
 
 def make_tasks(spec: PlantSpec, protocol: dict, seed: int, measurements: int) -> list[dict]:
