@@ -579,12 +579,15 @@ def run_grasp(out: Path, spec: PlantSpec, seed: int, targets=("static", "linear"
     for tg in targets:
         g = trials_df[trials_df.target == tg]
         ok = g[g.status == "ok"]
-        fails = g[g.status != "ok"].status.value_counts().sort_index()
+        faulted = g.status.str.startswith("fault:")
+        fails = g[(g.status != "ok") & ~faulted].status.value_counts().sort_index()
+        clean = len(g) - int(faulted.sum())  # attempts an injected fault touched count in neither the rate nor the time
         lines.append({"target": tg, "trials": len(g), "successes": len(ok),
-                      "success_rate": len(ok) / len(g) if len(g) else np.nan,
+                      "success_rate": len(ok) / clean if clean else np.nan,
                       "mean_time_s": float(ok.time_s.mean()) if len(ok) else np.nan,
                       "std_time_s": float(ok.time_s.std(ddof=1)) if len(ok) > 1 else np.nan,
-                      "failures": "; ".join(f"{k} {v}" for k, v in fails.items())})
+                      "failures": "; ".join(f"{k} {v}" for k, v in fails.items()),
+                      **({"faulted": int(faulted.sum())} if faulted.any() else {})})
     summary = pd.DataFrame(lines)
     write_csv(out / "trace.csv", trace)
     plt = _plt()
@@ -602,7 +605,8 @@ def run_grasp(out: Path, spec: PlantSpec, seed: int, targets=("static", "linear"
         axes[2].hist(g.time_s, bins=20, alpha=0.6, label=tg)
     axes[2].set(xlabel="time to grasp (s)", ylabel="attempts", title="successful attempts")
     for ax in axes:
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "grasp.png", dpi=110)
     plt.close(fig)

@@ -268,3 +268,19 @@ def test_a_faulty_sweep_accounts_for_every_trial_once(tmp_path):
         statuses += list(t.status)
     kinds = {s for s in statuses if s.startswith("fault:")}
     assert len(kinds) >= 3 and set(statuses) <= {"ok", "lost", "unreachable"} | {f"fault:{k}" for k in faults.FAULT_KINDS}
+
+
+def test_the_servo_coasts_through_dropped_frames(calibration_file):
+    """A dropped frame is skipped (the drive keeps its last target), not the end of the run."""
+    from p5cli.calibration import load_calibration
+    from p5cli.protocols import load_protocol
+    from p5cli.protocols.intercept import calibration_task
+    from p5cli.servo.loop import servo_run
+
+    spec = load_spec().with_faults({"drop": 0.2})
+    task = {"spec": spec.as_dict(), "calibration": calibration_task(load_calibration(calibration_file)), "seed": 5,
+            "target": "static", **load_protocol("servo"), "duration_s": 2.0}
+    r = runner._Trial(servo_run)(task)
+    assert r["status"] == "fault:drop"  # touched, so out of the statistics ...
+    assert 30 < len(r["rows"]) < 60  # ... but it ran the whole 2 s, skipping the ~20% dropped frames
+    assert r["rows"][-1]["err_px"] < 5.0

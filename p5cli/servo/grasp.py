@@ -133,7 +133,7 @@ def grasp_attempt(task: dict) -> dict:
         a_prev = None
         phase, status, t_grasp = "align", None, math.nan
         t0 = phase_t0 = plant.now
-        settled = 0
+        settled = missing = 0
         t_prev = p_prev = None
         contact_since = None
 
@@ -157,11 +157,15 @@ def grasp_attempt(task: dict) -> dict:
             p_now = frame.T_base_link5[:3, 3]
             # the camera's actual velocity from the encoders (x = base x, y = -base y, z = -base z)
             v_cam = np.zeros(3) if p_prev is None else np.array([1.0, -1.0, -1.0]) * (p_now - p_prev) / T
-            t_prev, p_prev = frame.t_s, p_now
             blob = _blob(frame.binary, int(task["min_area_px"]))
-            if blob is None:
-                status = "lost"
-                break
+            if blob is None:  # no object in this frame: keep the last command; lost after a run of such frames
+                missing += 1
+                if missing > int(task["max_missing_frames"]):
+                    status = "lost"
+                    break
+                continue
+            missing = 0
+            t_prev, p_prev = frame.t_s, p_now
             # the SSD works on a copy cleaned of impulse pixels around the object (the rest is unused)
             r0, r1, c0, c1 = blob[2]
             m = int(task["ssd_search"]) + int(task["ssd_half"]) + 4

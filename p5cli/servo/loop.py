@@ -65,12 +65,17 @@ def servo_run(task: dict) -> dict:
         t_end = plant.now + task["duration_s"]
         t_start = plant.now
         status = "ok"
+        missing = 0
         while plant.now < t_end:
             frame = plant.snap()
             found = centres(frame.binary, method="moments")
-            if not found:
-                status = "lost"
-                break
+            if not found:  # no disk in this frame: the drive keeps its last target; lost after a run of such frames
+                missing += 1
+                if missing > int(task["max_missing_frames"]):
+                    status = "lost"
+                    break
+                continue
+            missing = 0
             X, Y = zoomed_to_centred(np.array(found[0]))
             y = np.array([X / f, Y / f])
             T = frame.t_s - t_prev if t_prev is not None else 1.0 / 30
