@@ -97,6 +97,31 @@ def fk_chain(q, d5_cm: float = 0.0) -> list[np.ndarray]:
     return out
 
 
+def jacobian(q, d5_cm: float = 0.0) -> np.ndarray:
+    """The geometric Jacobian of link 5 (6 x 5): [v; w] of frame 5's origin in the base
+    frame (cm/s, rad/s) per joint rate (rad/s).  Joint i turns about z_{i-1} of Paul's
+    frames (z_0 = base z): column i = [z_{i-1} x (p_5 - p_{i-1}); z_{i-1}]."""
+    frames = [np.eye(4)] + fk_chain(q, d5_cm)
+    p5 = frames[-1][:3, 3]
+    J = np.zeros((6, 5))
+    for i in range(5):
+        z, p = frames[i][:3, 2], frames[i][:3, 3]
+        J[:3, i] = np.cross(z, p5 - p)
+        J[3:, i] = z
+    return J
+
+
+def joint_rates(q, v_base_cm_s, w_base_rad_s=(0.0, 0.0, 0.0), d5_cm: float = 0.0) -> np.ndarray:
+    """Joint rates (rad/s) giving link 5 the twist (v, w) in the base frame, by least
+    squares on ``jacobian`` (exact where the twist is one the five joints can make, e.g.
+    a translation with a turn about the vertical approach of a working pose)."""
+    twist = np.concatenate([np.asarray(v_base_cm_s, dtype=float), np.asarray(w_base_rad_s, dtype=float)])
+    # rows in cm/s and rad/s: scale the angular rows by a working reach so both weigh alike
+    scale = np.array([1.0, 1.0, 1.0, 50.0, 50.0, 50.0])
+    J = jacobian(q, d5_cm) * scale[:, None]
+    return np.linalg.lstsq(J, twist * scale, rcond=None)[0]
+
+
 def fk(q, d5_cm: float = 0.0) -> np.ndarray:
     """T_base_link5 (the thesis's T05, p. 51) for joint angles ``q`` (rad); position in cm.
 

@@ -109,3 +109,27 @@ def test_ik_rejects_bad_arguments():
         ik(np.eye(4), elbow="sideways")
     with pytest.raises(ValueError):
         ik(np.full((4, 4), np.nan))
+
+
+def test_jacobian_matches_finite_differences_and_gives_camera_twists():
+    """The link-5 Jacobian against finite differences of fk at random poses; at a working
+    pose joint_rates makes a pure translation (and a turn about the vertical) exactly."""
+    from p5cli.kinematics import fk, jacobian, joint_rates, working_joints
+
+    rng = np.random.default_rng(2)
+    h = 1e-6
+    for _ in range(10):
+        q = working_joints(rng.uniform(70, 110), rng.uniform(-20, 20), rng.uniform(20, 60)) + rng.normal(0, 0.05, 5)
+        J = jacobian(q)
+        T0 = fk(q)
+        for i in range(5):
+            dq = np.zeros(5)
+            dq[i] = h
+            T1 = fk(q + dq)
+            assert np.allclose(J[:3, i], (T1[:3, 3] - T0[:3, 3]) / h, atol=1e-3)
+            R = T1[:3, :3] @ T0[:3, :3].T
+            w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2 * h)
+            assert np.allclose(J[3:, i], w, atol=1e-5)
+    q = working_joints(95.0, 5.0, 40.0)
+    for v, w in [([2.0, -1.0, 3.0], [0.0, 0.0, 0.0]), ([0.0, 0.0, 0.0], [0.0, 0.0, 0.2])]:
+        assert np.allclose(jacobian(q) @ joint_rates(q, v, w), np.concatenate([v, w]), atol=1e-9)

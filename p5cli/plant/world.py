@@ -180,14 +180,7 @@ class Plant:
         else:
             raise ValueError(f"unknown object shape {kind!r}; choose disk, square or rectangle")
         self.object = bc.createMultiBody(0, col, vis, basePosition=[0, 0, th / 2], baseOrientation=self._obj_quat)
-        # the laser spot: a visual-only thin disk, placed where the laser ray hits
-        las = spec.laser
-        self._spot_h = 0.0004
-        self.spot = bc.createMultiBody(
-            0, -1, bc.createVisualShape(pb.GEOM_CYLINDER, radius=las.spot_radius_cm * M_PER_CM,
-                                        length=self._spot_h, rgbaColor=[*las.rgb, 1]),
-            basePosition=[0, 0, -10])
-        self._laser_offset_m = np.array([*las.offset_cm, spec.mount.drop_cm]) * M_PER_CM
+        self._add_laser_spot()
 
     def _build_grasp_object(self) -> None:
         """The grasp world's object (issue 7): the white disk as a dynamic puck of
@@ -225,6 +218,11 @@ class Plant:
         bc.changeDynamics(self.object, -1, lateralFriction=float(g.object_friction))
         for j in self._finger_idx:
             bc.changeDynamics(self.robot, j, lateralFriction=float(g.finger_friction))
+        self._add_laser_spot()
+
+    def _add_laser_spot(self) -> None:
+        """The laser spot: a visual-only thin disk, placed where the laser ray hits."""
+        bc, spec = self._bc, self.spec
         las = spec.laser
         self._spot_h = 0.0004
         self.spot = bc.createMultiBody(

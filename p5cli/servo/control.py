@@ -50,3 +50,19 @@ class ControlLaw:
         if self.d > 1:
             self.history.append((J, u))
         return u
+
+
+class FrameGap:
+    """A closed loop's tolerance of frames without its target (dropped, spoilt, hidden):
+    ``missed()`` counts one more in a row and says whether the run is now lost (more than
+    ``limit``); ``seen()`` resets the count.  In between the drive keeps its last target."""
+
+    def __init__(self, limit: int):
+        self.limit, self.run = int(limit), 0
+
+    def missed(self) -> bool:
+        self.run += 1
+        return self.run > self.limit
+
+    def seen(self) -> None:
+        self.run = 0

@@ -4,15 +4,16 @@ One attempt runs the paper's phases on the grasp plant (``Plant(gripper=True)``)
 
 1. ``align``: the optical axis through the object's centroid (the filled blob's area
    centroid), the eq 4.13 law on tx, ty, at the working height.
-2. ``coarse reach``: SSD features selected on the whole object; the law on their stacked
-   interaction matrix (tx, ty, tz columns) drives every feature to where it would be with
-   the centroid on the axis and the object's top at the grasp depth Z_goal:
-   y_des,i = (y_i - c) Z_i / Z_goal.  The depths Z_i come from the per-feature inverse-
-   depth estimators (eqs 4.16-4.20), fed each feature's position relative to the features'
-   mean (so that the object's own translation cancels) and the camera's actual tz from the
-   encoders.  Features are reselected periodically and when too few survive.
-3. ``fine features``: when a coarse feature nears the image border (the object fills the
-   frame), new features are selected in a central window of the object.
+2. ``coarse reach``: SSD features selected on the whole object; the law on the centroid
+   and the features' positions relative to their mean (tx, ty, tz columns) drives every
+   feature to where it would be with the centroid on the axis and the object's top at the
+   grasp depth Z_goal: y_des,i = (y_i - c) Z / Z_goal.  The depth Z comes from the
+   inverse-depth estimator (eqs 4.16-4.20) run on the object's outline (a point at the
+   blob's equivalent radius from the centroid, so the object's own translation cancels),
+   with the camera's actual approach from the encoders.  Features are reselected
+   periodically and when too few survive.
+3. ``fine features``: when a coarse feature nears the image border or the object fills
+   ``fine_fill`` of the frame, new features are selected in a central window of the object.
 4. ``fine reach``: the same law on the fine features, reselected more often, until the
    top is at Z_goal and the centroid on the axis.
 5. ``grasp``: the fingers close on contact while the law keeps the object centred (tx, ty).
@@ -36,11 +37,11 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from ..kinematics import UnreachableError, working_joints
+from ..kinematics import UnreachableError, check_joint_limits, fk, joint_rates, working_joints
 from ..plant import Plant, PlantSpec, Static
 from ..plant.targets import thesis_circular, thesis_linear
 from ..vision import zoomed_to_centred
-from .control import ControlLaw, stability_measure
+from .control import ControlLaw, FrameGap, stability_measure
 from .depth import InverseDepthEstimator
 from .interaction import point_interaction
 from .tracker import FeatureTracker, remove_impulses
@@ -120,6 +121,7 @@ def grasp_attempt(task: dict) -> dict:
         z_goal = g.finger_length_cm - drop - task["grip_depth_cm"]
         z_floor = g.finger_length_cm + task["floor_margin_cm"]  # lowest link-5 command: the tips stay off the table
         p_cmd = np.array(spec.geometry.home_xyz_cm, dtype=float)
+        q_cmd = working_joints(*p_cmd)  # the joint target streamed to the drive
         dt_frame = 1.0 / float(spec.camera.fps)
         z_ref = p_cmd[2] - drop  # the depth prior: objects lie on the table (the thesis's z = 0)
         z_lo, z_hi = 0.5 * z_goal, 2.0 * z_ref  # a depth estimate outside this is not used
@@ -133,7 +135,8 @@ def grasp_attempt(task: dict) -> dict:
         a_prev = None
         phase, status, t_grasp = "align", None, math.nan
         t0 = phase_t0 = plant.now
-        settled = missing = 0
+        settled = 0
+        gap = FrameGap(task["max_missing_frames"])
         t_prev = p_prev = None
         contact_since = None
 
@@ -158,13 +161,12 @@ def grasp_attempt(task: dict) -> dict:
             # the camera's actual velocity from the encoders (x = base x, y = -base y, z = -base z)
             v_cam = np.zeros(3) if p_prev is None else np.array([1.0, -1.0, -1.0]) * (p_now - p_prev) / T
             blob = _blob(frame.binary, int(task["min_area_px"]))
-            if blob is None:  # no object in this frame: keep the last command; lost after a run of such frames
-                missing += 1
-                if missing > int(task["max_missing_frames"]):
+            if blob is None:
+                if gap.missed():
                     status = "lost"
                     break
                 continue
-            missing = 0
+            gap.seen()
             t_prev, p_prev = frame.t_s, p_now
             # the SSD works on a copy cleaned of impulse pixels around the object (the rest is unused)
             r0, r1, c0, c1 = blob[2]
@@ -272,34 +274,41 @@ def grasp_attempt(task: dict) -> dict:
             if lat > task["max_speed_cm_s"]:
                 u[:2] *= task["max_speed_cm_s"] / lat
             u[2] = float(np.clip(u[2], -task["max_approach_cm_s"], task["max_approach_cm_s"]))
-            p_cmd = p_cmd + T * np.array([u[0], -u[1], -u[2]])  # camera velocity -> link-5 velocity in base
-            p_cmd[2] = max(p_cmd[2], z_floor)
+            # the camera twist to joint rates through the arm's Jacobian (camera x, y, z = base x,
+            # -y, -z), integrated over the frame; never below the floor that keeps the tips off the table
+            v_base = np.array([u[0], -u[1], -u[2]])
+            v_base[2] = max(v_base[2], (z_floor - p_cmd[2]) / T)
+            q_cmd = q_cmd + T * joint_rates(q_cmd, v_base)
+            p_cmd = fk(q_cmd)[:3, 3]
             try:
-                plant.command(working_joints(*p_cmd))
+                check_joint_limits(q_cmd)
+                plant.command(q_cmd)
             except UnreachableError:
                 status = "unreachable"
                 break
             trace.append(_phase_row(plant, spec, now, phase, c_px, z_est,
                                     1 if phase in ("align", "grasp") else len(tracker.points), stab, u))
         if status is None:  # withdraw: lift, then hold for hold_s; no vision needed
-            status = _withdraw(plant, spec, task, p_cmd)
+            status = _withdraw(plant, spec, task, q_cmd)
         sim_s = plant.now
     return {"trial": task["trial"], "seed": task["seed"], "target": task["target"], "status": status,
             "time_s": float(t_grasp) if status == "ok" else math.nan, "phase_reached": phase,
             "frames": len(trace), "sim_s": sim_s, "trace": trace if task.get("keep_trace") else []}
 
 
-def _withdraw(plant: Plant, spec: PlantSpec, task: dict, p_cmd: np.ndarray) -> str:
+def _withdraw(plant: Plant, spec: PlantSpec, task: dict, q_cmd: np.ndarray) -> str:
     """Lift ``lift_cm`` and hold: "ok" once the object has been ``lifted_cm`` above its
     resting place with both fingers on it for ``hold_s``; "dropped" otherwise."""
     g = spec.gripper
     step = 1.0 / float(spec.camera.fps)
-    z_top = p_cmd[2] + task["lift_cm"]
     rest_z = plant.carrier_top_cm + g.object_height_cm / 2
-    p = p_cmd.copy()
-    while p[2] < z_top:
-        p[2] = min(z_top, p[2] + task["lift_speed_cm_s"] * step)
-        plant.command(working_joints(*p))
+    lifted = 0.0
+    q = np.array(q_cmd, dtype=float)
+    while lifted < task["lift_cm"]:  # straight up, through the Jacobian as in the reach
+        dz = min(task["lift_cm"] - lifted, task["lift_speed_cm_s"] * step)
+        q = q + joint_rates(q, [0.0, 0.0, dz])
+        lifted += dz
+        plant.command(q)
         plant.step(step)
     held_from = None
     t_end = plant.now + task["hold_s"] + 2.0  # the arm settles at the top, then the hold is timed

@@ -15,11 +15,11 @@ import math
 import numpy as np
 
 from ..calibration import Calibration
-from ..kinematics import UnreachableError, working_joints
+from ..kinematics import UnreachableError, check_joint_limits, fk, joint_rates, working_joints
 from ..plant import Plant, PlantSpec, Static
 from ..plant.targets import thesis_circular, thesis_linear
 from ..vision import centres, zoomed_to_centred
-from .control import ControlLaw, stability_measure
+from .control import ControlLaw, FrameGap, stability_measure
 from .depth import InverseDepthEstimator
 from .interaction import point_interaction
 
@@ -60,22 +60,21 @@ def servo_run(task: dict) -> dict:
         gl = task["command_weight"] * (1.0 / (float(spec.camera.fps) * z0)) ** 2
         law = ControlLaw(np.eye(2), np.eye(2) * gl, int(task["delay"]))
         depth = InverseDepthEstimator(1.0 / task["depth0_cm"], task["depth_p0"], task["depth_s"], task["depth_noise"])
-        xy_cmd = np.array(spec.geometry.home_xyz_cm[:2], dtype=float)
+        q_cmd = working_joints(*spec.geometry.home_xyz_cm)  # the joint target streamed to the drive
         t_prev, y_prev, p_prev = None, None, None
         t_end = plant.now + task["duration_s"]
         t_start = plant.now
         status = "ok"
-        missing = 0
+        gap = FrameGap(task["max_missing_frames"])
         while plant.now < t_end:
             frame = plant.snap()
             found = centres(frame.binary, method="moments")
-            if not found:  # no disk in this frame: the drive keeps its last target; lost after a run of such frames
-                missing += 1
-                if missing > int(task["max_missing_frames"]):
+            if not found:
+                if gap.missed():
                     status = "lost"
                     break
                 continue
-            missing = 0
+            gap.seen()
             X, Y = zoomed_to_centred(np.array(found[0]))
             y = np.array([X / f, Y / f])
             T = frame.t_s - t_prev if t_prev is not None else 1.0 / 30
@@ -91,9 +90,13 @@ def servo_run(task: dict) -> dict:
             speed = float(np.hypot(*u))
             if speed > task["max_speed_cm_s"]:
                 u = u * task["max_speed_cm_s"] / speed
-            xy_cmd = xy_cmd + T * np.array([u[0], -u[1]])  # camera velocity -> base velocity
+            # the camera twist (camera x = base x, y = -base y) to joint rates through the arm's
+            # Jacobian, integrated over the frame into the next joint target
+            q_cmd = q_cmd + T * joint_rates(q_cmd, [u[0], -u[1], 0.0])
+            xy_cmd = fk(q_cmd)[:2, 3]
             try:
-                plant.command(working_joints(*xy_cmd))
+                check_joint_limits(q_cmd)
+                plant.command(q_cmd)
             except UnreachableError:
                 status = "unreachable"
                 break
