@@ -4,8 +4,9 @@ Features: the disk's area centroid, in normalised coordinates x = (u - cx)/fx of
 full frame (the camera model the controller knows); desired: the laser spot's pixel from
 the calibration.  The P-5's camera points down, and one point fixes two motions: the law
 (eq 4.13) runs on the tx, ty columns of L with the estimated depth; the command, a camera
-velocity, is integrated into the next link-5 target (camera x = base x, camera y = base
--y) and streamed to the drive, which keeps moving while the next frame is taken.
+velocity (camera x = base x, camera y = base -y), becomes joint rates through the arm's
+Jacobian (``kinematics.joint_rates``), integrated over the frame into the next joint
+target and streamed to the drive, which keeps moving while the next frame is taken.
 """
 
 from __future__ import annotations
