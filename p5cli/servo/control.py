@@ -66,3 +66,15 @@ class FrameGap:
 
     def seen(self) -> None:
         self.run = 0
+
+
+def stream_twist(plant, q_cmd: np.ndarray, v_base_cm_s, T: float) -> np.ndarray:
+    """Turn a camera-down translation (base frame, cm/s) into joint rates through the arm's
+    Jacobian, integrate them over ``T`` s into the next joint target and stream it to the
+    drive; returns the new target.  UnreachableError if it leaves the joint limits."""
+    from ..kinematics import check_joint_limits, joint_rates
+
+    q_new = np.asarray(q_cmd, dtype=float) + T * joint_rates(q_cmd, v_base_cm_s)
+    check_joint_limits(q_new)
+    plant.command(q_new)
+    return q_new

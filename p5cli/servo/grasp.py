@@ -37,11 +37,11 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from ..kinematics import UnreachableError, check_joint_limits, fk, joint_rates, working_joints
+from ..kinematics import UnreachableError, fk, joint_rates, working_joints
 from ..plant import Plant, PlantSpec, Static
 from ..plant.targets import thesis_circular, thesis_linear
 from ..vision import zoomed_to_centred
-from .control import ControlLaw, FrameGap, stability_measure
+from .control import ControlLaw, FrameGap, stability_measure, stream_twist
 from .depth import InverseDepthEstimator
 from .interaction import point_interaction
 from .tracker import FeatureTracker, remove_impulses
@@ -278,14 +278,12 @@ def grasp_attempt(task: dict) -> dict:
             # -y, -z), integrated over the frame; never below the floor that keeps the tips off the table
             v_base = np.array([u[0], -u[1], -u[2]])
             v_base[2] = max(v_base[2], (z_floor - p_cmd[2]) / T)
-            q_cmd = q_cmd + T * joint_rates(q_cmd, v_base)
-            p_cmd = fk(q_cmd)[:3, 3]
             try:
-                check_joint_limits(q_cmd)
-                plant.command(q_cmd)
+                q_cmd = stream_twist(plant, q_cmd, v_base, T)
             except UnreachableError:
                 status = "unreachable"
                 break
+            p_cmd = fk(q_cmd)[:3, 3]
             trace.append(_phase_row(plant, spec, now, phase, c_px, z_est,
                                     1 if phase in ("align", "grasp") else len(tracker.points), stab, u))
         if status is None:  # withdraw: lift, then hold for hold_s; no vision needed

@@ -16,11 +16,11 @@ import math
 import numpy as np
 
 from ..calibration import Calibration
-from ..kinematics import UnreachableError, check_joint_limits, fk, joint_rates, working_joints
+from ..kinematics import UnreachableError, fk, working_joints
 from ..plant import Plant, PlantSpec, Static
 from ..plant.targets import thesis_circular, thesis_linear
 from ..vision import centres, zoomed_to_centred
-from .control import ControlLaw, FrameGap, stability_measure
+from .control import ControlLaw, FrameGap, stability_measure, stream_twist
 from .depth import InverseDepthEstimator
 from .interaction import point_interaction
 
@@ -93,14 +93,12 @@ def servo_run(task: dict) -> dict:
                 u = u * task["max_speed_cm_s"] / speed
             # the camera twist (camera x = base x, y = -base y) to joint rates through the arm's
             # Jacobian, integrated over the frame into the next joint target
-            q_cmd = q_cmd + T * joint_rates(q_cmd, [u[0], -u[1], 0.0])
-            xy_cmd = fk(q_cmd)[:2, 3]
             try:
-                check_joint_limits(q_cmd)
-                plant.command(q_cmd)
+                q_cmd = stream_twist(plant, q_cmd, [u[0], -u[1], 0.0], T)
             except UnreachableError:
                 status = "unreachable"
                 break
+            xy_cmd = fk(q_cmd)[:2, 3]
             err = (np.array([X, Y]) - cal.laser_px)
             rows.append({"t_s": round(frame.t_s - t_start, 6), "err_x_px": err[0], "err_y_px": err[1],
                          "err_px": float(np.hypot(*err)), "u_x_cm_s": u[0], "u_y_cm_s": u[1], "depth_est_cm": Z,
