@@ -456,8 +456,8 @@ def laser_depth(**o):
 
 
 @cli.command()
-@click.option("--target", "targets", type=click.Choice(["static", "linear", "circular"]), multiple=True,
-              help="Target motion(s), repeatable (default: all three).")
+@click.option("--target", "targets", type=click.Choice(["static", "linear", "linear-y", "circular"]), multiple=True,
+              help="Target motion(s), repeatable (default: all four; linear moves along x, linear-y along y).")
 @click.option("--duration", "duration_s", type=click.FloatRange(1.0, 600.0), default=None,
               help="Sim seconds per run (default: experiments/servo.toml's).")
 @_experiment_options("servo", None, calibration=True)
@@ -466,7 +466,7 @@ def servo(**o):
     (eq 4.13 on the P-5's tx, ty with on-line depth); error, commands and depth over time."""
     from .suite import run_servo
 
-    _experiment("servo", run_servo, o, targets=o["targets"] or ("static", "linear", "circular"),
+    _experiment("servo", run_servo, o, targets=o["targets"] or ("static", "linear", "linear-y", "circular"),
                 duration_s=o["duration_s"])
 
 

@@ -111,7 +111,8 @@ _WHY = {
         "The second source's closed loop on the same plant and motions: the laser follows the disk frame by "
         "frame, so the error is the loop's steady lag (a proportional law on a moving target), not a "
         "prediction T seconds ahead. The look-then-move columns are Table 4.2's mean |error| at T = 5 s "
-        "(pure x row for the linear motion; the vector magnitude of the x and y means for the circle)."),
+        "(the pure x row for 'linear', the pure y row for 'linear-y', both along the motion; the vector "
+        "magnitude of the x and y means for the circle)."),
     "grasp": (
         "The second source's phases on the grasp plant (a two-finger hand on link 5, the object a 3 cm puck "
         "riding a carriage or turntable plate): align on the centroid, reach on SSD features with the depth "
@@ -165,6 +166,7 @@ def _servo_table(root: Path, servo: pd.DataFrame) -> str:
     ref = thesis_tables()
     ref = ref[ref.table == "4.2"].set_index(["row", "quantity"]).value
     rows = {"linear": ("intercept-linear", "linear x T=5", ("mean_err_x",)),
+            "linear-y": ("intercept-linear", "linear y T=5", ("mean_err_y",)),
             "circular": ("intercept-circular", "circular T=5", ("mean_err_x", "mean_err_y"))}
     lines = ["| target | servo steady RMS | servo max | time to 1 px (s) | look-then-move T=5, simulated | "
              "look-then-move T=5, thesis |", "|---|---|---|---|---|---|"]

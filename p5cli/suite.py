@@ -502,7 +502,8 @@ def run_laser_depth(out: Path, spec: PlantSpec, cal: Calibration, seed: int, **r
     return summary, comp
 
 
-def run_servo(out: Path, spec: PlantSpec, cal: Calibration, seed: int, targets=("static", "linear", "circular"),
+def run_servo(out: Path, spec: PlantSpec, cal: Calibration, seed: int,
+              targets=("static", "linear", "linear-y", "circular"),
               duration_s: float | None = None, **run) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Closed-loop servoing of the laser onto the disk for each target motion: trials.csv
     (one row per frame), summary.csv, servo.png, manifest.json."""

@@ -78,14 +78,15 @@ def test_quick_reproduce_runs_every_experiment(quick_results):
     assert (root / "snapshot" / "grey.png").exists()
     assert (root / "calibration" / "calibration.json").exists()
     for name in ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                 "compare-estimators", "shape-bias", "laser-depth", "servo"):
+                 "compare-estimators", "shape-bias", "laser-depth", "servo", "grasp"):
         for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
             assert (root / name / f).exists(), (name, f)
         assert json.loads((root / name / "manifest.json").read_text())["experiment"] == name
         assert not (root / name / "trials.partial.jsonl").exists()
     report = (root / "REPORT.md").read_text()
     for title in ("Table 4.1", "Repeatability", "Timing", "Table 4.2", "Figs 4.1-4.3", "predictors compared",
-                  "non-symmetric objects", "holding a height", "closed-loop servoing", "Plant parameters"):
+                  "non-symmetric objects", "holding a height", "closed-loop servoing", "grasping static and moving",
+                  "Plant parameters"):
         assert title in report
     assert "![table-4.2.png](intercept-linear/table-4.2.png)" in report
 

@@ -88,7 +88,7 @@ CASES = [
     (["intercept-linear", "--axis", "z"], 2, "'x', 'y', 'both'"),
     (["run", "intercept", "--motion", "spiral"], 2, "'linear', 'circular'"),
     (["run", "nosuch"], 2, "No such command"),
-    (["servo", "--target", "foo"], 2, "'static', 'linear', 'circular'"),
+    (["servo", "--target", "foo"], 2, "'static', 'linear', 'linear-y', 'circular'"),
     (["servo", "--duration", "0"], 2, "--duration"),
     (["grasp", "--target", "tumbling"], 2, "'static', 'linear', 'circular'"),
     (["snapshot", "--object", "500,0"], 2, "off the table"),

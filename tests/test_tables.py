@@ -43,7 +43,7 @@ def _se_std(x: pd.Series, n_q: int) -> float:
 
 def test_reference_run_is_committed_and_complete():
     for name in ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                 "compare-estimators", "shape-bias", "laser-depth", "servo"):
+                 "compare-estimators", "shape-bias", "laser-depth", "servo", "grasp"):
         for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
             assert (REFERENCE / name / f).exists(), (name, f)
     assert (REFERENCE / "REPORT.md").exists()
@@ -140,3 +140,28 @@ def test_readme_headline_is_the_committed_run():
 
     text = (root / "README.md").read_text()
     assert mod.render(text, headline(REFERENCE)) == text, "run scripts/update_readme.py after a reference run"
+
+
+def test_closed_loop_reference_meets_issue_7s_targets():
+    """The committed servo and grasp runs: static servo below 1 px within 5 s, grasp
+    success at least 95% static and 90% on the thesis's linear and circular motions, every
+    target with one summary row and 100 attempts; the servo has a row per Table 4.2 motion."""
+    servo = _read(REFERENCE, "servo", "summary.csv").set_index("row")
+    assert servo.at["static", "time_to_1px_s"] <= 5.0
+    assert {"linear", "linear-y", "circular"} <= set(servo.index)
+    grasp = _read(REFERENCE, "grasp", "summary.csv").set_index("target")
+    assert list(grasp.columns[:4]) == ["trials", "successes", "success_rate", "mean_time_s"]
+    assert (grasp.trials == 100).all() and set(grasp.index) == {"static", "linear", "circular"}
+    assert grasp.at["static", "success_rate"] >= 0.95
+    assert grasp.at["linear", "success_rate"] >= 0.90 and grasp.at["circular", "success_rate"] >= 0.90
+    trials = _read(REFERENCE, "grasp", "trials.csv")
+    assert list(trials.columns[:6]) == ["trial", "seed", "target", "status", "time_s", "phase_reached"]
+    assert not trials.duplicated(["target", "trial"]).any() and len(trials) == 300
+
+
+def test_quick_grasp_runs_every_phase(quick_results):
+    t = _read(quick_results, "grasp", "trials.csv")
+    assert set(t.target) == {"static", "linear", "circular"}
+    assert (t.status == "ok").sum() >= 5  # 2 attempts per target, at most one lost to chance
+    trace = _read(quick_results, "grasp", "trace.csv")
+    assert set(trace.phase) == {"align", "coarse reach", "fine features", "fine reach", "grasp"}

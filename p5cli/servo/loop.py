@@ -24,7 +24,8 @@ from .control import ControlLaw, FrameGap, stability_measure, stream_twist
 from .depth import InverseDepthEstimator
 from .interaction import point_interaction
 
-TARGETS = ("static", "linear", "circular")
+#: "linear" moves along base x (Table 4.2's pure-x row), "linear-y" along y.
+TARGETS = ("static", "linear", "linear-y", "circular")
 
 
 def _target(spec: PlantSpec, kind: str, t0: float):
@@ -33,6 +34,8 @@ def _target(spec: PlantSpec, kind: str, t0: float):
         return Static(hx + 4.0, hy - 3.0)
     if kind == "linear":
         return thesis_linear(spec, "x", (hx - 8.0, hy + 2.0), 1.0, t0)
+    if kind == "linear-y":
+        return thesis_linear(spec, "y", (hx + 2.0, hy - 8.0), 1.0, t0)
     if kind == "circular":
         return thesis_circular(spec, 0.0, t0)
     raise ValueError(f"unknown servo target {kind!r}; choose from {', '.join(TARGETS)}")
