@@ -31,7 +31,7 @@ from .arm import CamacDrive, MoveResult
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
 from .spec import PlantSpec, SpecError, load_spec
 from .targets import Static
-from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, FINGER_LINKS, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
+from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0
