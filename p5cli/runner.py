@@ -139,7 +139,8 @@ def _serial(fn, items) -> Iterator[tuple[int, Any]]:
 def _processes(fn, items, workers: int) -> Iterator[tuple[int, Any]]:
     # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited.
     # A worker killed mid-trial breaks the pool: every trial it had not returned is run
-    # again in a fresh pool (the kill fault strikes a trial's first attempt only).
+    # again in a fresh pool.  The kill fault strikes in the first pool only: a trial it
+    # dooms that the break left unstarted runs once, marked fault:kill all the same.
     from concurrent.futures.process import BrokenProcessPool
 
     pending = list(items)
