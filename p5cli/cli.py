@@ -66,13 +66,13 @@ def _check_on_table(spec, xy, hint: str = "--object") -> None:
     """A usage error unless the disk at ``xy`` (base cm) lies wholly on the table."""
     if xy is None:
         return
+    from .plant.spec import on_table, table_extent_cm
+
     g = spec.geometry
-    (cx, cy), (sx, sy) = g.table_centre_xy_cm, g.table_size_cm
-    r = spec.object.radius_cm
-    lo_x, hi_x, lo_y, hi_y = cx - sx / 2 + r, cx + sx / 2 - r, cy - sy / 2 + r, cy + sy / 2 - r
-    if not (lo_x <= xy[0] <= hi_x and lo_y <= xy[1] <= hi_y):
+    ext = table_extent_cm(g.table_centre_xy_cm, g.table_size_cm, margin=spec.object.radius_cm)
+    if not on_table(xy[0], xy[1], ext):
         raise click.BadParameter(f"the disk at ({xy[0]:g}, {xy[1]:g}) cm would be off the table: "
-                                 f"x {lo_x:g}..{hi_x:g}, y {lo_y:g}..{hi_y:g} cm", param_hint=hint)
+                                 f"x {ext[0]:g}..{ext[1]:g}, y {ext[2]:g}..{ext[3]:g} cm", param_hint=hint)
 
 
 def _faults_option(ctx, param, value):

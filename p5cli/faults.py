@@ -67,10 +67,6 @@ def parse_faults(text: str | None) -> dict[str, float]:
     return out
 
 
-def format_faults(faults: dict[str, float]) -> str:
-    return ",".join(f"{k}={faults[k]:g}" for k in FAULT_KINDS if k in faults)
-
-
 def record(kind: str) -> None:
     _LOG.append(kind)
 
@@ -150,7 +146,7 @@ class FaultInjector:
         out[flip] = np.where(self.rng.random(int(flip.sum())) < 0.5, 0, 255).astype(grey.dtype)
         return out
 
-    def stalled_joint(self, step: int, tick_steps: int, dt_s: float) -> int | None:
+    def stalled_joint(self, step: int, dt_s: float) -> int | None:
         """The joint stalled at this CAMAC tick (or None); a new stall may start here."""
         if self.stall_until is not None and step < self.stall_until[1]:
             return self.stall_until[0]

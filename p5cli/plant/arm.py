@@ -182,7 +182,7 @@ class CamacDrive:
         if step_index % self.tick_steps == 0:
             self._camac_tick(q[:5])
             if self.faults is not None:
-                j = self.faults.stalled_joint(step_index, self.tick_steps, self.dt)
+                j = self.faults.stalled_joint(step_index, self.dt)
                 if j is not None:
                     self.v_cmd[j] = 0.0  # the stalled joint's drive ignores the CAMAC
         # tachometer loop with integral action; integrate only when not saturated

@@ -154,11 +154,12 @@ def _check_value(v: Any, ref: Any, where: str) -> None:
         raise SpecError(f"{where} must be {_kind(ref)}, not {v!r}")
     if _kind(v) == "a number" and not math.isfinite(v):
         raise SpecError(f"{where} must be a finite number, not {v!r}")
-    if isinstance(ref, list):
-        if ref and all(not isinstance(r, list) for r in ref) and len(v) != len(ref):
+    if isinstance(ref, list) and ref:
+        # a flat list (a vector) has a fixed length; a list of lists (e.g. dot positions) may vary
+        if not any(isinstance(r, list) for r in ref) and len(v) != len(ref):
             raise SpecError(f"{where} must be a list of {len(ref)}, not {len(v)}")
         for i, item in enumerate(v):
-            _check_value(item, ref[min(i, len(ref) - 1)], f"{where}[{i}]") if ref else None
+            _check_value(item, ref[min(i, len(ref) - 1)], f"{where}[{i}]")
 
 
 def load_spec(path: str | Path | None = None) -> PlantSpec:
@@ -172,6 +173,17 @@ def load_spec(path: str | Path | None = None) -> PlantSpec:
     return PlantSpec(data, str(path))
 
 
+def table_extent_cm(centre_xy, size_xy, margin: float = 0.0) -> tuple[float, float, float, float]:
+    """(x_lo, x_hi, y_lo, y_hi) of the table top, cm, shrunk by ``margin`` on every side."""
+    (cx, cy), (sx, sy) = centre_xy, size_xy
+    return cx - sx / 2 + margin, cx + sx / 2 - margin, cy - sy / 2 + margin, cy + sy / 2 - margin
+
+
+def on_table(x: float, y: float, extent) -> bool:
+    x_lo, x_hi, y_lo, y_hi = extent
+    return x_lo <= x <= x_hi and y_lo <= y <= y_hi
+
+
 def check_geometry(data: dict[str, Any], source: str) -> None:
     """SpecError unless the home pose is on the table and within the arm's reach, looking
     down from above it (every experiment starts there)."""
@@ -179,10 +191,10 @@ def check_geometry(data: dict[str, Any], source: str) -> None:
 
     g = data["geometry"]
     x, y, z = g["home_xyz_cm"]
-    (cx, cy), (sx, sy) = g["table_centre_xy_cm"], g["table_size_cm"]
-    if not (abs(x - cx) <= sx / 2 and abs(y - cy) <= sy / 2):
+    ext = table_extent_cm(g["table_centre_xy_cm"], g["table_size_cm"])
+    if not on_table(x, y, ext):
         raise SpecError(f"{source}: [geometry] home_xyz_cm {g['home_xyz_cm']} is off the table "
-                        f"(x {cx - sx / 2:g}..{cx + sx / 2:g}, y {cy - sy / 2:g}..{cy + sy / 2:g} cm)")
+                        f"(x {ext[0]:g}..{ext[1]:g}, y {ext[2]:g}..{ext[3]:g} cm)")
     if z <= data["mount"]["drop_cm"]:
         raise SpecError(f"{source}: [geometry] home_xyz_cm puts the camera at or below the table "
                         f"(z {z:g} cm, the camera hangs {data['mount']['drop_cm']:g} cm below link 5)")

@@ -205,10 +205,9 @@ def grasp_attempt(task: dict) -> dict:
                 pts = tracker.points
                 y = zoomed_to_centred(pts[:, ::-1]) / f  # (row, col) zoomed -> normalised (x, y)
                 rel = y - y.mean(axis=0)
-                z_est = z_estimate()
-                zs = np.full(len(rel), z_est)  # every feature lies on the object's flat top
-                L_pts = [point_interaction(a, bb, z)[:, :3] for (a, bb), z in zip(y, zs)]
-                L_rel = np.vstack([Li - np.mean(L_pts, axis=0) for Li in L_pts])
+                z_est = z_estimate()  # every feature lies on the object's flat top: one depth
+                L_pts = np.array([point_interaction(px, py, z_est)[:, :3] for px, py in y])
+                L_rel = (L_pts - L_pts.mean(axis=0)).reshape(-1, 3)
                 # partitioned: the centroid's rows act through tx, ty only and the approach is
                 # left to the relative features (with its tz column, a moving object's steady lag
                 # would make the law back away, since approaching magnifies the offset)
@@ -216,7 +215,7 @@ def grasp_attempt(task: dict) -> dict:
                 L_c[:, 2] = 0.0
                 J = T * np.vstack([L_c, L_rel])
                 s = np.concatenate([c, rel.ravel()])
-                s_des = np.concatenate([[0.0, 0.0], (rel * (zs / z_goal)[:, None]).ravel()])
+                s_des = np.concatenate([[0.0, 0.0], (rel * (z_est / z_goal)).ravel()])
                 n = len(rel)
                 law.Gw = np.diag([1.0, 1.0] + [1.0 / n] * (2 * n))
                 jz = float(J[:, 2] @ law.Gw @ J[:, 2])

@@ -117,12 +117,7 @@ def confidence(img: np.ndarray, p, half: int = 3, radius: int = 2) -> float:
     r0, c0 = int(round(p[0])), int(round(p[1]))
     if not _inside(np.shape(img), r0, c0, half + radius):
         raise TrackerError(f"candidate at ({p[0]:.1f}, {p[1]:.1f}) too close to the image edge")
-    lo_r, lo_c = r0 - half - radius - 1, c0 - half - radius - 1
-    sub = np.asarray(img)[max(lo_r, 0):r0 + half + radius + 2, max(lo_c, 0):c0 + half + radius + 2]
-    pad = np.zeros((sub.shape[0] + 2 * (half + radius), sub.shape[1] + 2 * (half + radius)))
-    m = half + radius
-    pad[m:-m, m:-m] = sub
-    return float(confidence_map(pad, half, radius)[r0 - max(lo_r, 0) + m, c0 - max(lo_c, 0) + m])
+    return float(confidence_map(img, half, radius)[r0, c0])
 
 
 def select_features(img: np.ndarray, window: tuple[int, int, int, int], count: int, half: int = 3,
