@@ -1,4 +1,4 @@
-"""Run benchmarks (issue 5): trials per second on 1 and 2 workers, where the time of the
+"""Run benchmarks: trials per second on 1 and 2 workers, where the time of the
 slowest experiment goes, and the full reproduction at the thesis's counts, per experiment.
 
     .venv/bin/python benchmarks/bench_runs.py [--skip-full]
@@ -17,14 +17,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from dataclasses import replace
+
 from p5cli.calibration import CALIBRATION_FILE, load_calibration, run_calibration
 from p5cli.plant import load_spec
-from p5cli.protocols import load_protocol
 from p5cli.protocols import intercept as icp
 from p5cli.protocols import static_imaging as stat
-from p5cli.protocols.intercept import calibration_task
-from p5cli.runner import run_tasks
-from p5cli.suite import reproduce_all
+from p5cli.reproduce import reproduce_all
+from p5cli.runner import RunOptions, run_tasks
 
 #: Profile buckets by the Python function that spends the time (cProfile charges PyBullet's
 #: C calls, made through BulletClient's partials, to their caller): the first match wins.
@@ -39,9 +39,9 @@ BUCKETS = [
 def trials_per_second(tmp: Path) -> None:
     spec = load_spec()
     run_calibration(tmp / "cal", spec, seed=0)
-    cal = calibration_task(load_calibration(tmp / "cal" / CALIBRATION_FILE))
-    tasks = icp.make_tasks(spec, load_protocol("intercept"), cal, 0, ["linear-x", "circular"], [3.0, 9.0], 24,
-                           "thesis", 0.291)
+    cal = load_calibration(tmp / "cal" / CALIBRATION_FILE)
+    look = replace(icp.LINEAR.default_settings(), motions=("linear-x", "circular"), horizons_s=(3.0, 9.0), trials=24)
+    tasks = icp.look_tasks(spec, cal, look, 0)
     rates = {}
     for w in (1, 2):
         t = time.perf_counter()
@@ -53,7 +53,7 @@ def trials_per_second(tmp: Path) -> None:
 
 def profile_static_imaging() -> None:
     spec = load_spec()
-    task = stat.make_tasks(spec, load_protocol("static-imaging"), 0, 200)[0]
+    task = stat.make_tasks(spec, replace(stat.EXPERIMENT.default_settings(), measurements=200), 0)[0]
     prof = cProfile.Profile()
     t = time.perf_counter()
     prof.enable()
@@ -83,7 +83,7 @@ def full_reproduction() -> None:
     times = {}
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
-        reproduce_all(Path(d), seed=0, workers=os.cpu_count() or 1,
+        reproduce_all(Path(d), seed=0, run=RunOptions(workers=os.cpu_count() or 1),
                       on_step=lambda name, s, comp: times.__setitem__(name, s))
         total = time.perf_counter() - t0
     print(f"full reproduction at the thesis's counts, {os.cpu_count()} workers:")

@@ -138,8 +138,22 @@ class Calibration:
     (the "system pointer" of Appendix A), both in full-frame centred px."""
 
     map: CameraToLink5
-    laser_px: np.ndarray
+    laser_px: tuple[float, float]
     source: str
+
+    def __post_init__(self):
+        object.__setattr__(self, "laser_px", tuple(float(v) for v in np.asarray(self.laser_px).reshape(2)))
+
+    def to_task(self) -> dict:
+        """The calibration as plain data (a manifest's, a journal's)."""
+        return {"coefficients": list(self.map.coefficients), "laser_px": list(self.laser_px), "source": self.source}
+
+    as_plain = to_task
+
+    @classmethod
+    def from_task(cls, d: dict) -> "Calibration":
+        """The inverse of ``to_task``."""
+        return cls(CameraToLink5(*d["coefficients"]), tuple(d["laser_px"]), d["source"])
 
     def table_point(self, cam_px, T_base_link5: np.ndarray) -> np.ndarray:
         """Base (x, y) cm of the table point (z = 0) seen at ``cam_px`` from link-5 pose

@@ -1,4 +1,4 @@
-"""Injected faults (issue 8): ``--faults drop=0.05,burst=0.01,stall=0.002,hide=0.01,kill=0.01``.
+"""Injected faults: ``--faults drop=0.05,burst=0.01,stall=0.002,hide=0.01,kill=0.01``.
 
 Each kind is a probability per event:
 
@@ -78,13 +78,15 @@ def take_log() -> list[str]:
     return out
 
 
-def kill_decided(task: dict) -> bool:
+def kill_decided(task) -> bool:
     """Whether the ``kill`` fault takes this trial's worker down (a pure function of the
-    task, so every runner decides the same)."""
-    p = float(((task.get("spec") or {}).get("faults") or {}).get("kill", 0.0))
-    if p <= 0.0 or "seed" not in task:
+    task: its plant's fault rates and its seed, so every runner decides the same)."""
+    spec = getattr(task, "spec", None)
+    seed = getattr(task, "seed", None)
+    p = float(spec.fault_rates().get("kill", 0.0)) if spec is not None else 0.0
+    if p <= 0.0 or seed is None:
         return False
-    rng = np.random.default_rng(np.random.SeedSequence([int(task["seed"]), FAULT_STREAM, 1]))
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), FAULT_STREAM, 1]))
     return bool(rng.random() < p)
 
 

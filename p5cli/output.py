@@ -1,4 +1,14 @@
-"""Writing results: atomic files and the manifest of DESIGN.md's output contract."""
+"""The output contract every experiment writes into its folder, written atomically:
+
+- ``trials.csv``: one row per trial or measurement, with seed and status columns;
+- ``summary.csv``: the thesis's table for that experiment, with a ``row`` column of the
+  thesis's row names and one column per quantity with the thesis's quantity names;
+- ``comparison.csv``: ``experiment,row,quantity,simulated,thesis,ratio``, each simulated
+  number beside the thesis's (``p5cli/data/thesis_tables.csv``);
+- ``manifest.json``: version, git commit, seed, settings, the full plant, counts by
+  status, sim and wall seconds;
+- PNG plots, with the numbers behind each in a CSV.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +18,9 @@ import subprocess
 import tempfile
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+import pandas as pd
 
 from . import __version__
 
@@ -31,6 +44,11 @@ def write_text_atomic(path: str | Path, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def read_manifest(folder: str | Path) -> dict:
+    """A finished experiment folder's manifest.json."""
+    return json.loads((Path(folder) / "manifest.json").read_text())
 
 
 def write_json_atomic(path: str | Path, data: Any) -> None:
@@ -61,3 +79,39 @@ def manifest(experiment: str, seed: int, spec: dict, counts: dict, sim_s: float,
         **extra,
         "spec": spec,
     }
+
+
+COMPARISON_COLUMNS = ["experiment", "row", "quantity", "simulated", "thesis", "ratio"]
+
+
+def write_csv(path: Path, df: pd.DataFrame) -> None:
+    """A CSV written atomically, floats with 10 significant digits."""
+    write_text_atomic(path, df.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
+
+
+def comparison(experiment: str, table: str, summary: pd.DataFrame) -> pd.DataFrame:
+    """One line per (row, quantity) the thesis's ``table`` tabulates for the rows this run
+    has, simulated beside thesis.
+
+    A thesis quantity with no simulated counterpart gets an empty ``simulated``; simulated
+    numbers the thesis does not give are left out (they stay in ``summary.csv``); rows the
+    run did not make (a run of some horizons only) are left out.
+    """
+    from .reference import thesis_tables
+
+    if "row" not in summary.columns or table == "none":
+        return pd.DataFrame([], columns=COMPARISON_COLUMNS)
+    ref = thesis_tables()
+    sim = summary.set_index("row")
+    ref = ref[(ref.table == table) & ref.row.isin(sim.index)]
+    lines = []
+    for r in ref.itertuples():
+        val = float(sim.at[r.row, r.quantity]) if (r.row in sim.index and r.quantity in sim.columns) else np.nan
+        lines.append({"experiment": experiment, "row": r.row, "quantity": r.quantity, "simulated": val,
+                      "thesis": float(r.value), "ratio": val / r.value if r.value else np.nan})
+    return pd.DataFrame(lines, columns=COMPARISON_COLUMNS)
+
+
+def status_counts(trials: pd.DataFrame) -> dict[str, int]:
+    """Trials (or measurements) by status, for the manifest."""
+    return {str(k): int(v) for k, v in trials["status"].value_counts().sort_index().items()}

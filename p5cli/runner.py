@@ -1,10 +1,12 @@
 """Running an experiment's trials: in this process, in worker processes, or on a Dask
 cluster, with a durable journal so an interrupted run resumes.
 
-A trial is a top-level function of one picklable task (a dict holding the plant
-parameters, the trial's own seed and its settings) that builds its own plant, so results
+A trial is a top-level function of one picklable task (a frozen dataclass holding the
+plant, the trial's own seed and its settings) that builds its own plant, so results
 depend on the task alone, never on which worker ran it or in what order.  Results come
-back in task order.
+back in task order.  ``run_experiment`` is what every command and ``p5 reproduce`` call:
+tasks, trials, summary, plots and the output contract (``p5cli.output``) of one
+experiment (``p5cli.experiment``).
 
 The journal (``trials.partial.jsonl``) starts with a header naming the task list's
 hash; each finished trial is appended as one JSON line ``{"i": index, "r": result}``,
@@ -21,8 +23,12 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence
+from contextlib import nullcontext
+from dataclasses import dataclass
+from typing import Any, Callable, ContextManager, Iterator, Sequence
 
+#: The trial journal an unfinished run leaves in its folder.
+JOURNAL = "trials.partial.jsonl"
 #: Journal lines are fsynced at least this often (lines, seconds).
 SYNC_EVERY_LINES = 20
 SYNC_EVERY_S = 2.0
@@ -32,9 +38,11 @@ class JournalError(ValueError):
     """A journal that belongs to another run (other tasks) or is not a p5 journal."""
 
 
-def tasks_key(tasks: Sequence[dict]) -> str:
+def tasks_key(tasks: Sequence) -> str:
     """A hash of the task list: a journal resumes only the run it was made by."""
-    blob = json.dumps(list(tasks), sort_keys=True, default=str).encode()
+    from .settings import plain
+
+    blob = json.dumps(plain(list(tasks)), sort_keys=True, default=str).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
@@ -207,3 +215,103 @@ def run_tasks(fn: Callable[[dict], Any], tasks: Sequence[dict], workers: int = 1
     finally:
         jr.close()
     return [done[i] for i in range(n)]
+
+
+# ------------------------------------------------------------ experiments
+class UsageError(ValueError):
+    """A command's input that is not allowed (exit code 2); ``option`` names the flag."""
+
+    def __init__(self, message: str, option: str | None = None):
+        super().__init__(message)
+        self.option = option
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How trials run (the numbers never depend on it): ``workers`` processes or the Dask
+    cluster at ``scheduler``; ``resume`` continues from the folder's journal;
+    ``progress(total)`` opens a progress display (a context manager whose value has
+    ``update(n)``, as click.progressbar), None shows nothing."""
+
+    workers: int = 1
+    scheduler: str | None = None
+    resume: bool = False
+    progress: Callable[[int], ContextManager] | None = None
+
+    def info(self) -> dict:
+        """For the manifest."""
+        return {"workers": self.workers, "scheduler": self.scheduler}
+
+
+def output_folder(path: str | Path, force: bool = False, resume: bool = False) -> Path:
+    """The output folder, made if missing; UsageError when it is a file, is not writable,
+    or already holds results and neither ``force`` (start over) nor ``resume`` is given."""
+    if force and resume:
+        raise UsageError("--force starts over and --resume continues: pass one of them", "--resume")
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out} exists and is not a folder", "--out")
+    if out.exists() and any(out.iterdir()) and not (force or resume):
+        raise UsageError(f"{out} already holds results; pass --force to overwrite them", "--out")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot make the folder {out}: {exc.strerror or exc}", "--out") from None
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"{out} is not writable", "--out")
+    return out
+
+
+def is_complete(out: Path) -> bool:
+    """A finished experiment folder: its manifest written and no journal left."""
+    return (Path(out) / "manifest.json").exists() and not (Path(out) / JOURNAL).exists()
+
+
+def require_results(path: Path, command: str) -> Path:
+    """``path``, or FileNotFoundError naming the command that makes it."""
+    if not Path(path).exists():
+        raise FileNotFoundError(f"{path} not found; make it with `p5 {command}` (or point to its folder)")
+    return Path(path)
+
+
+def run_journaled(fn: Callable, tasks: Sequence, out: Path, run: RunOptions) -> list:
+    """``run_tasks`` with the journal in ``out``: resumed when ``run.resume``, else afresh."""
+    journal = Path(out) / JOURNAL
+    if not run.resume:
+        journal.unlink(missing_ok=True)
+    with run.progress(len(tasks)) if run.progress else nullcontext() as bar:
+        return run_tasks(fn, tasks, run.workers, bar.update if bar is not None else None, journal, run.scheduler)
+
+
+def run_experiment(exp, out: Path, ctx, run: RunOptions = RunOptions(), label: str | None = None):
+    """One experiment into ``out`` (which the caller has checked): its tasks, trials (via
+    the journal), summary, further tables, plots and the four files of the output
+    contract.  Nothing is written until every trial has finished.  ``label`` replaces the
+    experiment's name in the manifest and comparison (a sweep's cells).  Returns the
+    summary and comparison frames."""
+    from .output import manifest, status_counts, write_csv, write_json_atomic
+    from .settings import plain
+
+    t_wall = time.perf_counter()
+    name = label or exp.name
+    for need in exp.inputs:
+        for f in need.files:
+            require_results(ctx.input(need.experiment) / f, need.experiment)
+    records = run_journaled(exp.trial, exp.tasks(ctx), out, run)
+    res = exp.summarise(ctx, records)
+    for fname, df in res.files.items():
+        write_csv(out / fname, df)
+    exp.plot(ctx, res, out)
+    extra = {"calibration": ctx.calibration.source} if ctx.calibration is not None else {}
+    man = manifest(name, ctx.seed, ctx.spec.as_dict(), res.counts or status_counts(res.trials), res.sim_s,
+                   time.perf_counter() - t_wall, settings=plain(ctx.settings), **run.info(), **extra,
+                   **{f"input_{k}": str(v) for k, v in ctx.inputs.items()}, units=exp.units, **res.manifest)
+    from .output import comparison
+
+    write_csv(out / "trials.csv", res.trials)
+    write_csv(out / "summary.csv", res.summary)
+    comp = comparison(name, exp.table, res.summary)
+    write_csv(out / "comparison.csv", comp)
+    write_json_atomic(out / "manifest.json", man)
+    (out / JOURNAL).unlink(missing_ok=True)  # the run is complete: nothing left to resume
+    return res.summary, comp

@@ -1,10 +1,11 @@
-"""``p5 sweep SPEC.toml``: the Table 4.2 trial over a grid of settings (DESIGN.md, Scale).
+"""``p5 sweep SPEC.toml``: the Table 4.2 trial over a grid of settings.
 
 A spec names the experiment (``intercept``), its motions, trials per row and seed, and a
 ``[grid]`` table whose keys are ``horizon``, ``estimator``, ``latency``, ``images``,
 ``interval`` or any plant key as ``plant.SECTION.KEY``, each with a list of values (a
 cell with the thesis's estimator and images other than 3 is refused).  Every combination is a cell with
-its own folder ``cell-NNN``: the cell's plant is calibrated there first (a grid over the
+its own folder ``cell-NNN``: every cell's settings are checked by the trial's own
+settings class (``LookSettings``) before any runs; the cell's plant is calibrated there first (a grid over the
 camera or geometry changes the map), then the trials run and write the output contract.
 ``sweep.csv`` combines every cell's summary rows with the cell's settings as columns;
 ``cells.csv`` lists the cells.  Cells run one after another, each cell's trials in
@@ -13,17 +14,29 @@ parallel (``--workers``, ``--scheduler``); ``--resume`` keeps finished cells.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from pathlib import Path
 
 import pandas as pd
 
-from .estimation.predictors import PREDICTORS
 from .plant.spec import SpecError, load_spec, read_toml
+from .protocols.intercept import LINEAR, MOTIONS, LookSettings, check_in_view
+from .settings import SettingsError
 
-GRID_KEYS = ("horizon", "estimator", "latency", "images", "interval")
-ESTIMATORS = PREDICTORS
-MOTIONS = ("linear-x", "linear-y", "circular")
+#: grid keys of the trial's settings -> LookSettings fields (the plant's are plant.SECTION.KEY)
+GRID_KEYS = {"horizon": "horizons_s", "estimator": "estimator", "latency": "latency_s", "images": "images",
+             "interval": "interval_s"}
+
+
+def cell_settings(base: LookSettings, cell: dict, motions) -> LookSettings:
+    """The cell's trial settings: ``base`` with the cell's values (checked by LookSettings)."""
+    changes = {"motions": tuple(motions)}
+    for key, value in cell.items():
+        if key in GRID_KEYS:
+            changes[GRID_KEYS[key]] = (float(value),) if key == "horizon" else value
+    changes = {k: v for k, v in changes.items() if not (k == "latency_s" and v == "thesis")}
+    return dataclasses.replace(base, **changes)
 
 
 def load_sweep(path: str | Path) -> dict:
@@ -40,10 +53,10 @@ def load_sweep(path: str | Path) -> dict:
     if not isinstance(motions, list) or not motions or any(m not in MOTIONS for m in motions):
         raise SpecError(f"{path}: motions must be a list of {', '.join(MOTIONS)}")
     trials = data.get("trials", 100)
-    if not isinstance(trials, int) or trials < 1:
+    if not isinstance(trials, int) or isinstance(trials, bool) or trials < 1:
         raise SpecError(f"{path}: trials must be a whole number >= 1")
     seed = data.get("seed", 0)
-    if not isinstance(seed, int) or seed < 0:
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise SpecError(f"{path}: seed must be a whole number >= 0")
     grid = data.get("grid", {})
     if not isinstance(grid, dict) or not grid:
@@ -59,19 +72,14 @@ def load_sweep(path: str | Path) -> dict:
             base.with_overrides({parts[1]: {parts[2]: values[0]}})  # raises SpecError naming an unknown key
         elif key not in GRID_KEYS:
             raise SpecError(f"{path}: unknown grid key {key!r}; use {', '.join(GRID_KEYS)} or plant.SECTION.KEY")
-        if key == "horizon" and any(not isinstance(v, (int, float)) or not 0 < v <= 60 for v in values):
-            raise SpecError(f"{path}: horizon values must be seconds in (0, 60]")
-        if key == "estimator" and any(v not in ESTIMATORS for v in values):
-            raise SpecError(f"{path}: estimator values must be {', '.join(ESTIMATORS)}")
-        if key == "images" and any(not isinstance(v, int) or not 2 <= v <= 100 for v in values):
-            raise SpecError(f"{path}: images values must be whole numbers in [2, 100]")
-        if key == "interval" and any(not isinstance(v, (int, float)) or not 0 < v <= 5 for v in values):
-            raise SpecError(f"{path}: interval values must be seconds in (0, 5]")
-    ests = grid.get("estimator", ["thesis"])
-    if any(e.startswith("thesis") for e in ests) and any(n != 3 for n in grid.get("images", [3])):
-        raise SpecError(f"{path}: the thesis's estimator takes exactly 3 images; grid images other than 3 need "
-                        f"estimators cv, ca, circle or select only")
-    return {"motions": motions, "trials": trials, "seed": seed, "grid": grid, "source": str(path)}
+    sweep = {"motions": motions, "trials": trials, "seed": seed, "grid": grid, "source": str(path)}
+    look = dataclasses.replace(LINEAR.default_settings(), trials=trials)
+    for cell in cells(sweep):
+        try:
+            cell_settings(look, cell, motions)
+        except (SettingsError, TypeError) as exc:
+            raise SpecError(f"{path}: cell {cell}: {exc}") from None
+    return sweep
 
 
 def cells(sweep: dict) -> list[dict]:
@@ -90,38 +98,32 @@ def _cell_spec(base, cell: dict):
     return base.with_overrides(overrides) if overrides else base
 
 
-def run_sweep(sweep: dict, out: Path, resume: bool = False, progress=None, on_cell=None, faults: dict | None = None,
-              **run) -> pd.DataFrame:
+def run_sweep(sweep: dict, out: Path, run=None, progress=None, on_cell=None, faults: dict | None = None) -> pd.DataFrame:
     """Run every cell into ``out/cell-NNN``; write cells.csv and sweep.csv; return sweep.csv's frame."""
     from .calibration import ensure_calibration
-    from .protocols import load_protocol
-    from .report import write_csv
-    from .suite import is_complete, run_intercept
+    from .experiment import Context
+    from .output import write_csv
+    from .runner import RunOptions, is_complete, run_experiment
 
+    run = run or RunOptions()
     base = load_spec()
-    protocol = load_protocol("intercept")
+    look = dataclasses.replace(LINEAR.default_settings(), trials=sweep["trials"])
     grid_cells = cells(sweep)
     specs = [_cell_spec(base, cell) for cell in grid_cells]
+    settings = [cell_settings(look, cell, sweep["motions"]) for cell in grid_cells]
     # every cell checked before any runs: a bad cell stops the sweep before it starts
-    from .protocols.intercept import check_in_view
-
-    for cell, spec in zip(grid_cells, specs):
-        check_in_view(spec, protocol, sweep["motions"], int(cell.get("images", protocol["images"])),
-                      float(cell.get("interval", protocol["interval_s"])))
+    for spec, s in zip(specs, settings):
+        check_in_view(spec, s, s.motions)
     write_csv(out / "cells.csv", pd.DataFrame([{"cell": f"cell-{i:03d}", **c} for i, c in enumerate(grid_cells)]))
     frames = []
-    for i, (cell, spec) in enumerate(zip(grid_cells, specs)):
+    for i, (cell, spec, s) in enumerate(zip(grid_cells, specs, settings)):
         d = out / f"cell-{i:03d}"
         d.mkdir(parents=True, exist_ok=True)
-        if not (resume and is_complete(d)):
-            cal = ensure_calibration(d / "calibration", spec, sweep["seed"], resume)  # a setup step: run clean
-            spec = spec.with_faults(faults or {})
-            horizons = [float(cell["horizon"])] if "horizon" in cell else [float(h) for h in protocol["horizons_s"]]
-            run_intercept(d, spec, cal, sweep["seed"], sweep["motions"], horizons, sweep["trials"],
-                          estimator=cell.get("estimator", "thesis"), latency=cell.get("latency", "thesis"),
-                          images=cell.get("images"), interval_s=cell.get("interval"),
-                          experiment="sweep-cell", resume=resume, progress=progress(f"cell-{i:03d}") if progress else None,
-                          **run)
+        if not (run.resume and is_complete(d)):
+            cal = ensure_calibration(d / "calibration", spec, sweep["seed"], run.resume)  # a setup step: run clean
+            ctx = Context(spec.with_faults(faults or {}), sweep["seed"], s, cal)
+            run_experiment(LINEAR, d, ctx, dataclasses.replace(run, progress=progress(f"cell-{i:03d}")
+                                                               if progress else None), label="sweep-cell")
         summary = pd.read_csv(d / "summary.csv")
         frames.append(summary.assign(cell=f"cell-{i:03d}", **{k: v for k, v in cell.items()}))
         if on_cell:

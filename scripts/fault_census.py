@@ -1,4 +1,4 @@
-"""Count what a run under injected faults did with its trials (issue 8's figure).
+"""Count what a run under injected faults did with its trials (the reliability figure).
 
     .venv/bin/python scripts/fault_census.py FAULTED_RESULTS [--against CLEAN_RESULTS]
 

@@ -152,10 +152,10 @@ def test_shape_bias_shows_the_cross_hairs_bias_and_its_removal(run, tmp_path):
 
 
 def test_unknown_object_shape_is_refused(spec):
-    from p5cli.plant import Plant
+    from p5cli.plant import Shape
 
     with pytest.raises(ValueError, match="disk, square or rectangle"):
-        Plant(seed=0, spec=spec, shape={"kind": "triangle"})
+        Shape("triangle", kind="triangle")
 
 
 def test_laser_depth_holds_the_height_over_a_step_and_a_ramp(run, tmp_path, calibration_file):

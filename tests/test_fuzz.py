@@ -15,7 +15,7 @@ from hypothesis.extra.numpy import arrays
 from p5cli.calibration import CalibrationError, fit_affine
 from p5cli.estimation.predictors import PREDICTORS, make_predictor
 from p5cli.estimation.thesis import thesis_predict
-from p5cli.servo.grasp import _blob
+from p5cli.protocols.grasp import find_blob
 from p5cli.servo.tracker import FeatureTracker, TrackerError, match, select_features
 from p5cli.vision import centres
 from p5cli.vision.centres import METHODS
@@ -84,7 +84,7 @@ def test_centre_finders_on_odd_shapes(shape, method):
 @given(kind=KINDS, seed=st.integers(0, 2 ** 16), period=st.integers(1, 40))
 def test_grasp_blob_and_tracker_on_adversarial_frames(kind, seed, period):
     binary = _pattern(kind, seed, period)
-    blob = _blob(binary, 20)
+    blob = find_blob(binary, 20)
     if blob is not None:
         (cx, cy), area, (r0, r1, c0, c1) = blob
         assert 0 <= cx < W and 0 <= cy < H and area >= 20 and 0 <= r0 < r1 <= H and 0 <= c0 < c1 <= W

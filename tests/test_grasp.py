@@ -8,8 +8,7 @@ import pytest
 from scipy import ndimage
 
 from p5cli.kinematics import working_joints
-from p5cli.plant import Plant, Static
-from p5cli.protocols import load_protocol
+from p5cli.plant import GraspScene, Plant, Static
 from p5cli.servo import InverseDepthEstimator
 from p5cli.servo.tracker import FeatureTracker, TrackerError, confidence, match, remove_impulses, select_features
 
@@ -97,33 +96,32 @@ def test_depth_estimator_with_a_known_approach_tracks_a_closing_camera():
 
 
 def test_gripper_closes_on_contact_and_lifts(spec):
-    with Plant(seed=0, spec=spec, gripper=True) as plant:
+    with Plant(seed=0, spec=spec, scene=GraspScene()) as plant:
         plant.place_object(Static(90.0, 0.0))
         plant.step(0.3)
         g = spec.gripper
         plant.move_to(working_joints(90.0, 0.0, g.finger_length_cm + 2.5))
-        plant.close_gripper()
+        plant.gripper.close()
         plant.step(0.8)
-        left, right = plant.finger_contacts()
+        left, right = plant.gripper.contacts()
         assert "object" in left and "object" in right
         # stopped by the object, not shut: the jaws are one diameter apart (the puck may be pushed aside)
-        gap_left = 2 * g.open_half_gap_cm - sum(plant.finger_travel_cm())
+        gap_left = 2 * g.open_half_gap_cm - sum(plant.gripper.travel_cm())
         assert gap_left == pytest.approx(2 * spec.object.radius_cm, abs=0.1)
-        z0 = plant.object_pose_cm()[2, 3]
+        z0 = plant.scene.object_pose_cm()[2, 3]
         plant.move_to(working_joints(90.0, 0.0, g.finger_length_cm + 12.5))
         plant.step(1.0)
-        assert plant.object_pose_cm()[2, 3] - z0 > 8.0
+        assert plant.scene.object_pose_cm()[2, 3] - z0 > 8.0
     with Plant(seed=0, spec=spec) as plain:
-        with pytest.raises(RuntimeError, match="no gripper"):
-            plain.close_gripper()
+        assert plain.gripper is None  # the thesis's world has no hand
 
 
 @pytest.mark.parametrize("target", ["static", "circular"])
 def test_one_grasp_end_to_end(spec, target):
-    from p5cli.servo.grasp import grasp_attempt
+    from p5cli.protocols.grasp import EXPERIMENT, GraspTask, grasp_attempt
 
-    proto = load_protocol("grasp")
-    r = grasp_attempt({"spec": spec.as_dict(), "seed": 7, "trial": 0, "target": target, "keep_trace": True, **proto})
+    proto = EXPERIMENT.default_settings()
+    r = grasp_attempt(GraspTask(spec, 7, 0, target, True, proto))
     assert r["status"] == "ok", r["status"]
     phases = [row["phase"] for row in r["trace"]]
     assert list(dict.fromkeys(phases)) == ["align", "coarse reach", "fine features", "fine reach", "grasp"]
@@ -131,7 +129,7 @@ def test_one_grasp_end_to_end(spec, target):
     # the on-line depth ends within 1 cm of the truth, the approach ends near Z_goal
     last = [row for row in r["trace"] if row["phase"] == "fine reach"][-1]
     assert abs(last["z_est_cm"] - last["z_true_cm"]) < 1.0
-    z_goal = spec.gripper.finger_length_cm - spec.mount.drop_cm - proto["grip_depth_cm"]
+    z_goal = spec.gripper.finger_length_cm - spec.mount.drop_cm - proto.grip_depth_cm
     assert abs(last["z_true_cm"] - z_goal) < 1.5
     # ||I - J M||_2 logged every frame that ran the law (the fine-features row marks a selection)
     stab = [row["stability"] for row in r["trace"] if row["phase"] != "fine features"]

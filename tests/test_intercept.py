@@ -81,7 +81,7 @@ def test_run_intercept_alias_and_measured_latency(tmp_path, calibration_file):
     trials = pd.read_csv(out / "trials.csv")
     assert list(trials.row.unique()) == ["circular T=5"] and (trials.motion == "circular").all()
     assert np.allclose(trials.latency_s, trials.calc_wall_s) and (trials.latency_s < 0.291).all()
-    assert json.loads((out / "manifest.json").read_text())["estimator"] == "thesis-text"
+    assert json.loads((out / "manifest.json").read_text())["settings"]["estimator"] == "thesis-text"
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -7,6 +7,7 @@ and no result file left behind.
 
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -221,12 +222,19 @@ def test_mark_gives_touched_trials_their_fault():
     assert faults.mark(rec, []) is rec
 
 
+@dataclass(frozen=True)
+class _KillTask:
+    spec: object
+    seed: int
+    value: int
+
+
 def _kill_task(seed):
-    return {"spec": {"faults": {"kill": 0.5}}, "seed": seed, "value": seed}
+    return _KillTask(load_spec().with_faults({"kill": 0.5}), seed, seed)
 
 
 def _echo(task):
-    return {"status": "ok", "value": task["value"]}
+    return {"status": "ok", "value": task.value}
 
 
 def test_a_killed_worker_is_replaced_and_its_trial_run_again(tmp_path):
@@ -272,14 +280,14 @@ def test_a_faulty_sweep_accounts_for_every_trial_once(tmp_path):
 
 def test_the_servo_coasts_through_dropped_frames(calibration_file):
     """A dropped frame is skipped (the drive keeps its last target), not the end of the run."""
+    from dataclasses import replace
+
     from p5cli.calibration import load_calibration
-    from p5cli.protocols import load_protocol
-    from p5cli.protocols.intercept import calibration_task
-    from p5cli.servo.loop import servo_run
+    from p5cli.protocols.servo import EXPERIMENT, ServoTask, servo_run
 
     spec = load_spec().with_faults({"drop": 0.2})
-    task = {"spec": spec.as_dict(), "calibration": calibration_task(load_calibration(calibration_file)), "seed": 5,
-            "target": "static", **load_protocol("servo"), "duration_s": 2.0}
+    settings = replace(EXPERIMENT.default_settings(), duration_s=2.0)
+    task = ServoTask(spec, load_calibration(calibration_file), 5, "static", settings)
     r = runner._Trial(servo_run)(task)
     assert r["status"] == "fault:drop"  # touched, so out of the statistics ...
     assert 30 < len(r["rows"]) < 60  # ... but it ran the whole 2 s, skipping the ~20% dropped frames

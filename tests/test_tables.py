@@ -165,3 +165,35 @@ def test_quick_grasp_runs_every_phase(quick_results):
     assert (t.status == "ok").sum() >= 5  # 2 attempts per target, at most one lost to chance
     trace = _read(quick_results, "grasp", "trace.csv")
     assert set(trace.phase) == {"align", "coarse reach", "fine features", "fine reach", "grasp"}
+
+
+#: The columns that identify a trial (or a measurement) in each experiment's trials.csv.
+TRIAL_KEYS = {"static-imaging": ["row", "measurement", "method"], "repeatability": ["trial"], "timing": ["run"],
+              "intercept-linear": ["row", "trial"], "intercept-circular": ["row", "trial"],
+              "compare-estimators": ["estimator", "images", "row", "trial"],
+              "shape-bias": ["shape", "measurement", "method"], "laser-depth": ["surface", "x_cm"],
+              "servo": ["target", "t_s"], "grasp": ["target", "trial"], "kalman": ["k"]}
+#: Wall-clock columns: this machine's time, not the simulation's.
+WALL_CLOCK = {"calc_wall_s", "calculation_time_s"}
+
+
+@pytest.mark.parametrize("name", list(TRIAL_KEYS))
+def test_quick_run_repeats_the_committed_trials(quick_results, name):
+    """Every quick trial is one of the committed reference's (the same derived seed) and
+    gives the same numbers: the committed results come from this code, and a change that
+    moves a number shows here.  Only wall-clock columns may differ."""
+    keys = TRIAL_KEYS[name]
+    q = _read(quick_results, name, "trials.csv")
+    r = _read(REFERENCE, name, "trials.csv")
+    assert list(q.columns) == list(r.columns)
+    m = q.merge(r, on=keys, how="left", suffixes=("", "_ref"), indicator=True)
+    assert (m._merge == "both").all(), f"{(m._merge != 'both').sum()} quick trials are not in the reference"
+    for c in q.columns:
+        if c in keys or c in WALL_CLOCK:
+            continue
+        a, b = m[c], m[f"{c}_ref"]
+        if pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
+            same = np.isclose(a, b, rtol=1e-6, atol=1e-9, equal_nan=True)
+        else:
+            same = a.fillna("").astype(str) == b.fillna("").astype(str)
+        assert same.all(), f"{name}.{c}: {(~same).sum()} of {len(m)} differ, first at {m.loc[~same, keys].iloc[0].to_dict()}"

@@ -1,4 +1,4 @@
-"""Cramer-Rao lower bounds on the prediction error (issue 6).
+"""Cramer-Rao lower bounds on the prediction error.
 
 Images at times t_i with independent Gaussian centre noise of standard deviation sigma
 (px, per axis).  For a motion model z(t) = f(t; p) with unknown parameters p, the

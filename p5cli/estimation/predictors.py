@@ -1,4 +1,4 @@
-"""Predictors of the disk's future image position, behind one interface (issue 6; the
+"""Predictors of the disk's future image position, behind one interface (the
 thesis's ch. V asks for curvilinear estimators and a scheme that trusts the model with
 the smallest recent error).
 

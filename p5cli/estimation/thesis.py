@@ -18,7 +18,7 @@ and likewise y.  ``variant="text"`` is these equations in floating point.
   ANG = ATAN(FLOAT(ERRY3 / ERRX3)) (integer division first, ATAN not ATAN2; pi/2 when
   ERRX3 = 0), added as E cos(ANG), E sin(ANG): for ERRX3 < 0 both corrections flip sign.
 
-The scan of these lines is poor (digest section 6); this is its most consistent reading.
+The scan of these lines is poor; this is its most consistent reading (docs/experiments.md).
 """
 
 from __future__ import annotations

@@ -1,20 +1,24 @@
-"""The plant's chosen parameters, loaded from ``experiments/plant.toml``.
+"""The plant's chosen parameters, loaded from ``plant.toml``.
 
-Every number the thesis leaves open lives in that one file with its reason; this module
-only reads it.  Sections and keys are reached as attributes (``spec.camera.fps``); a
+The default file ships inside the package (``p5cli/data/plant.toml``; the checkout's
+``experiments/plant.toml`` is the same file); ``--plant FILE`` passes another with the
+same sections and keys.  Every number the thesis leaves open lives in that one file with
+its reason; this module only reads it.  Sections and keys are reached as attributes (``spec.camera.fps``); a
 missing key is an error that names the file and the key.
 """
 
 from __future__ import annotations
 
 import copy
+import json
 import math
 import tomllib
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
-#: The project's plant file (an editable install finds it beside the package).
-DEFAULT_PLANT_TOML = Path(__file__).resolve().parents[2] / "experiments" / "plant.toml"
+#: The project's plant file, package data (a wheel carries it).
+DEFAULT_PLANT_TOML = Path(str(resources.files("p5cli.data").joinpath("plant.toml")))
 
 _REQUIRED_SECTIONS = (
     "physics", "geometry", "arm", "controller", "disturbance", "mount", "camera",
@@ -46,7 +50,10 @@ class Section:
 
 
 class PlantSpec:
-    """All plant parameters (see ``experiments/plant.toml`` for each value's reason)."""
+    """All plant parameters (see ``plant.toml`` for each value's reason).
+
+    Immutable by use (every change makes a copy) and hashable by value, so a trial's task
+    can carry it and two tasks with the same plant compare equal."""
 
     def __init__(self, data: dict[str, Any], source: str = "<dict>"):
         missing = [s for s in _REQUIRED_SECTIONS if s not in data]
@@ -54,6 +61,18 @@ class PlantSpec:
             raise SpecError(f"{source}: missing section(s) {', '.join('[' + m + ']' for m in missing)}")
         self._data = data
         self.source = source
+
+    def _key(self) -> str:
+        return json.dumps(self._data, sort_keys=True)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, PlantSpec) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __repr__(self) -> str:
+        return f"PlantSpec({self.source!r})"
 
     def __getattr__(self, key: str) -> Section:
         if key.startswith("_"):
@@ -78,6 +97,8 @@ class PlantSpec:
     def as_dict(self) -> dict[str, Any]:
         """A deep copy of the raw values, for manifests."""
         return copy.deepcopy(self._data)
+
+    as_plain = as_dict
 
     def with_overrides(self, overrides: dict[str, dict[str, Any]]) -> "PlantSpec":
         """A copy with some keys replaced, e.g. ``{"camera": {"impulse_prob": 0}}``."""
@@ -163,7 +184,7 @@ def _check_value(v: Any, ref: Any, where: str) -> None:
 
 
 def load_spec(path: str | Path | None = None) -> PlantSpec:
-    """Read a plant file (default: the project's ``experiments/plant.toml``), checked
+    """Read a plant file (default: the package's ``plant.toml``), checked
     against the project's file: the same sections and keys with values of the same kinds."""
     path = Path(path) if path is not None else DEFAULT_PLANT_TOML
     data = read_toml(path, "plant")

@@ -102,7 +102,7 @@ def _gripper(spec: PlantSpec) -> list[str]:
 
 def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False) -> str:
     """The URDF text of the P-5 with its camera bracket, for ``spec``'s masses; with
-    ``gripper`` also the two-finger hand of ``spec.gripper`` on link 5 (issue 7)."""
+    ``gripper`` also the two-finger hand of ``spec.gripper`` on link 5 (the grasp world)."""
     arm, mount = spec.arm, spec.mount
     masses = arm.link_mass_kg
     radii = [r * M_PER_CM for r in arm.link_radius_cm]

@@ -1,4 +1,4 @@
-"""The PyBullet world: the P-5 on its pedestal, the black table, the white disk, the laser.
+"""The PyBullet world: the P-5 on its pedestal, its clock, drive, wrist camera and laser.
 
 The arm moves only because PyBullet integrates its dynamics under the torques of the
 drive model (``p5cli.plant.arm``); the camera sees what PyBullet's CPU renderer draws
@@ -30,6 +30,8 @@ from ..faults import FaultInjector
 from .arm import CamacDrive, MoveResult
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
 from .spec import PlantSpec, SpecError, load_spec
+from .gripper import Gripper
+from .scene import TableScene, pose_matrix
 from .targets import Static
 from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
 
@@ -55,13 +57,6 @@ class Frame:
     fault: str | None = None  # the injected fault that touched this frame (p5cli.faults), if any
 
 
-def _pose_matrix(pos, quat, scale: float = 1.0) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
-    T[:3, 3] = np.asarray(pos) * scale
-    return T
-
-
 def _quat_z_to(normal) -> list[float]:
     """Quaternion turning +z onto ``normal``."""
     n = np.asarray(normal, dtype=float)
@@ -79,11 +74,13 @@ class Plant:
     """The simulated P-5 system.  ``Plant(seed)``; use as a context manager.
 
     ``seed`` fixes every random process of the plant (camera noise, disturbances): the
-    same seed and the same calls give the same frames, byte for byte.
+    same seed and the same calls give the same frames, byte for byte.  ``scene``
+    describes what stands on the table (``scene.TableScene``, the default, or
+    ``scene.GraspScene``, which also puts the two-finger hand on link 5: ``self.gripper``).
+    The plant keeps the clock, the drive, the camera and the laser.
     """
 
-    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, shape: dict | None = None,
-                 surface: dict | None = None, gripper: bool = False):
+    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, scene=None):
         self.spec = spec if spec is not None else load_spec()
         self.seed = int(seed)
         cam_ss, dist_ss = np.random.SeedSequence(self.seed).spawn(2)
@@ -100,21 +97,19 @@ class Plant:
         self._frames = 0
         self._frame_steps = self._whole_steps(1.0 / self.spec.camera.fps, "the video frame period 1/fps")
         self._sync_steps = self._whole_steps(1.0 / self.spec.camera.sync_hz, "the vertical sync period 1/sync_hz")
-        self._shape = dict(shape) if shape else {"kind": "disk"}
-        self._surface = dict(surface) if surface else None
-        self.gripper = bool(gripper)
+        self.scene = scene if scene is not None else TableScene()
         with quiet_fds():
             self._build_world(d5_cm)
         self.faults = FaultInjector(self.spec.fault_rates(), self.seed)
+        n_fingers = len(self.gripper.idx) if self.gripper is not None else 0
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
-                                np.random.default_rng(dist_ss), self.dt, n_extra_dofs=len(self._finger_idx),
+                                np.random.default_rng(dist_ss), self.dt, n_extra_dofs=n_fingers,
                                 faults=self.faults if self.faults.p.get("stall") else None)
-        if self.gripper:
-            self.open_gripper()
-        self.target = Static(*self.spec.geometry.home_xyz_cm[:2])
+        if self.gripper is not None:
+            self.gripper.open()
         self.laser_on = True
         self.set_joints(home_joints())
-        self.place_object(self.target)
+        self.place_object(Static(*self.spec.geometry.home_xyz_cm[:2]))
 
     def _whole_steps(self, period_s: float, what: str) -> int:
         n = period_s / self.dt
@@ -124,27 +119,14 @@ class Plant:
 
     # ----------------------------------------------------------------- world
     def _build_world(self, d5_cm: float) -> None:
-        bc, spec = self._bc, self.spec
-        geo = spec.geometry
-        floor_z = geo.floor_z_cm * M_PER_CM
-        plane = bc.createCollisionShape(pb.GEOM_PLANE)
-        plane_vis = -1
-        bc.createMultiBody(0, plane, plane_vis, basePosition=[0, 0, floor_z])
-        # the table: a black box whose top is the plane z = 0
-        sx, sy = (v * M_PER_CM / 2 for v in geo.table_size_cm)
-        half = [sx, sy, -floor_z / 2]
-        tcx, tcy = (v * M_PER_CM for v in geo.table_centre_xy_cm)
-        self.table = bc.createMultiBody(
-            0, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
-            bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[*spec.table.rgb, 1]),
-            basePosition=[tcx, tcy, floor_z / 2])
-        if self._surface is not None:
-            self._add_surface(self._surface)
-        # the robot, from a URDF generated from the DH table
+        """Ground, robot (a URDF generated from the DH table), objects, hand, laser spot:
+        always in this order (PyBullet's body order is part of what makes frames repeat)."""
+        bc, spec, scene = self._bc, self.spec, self.scene
+        scene.build_ground(bc, spec)
         fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
         os.close(fd)
         try:
-            write_p5_urdf(spec, path, d5_cm, self.gripper)
+            write_p5_urdf(spec, path, d5_cm, scene.needs_hand)
             self.robot = bc.loadURDF(path, [0, 0, 0], useFixedBase=True,
                                      flags=pb.URDF_USE_INERTIA_FROM_FILE)
         finally:
@@ -155,69 +137,9 @@ class Plant:
         links = {bc.getJointInfo(self.robot, j)[12].decode(): j for j in range(bc.getNumJoints(self.robot))}
         self._link5_idx = links[LINK5_NAME]
         self._bracket_idx = links[BRACKET_NAME]
-        self._finger_idx = [names[n] for n in FINGER_JOINTS] if self.gripper else []
-        if self.gripper:
-            self._build_grasp_object()
-            return
-        # the white object (kinematic: moved by the target motion, massless to the solver): the
-        # thesis's disk, or for the ch. V shape experiments a square (side_cm) or rectangle
-        # (sides_cm) turned by yaw_deg
-        obj = spec.object
-        th = obj.thickness_cm * M_PER_CM
-        self._obj_half_h = th / 2
-        self._obj_quat = [0.0, 0.0, 0.0, 1.0]
-        kind = self._shape.get("kind", "disk")
-        if kind == "disk":
-            r = obj.radius_cm * M_PER_CM
-            col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=th)
-            vis = bc.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=th, rgbaColor=[*obj.rgb, 1])
-        elif kind in ("square", "rectangle"):
-            w, h = (self._shape["side_cm"],) * 2 if kind == "square" else self._shape["sides_cm"]
-            half = [w * M_PER_CM / 2, h * M_PER_CM / 2, th / 2]
-            col = bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
-            vis = bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[*obj.rgb, 1])
-            self._obj_quat = list(pb.getQuaternionFromEuler([0.0, 0.0, math.radians(self._shape.get("yaw_deg", 0.0))]))
-        else:
-            raise ValueError(f"unknown object shape {kind!r}; choose disk, square or rectangle")
-        self.object = bc.createMultiBody(0, col, vis, basePosition=[0, 0, th / 2], baseOrientation=self._obj_quat)
-        self._add_laser_spot()
-
-    def _build_grasp_object(self) -> None:
-        """The grasp world's object (issue 7): the white disk as a dynamic puck of
-        ``gripper.object_height_cm`` with dark dots on its top (texture for the SSD
-        tracker), resting on a black carrier plate that a stiff drive (a fixed constraint of
-        ``carrier_max_force_N``) moves along the target path: the carriage of the linear
-        motion, or a patch of the turntable of the circular one.  Lifted, the puck leaves it."""
-        bc, spec = self._bc, self.spec
-        g, obj = spec.gripper, spec.object
-        r = obj.radius_cm * M_PER_CM
-        h = g.object_height_cm * M_PER_CM
-        ct = g.carrier_thickness_cm * M_PER_CM
-        half_c = [g.carrier_side_cm * M_PER_CM / 2] * 2 + [ct / 2]
-        self._carrier_top = ct
-        self.carrier = bc.createMultiBody(
-            float(g.carrier_mass_kg), bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half_c),
-            bc.createVisualShape(pb.GEOM_BOX, halfExtents=half_c, rgbaColor=[*spec.table.rgb, 1]),
-            basePosition=[0, 0, ct / 2 + 0.0005])
-        bc.changeDynamics(self.carrier, -1, lateralFriction=float(g.object_friction))
-        self._carrier_cid = bc.createConstraint(self.carrier, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
-                                                [0, 0, ct / 2 + 0.0005])
-        self._carrier_z = ct / 2 + 0.0005
-        # the dots: thin cylinders standing on the top face (the tiny renderer draws no boxes in a shape array)
-        d = g.texture_dot_diameter_cm * M_PER_CM / 2
-        dots = [tuple(v * M_PER_CM for v in xy) for xy in g.texture_dots_cm]
-        vis = bc.createVisualShapeArray(
-            shapeTypes=[pb.GEOM_CYLINDER] * (1 + len(dots)), radii=[r] + [d] * len(dots),
-            lengths=[h] + [0.0006] * len(dots),
-            rgbaColors=[[*obj.rgb, 1]] + [[*g.texture_rgb, 1]] * len(dots),
-            visualFramePositions=[[0, 0, 0]] + [[x, y, h / 2 + 0.0002] for x, y in dots])
-        col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h)
-        self._obj_half_h = h / 2
-        self._obj_quat = [0.0, 0.0, 0.0, 1.0]
-        self.object = bc.createMultiBody(float(g.object_mass_kg), col, vis, basePosition=[0, 0, ct + h / 2])
-        bc.changeDynamics(self.object, -1, lateralFriction=float(g.object_friction))
-        for j in self._finger_idx:
-            bc.changeDynamics(self.robot, j, lateralFriction=float(g.finger_friction))
+        scene.build_objects(bc, spec)
+        self.gripper = (Gripper(bc, self.robot, [names[n] for n in FINGER_JOINTS], spec, scene)
+                        if scene.needs_hand else None)
         self._add_laser_spot()
 
     def _add_laser_spot(self) -> None:
@@ -230,103 +152,6 @@ class Plant:
                                         length=self._spot_h, rgbaColor=[*las.rgb, 1]),
             basePosition=[0, 0, -10])
         self._laser_offset_m = np.array([*las.offset_cm, spec.mount.drop_cm]) * M_PER_CM
-
-    # --------------------------------------------------------------- gripper
-    def _require_gripper(self) -> None:
-        if not self.gripper:
-            raise RuntimeError("this plant has no gripper: build it with Plant(..., gripper=True)")
-
-    def open_gripper(self) -> None:
-        """Drive both fingers out to their open stops."""
-        self._require_gripper()
-        g = self.spec.gripper
-        self._bc.setJointMotorControlArray(self.robot, self._finger_idx, pb.VELOCITY_CONTROL,
-                                           targetVelocities=[-g.close_speed_cm_s * M_PER_CM] * 2,
-                                           forces=[float(g.grip_force_N)] * 2)
-
-    def close_gripper(self) -> None:
-        """Drive both fingers in at ``close_speed_cm_s`` with the motor's force limit: they
-        stop where they touch and squeeze with ``grip_force_N`` (closing on contact)."""
-        self._require_gripper()
-        g = self.spec.gripper
-        self._bc.setJointMotorControlArray(self.robot, self._finger_idx, pb.VELOCITY_CONTROL,
-                                           targetVelocities=[g.close_speed_cm_s * M_PER_CM] * 2,
-                                           forces=[float(g.grip_force_N)] * 2)
-
-    def finger_travel_cm(self) -> tuple[float, float]:
-        """How far each finger has closed from its open stop, cm (``open_half_gap_cm`` = shut)."""
-        self._require_gripper()
-        return tuple(s[0] * CM_PER_M for s in self._bc.getJointStates(self.robot, self._finger_idx))
-
-    def finger_contacts(self) -> tuple[set, set]:
-        """Per finger, what it touches: a set of "object", "carrier", "table" or "other"."""
-        self._require_gripper()
-        names = {self.object: "object", self.carrier: "carrier", self.table: "table"}
-        out = []
-        for j in self._finger_idx:
-            hits = self._bc.getContactPoints(bodyA=self.robot, linkIndexA=j)
-            out.append({names.get(c[2], "other") for c in hits if c[2] != self.robot})
-        return out[0], out[1]
-
-    def object_pose_cm(self) -> np.ndarray:
-        """T_base_object of the puck as PyBullet has it now, cm (the grasp world)."""
-        pos, quat = self._bc.getBasePositionAndOrientation(self.object)
-        return _pose_matrix(pos, quat, CM_PER_M)
-
-    @property
-    def carrier_top_cm(self) -> float:
-        """Height of the carrier plate's top (where the puck rests), cm."""
-        self._require_gripper()
-        return self._carrier_top * CM_PER_M
-
-    def _add_surface(self, surf: dict) -> None:
-        """Black relief on the table for the laser-depth experiment (ch. V, Fig 5.2): a
-        ``step`` of ``height_cm`` from ``x_cm`` on, or a ``ramp`` rising from ``x0_cm`` to
-        ``height_cm`` at ``x1_cm`` and flat beyond; across the table's whole width."""
-        bc, geo = self._bc, self.spec.geometry
-        rgba = [*self.spec.table.rgb, 1]
-        x_end = geo.table_centre_xy_cm[0] + geo.table_size_cm[0] / 2
-        half_w = geo.table_size_cm[1] / 2 * M_PER_CM
-        h = float(surf["height_cm"])
-
-        def box(x0, x1, z_top, pitch=0.0, thick=None):
-            t = (z_top if thick is None else thick) * M_PER_CM
-            half = [(x1 - x0) / 2 * M_PER_CM, half_w, t / 2]
-            centre = [(x0 + x1) / 2 * M_PER_CM, geo.table_centre_xy_cm[1] * M_PER_CM, z_top * M_PER_CM - t / 2]
-            quat = pb.getQuaternionFromEuler([0.0, pitch, 0.0])
-            bc.createMultiBody(0, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
-                               bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
-                               basePosition=centre, baseOrientation=quat)
-
-        if surf["kind"] == "step":
-            box(float(surf["x_cm"]), x_end, h)
-        elif surf["kind"] == "ramp":
-            x0, x1 = float(surf["x0_cm"]), float(surf["x1_cm"])
-            ang = math.atan2(h, x1 - x0)
-            length = math.hypot(x1 - x0, h)
-            thick = 0.5
-            # a thin slab whose top face runs from (x0, 0) to (x1, h)
-            mid_x, mid_z = (x0 + x1) / 2, h / 2
-            half = [length / 2 * M_PER_CM, half_w, thick / 2 * M_PER_CM]
-            centre = [(mid_x + math.sin(ang) * thick / 2) * M_PER_CM, geo.table_centre_xy_cm[1] * M_PER_CM,
-                      (mid_z - math.cos(ang) * thick / 2) * M_PER_CM]
-            bc.createMultiBody(0, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
-                               bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
-                               basePosition=centre, baseOrientation=pb.getQuaternionFromEuler([0.0, -ang, 0.0]))
-            box(x1, x_end, h)
-        else:
-            raise ValueError(f"unknown surface {surf['kind']!r}; choose step or ramp")
-
-    def surface_height_cm(self, x_cm: float) -> float:
-        """Height of the relief's top at base x (0 where there is none), cm."""
-        s = self._surface
-        if s is None:
-            return 0.0
-        h = float(s["height_cm"])
-        if s["kind"] == "step":
-            return h if x_cm >= float(s["x_cm"]) else 0.0
-        x0, x1 = float(s["x0_cm"]), float(s["x1_cm"])
-        return 0.0 if x_cm <= x0 else (h if x_cm >= x1 else h * (x_cm - x0) / (x1 - x0))
 
     # ----------------------------------------------------------------- state
     @property
@@ -341,12 +166,12 @@ class Plant:
     def link5_pose(self) -> np.ndarray:
         """T_base_link5 read back from PyBullet, cm."""
         st = self._bc.getLinkState(self.robot, self._link5_idx, computeForwardKinematics=True)
-        return _pose_matrix(st[4], st[5], CM_PER_M)
+        return pose_matrix(st[4], st[5], CM_PER_M)
 
     def bracket_pose_m(self) -> np.ndarray:
         """T_world_bracket (the camera's mount frame after the compliant tilts), metres."""
         st = self._bc.getLinkState(self.robot, self._bracket_idx, computeForwardKinematics=True)
-        return _pose_matrix(st[4], st[5])
+        return pose_matrix(st[4], st[5])
 
     def camera_pose(self) -> np.ndarray:
         """T_base_cam of the optical frame (x, y as link 5; z down the optical axis), cm."""
@@ -354,6 +179,11 @@ class Plant:
         T[:3, 3] = T[:3, 3] + T[:3, 2] * self.spec.mount.drop_cm * M_PER_CM
         T[:3, 3] *= CM_PER_M
         return T
+
+    @property
+    def target(self):
+        """The object's motion (``targets.Static``/``Linear``/``Circular``)."""
+        return self.scene.target
 
     def object_xy(self) -> tuple[float, float]:
         """The disk centre in base cm, now."""
@@ -367,37 +197,17 @@ class Plant:
         self.drive.teleport(q)
 
     def place_object(self, target) -> None:
-        """Give the disk a motion (``targets.Static``/``Linear``/``Circular``), from now.
-        In the grasp world the carrier and the puck on it are put at the path's start."""
-        self.target = target
-        if self.gripper:
-            x, y = target.xy_cm(self.now)
-            quat = pb.getQuaternionFromEuler([0.0, 0.0, target.yaw_rad(self.now)])
-            self._bc.resetBasePositionAndOrientation(self.carrier, [x * M_PER_CM, y * M_PER_CM, self._carrier_z],
-                                                     quat)
-            self._bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM,
-                                                                   self._carrier_top + self._obj_half_h], quat)
-            for body in (self.carrier, self.object):
-                self._bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
-        self._update_object()
-
-    def _update_object(self) -> None:
-        x, y = self.target.xy_cm(self.now)
-        if self.gripper:  # the carrier's drive follows the path; the puck rides on it
-            quat = pb.getQuaternionFromEuler([0.0, 0.0, self.target.yaw_rad(self.now)])
-            self._bc.changeConstraint(self._carrier_cid, [x * M_PER_CM, y * M_PER_CM, self._carrier_z], quat,
-                                      maxForce=float(self.spec.gripper.carrier_max_force_N))
-            return
-        self._bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM, self._obj_half_h],
-                                                 self._obj_quat)
+        """Give the object a motion (``targets.Static``/``Linear``/``Circular``), from now
+        (the scene puts its bodies at the path's start)."""
+        self.scene.place(target, self.now)
 
     def _advance(self, n_steps: int) -> None:
-        moving = getattr(self.target, "moving", False) or self.gripper
+        moving = self.scene.moving
         for _ in range(n_steps):
             self.drive.physics_step(self._steps)
             self._steps += 1
             if moving:
-                self._update_object()
+                self.scene.update(self.now)
 
     def step(self, seconds: float) -> None:
         """Advance sim time by ``seconds`` (rounded to whole physics steps), holding the arm."""
@@ -472,12 +282,13 @@ class Plant:
         T05 = self.link5_pose()
         drop, burst, hide = self.faults.frame_faults() if self.faults.active else (False, False, False)
         if hide:  # something passes over the target: it is not in this image (no physics step in between)
-            pos, orn = self._bc.getBasePositionAndOrientation(self.object)
-            vel = self._bc.getBaseVelocity(self.object)
-            self._bc.resetBasePositionAndOrientation(self.object, [pos[0], pos[1], -5.0], orn)
+            obj = self.scene.object
+            pos, orn = self._bc.getBasePositionAndOrientation(obj)
+            vel = self._bc.getBaseVelocity(obj)
+            self._bc.resetBasePositionAndOrientation(obj, [pos[0], pos[1], -5.0], orn)
             clean = self.render_clean()
-            self._bc.resetBasePositionAndOrientation(self.object, pos, orn)
-            self._bc.resetBaseVelocity(self.object, *vel)
+            self._bc.resetBasePositionAndOrientation(obj, pos, orn)
+            self._bc.resetBaseVelocity(obj, *vel)
         else:
             clean = self.render_clean()
         grey = self.vidicon.expose(clean)

@@ -1,17 +1,25 @@
-"""One module per experiment: a trial as a pure function of its task (plant parameters,
-seed, settings) -> record(s); the experiment's settings live in ``experiments/NAME.toml``."""
+"""The experiments, one module (or folder) each, and their registry.
+
+Each module defines one ``p5cli.experiment.Experiment`` (two for Table 4.2's linear and
+circular blocks); ``EXPERIMENTS`` lists them in the order ``p5 reproduce`` runs them
+(every experiment after the ones whose results it reads).  The CLI's commands, the quick
+counts and REPORT.md's sections come from this registry alone.
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
+from . import compare_estimators, grasp, intercept, kalman, laser_depth, repeatability, servo, shape_bias
+from . import static_imaging, timing
 
-from ..plant.spec import read_toml
+EXPERIMENTS = {e.name: e for e in (
+    static_imaging.EXPERIMENT, repeatability.EXPERIMENT, timing.EXPERIMENT, intercept.LINEAR, intercept.CIRCULAR,
+    kalman.EXPERIMENT, compare_estimators.EXPERIMENT, shape_bias.EXPERIMENT, laser_depth.EXPERIMENT,
+    servo.EXPERIMENT, grasp.EXPERIMENT)}
 
-EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "experiments"
 
-
-def load_protocol(name: str, path: str | Path | None = None) -> dict[str, Any]:
-    """Settings of experiment ``name`` (``experiments/NAME.toml`` unless ``path``)."""
-    path = Path(path) if path is not None else EXPERIMENTS_DIR / f"{name}.toml"
-    return read_toml(path, "experiment")
+def get(name: str):
+    """The experiment called ``name`` (KeyError naming the known ones)."""
+    try:
+        return EXPERIMENTS[name]
+    except KeyError:
+        raise KeyError(f"no experiment {name!r}; known: {', '.join(EXPERIMENTS)}") from None

@@ -1,42 +1,144 @@
-"""Look-then-move interception (thesis ch. IV p. 72-75, the listing's MAIN loop).
+"""Look-then-move interception: Table 4.2 (thesis ch. IV p. 72-75, the listing's MAIN loop).
 
 One trial: the arm at home; the disk moving; ``images`` snaps ``interval_s`` apart (the
 program snaps, waits, snaps: the field sync makes the real spacing 17/60 s); the
 calculation (centres, estimate, calibration, kinematics; its wall time measured around
 the real code); the sim clock advanced by the calculation's latency; the catch-up guard;
-the move; a wait until ``horizon`` s after the third image; a last snap; the error =
+the move; a wait until ``horizon`` s after the last image; a last snap; the error =
 object centre minus the laser spot's calibrated pixel, full-frame centred px.
-``timing`` runs the same trial up to the move.
+``timing`` runs the same trial up to the move; ``compare-estimators`` and ``p5 sweep``
+run it with other settings.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, replace
+from pathlib import Path
 
+import click
 import numpy as np
 import pandas as pd
 
-from ..calibration import Calibration, CameraToLink5
+from ..calibration import Calibration
 from ..estimation import catch_up_hold
 from ..estimation.predictors import PREDICTORS, make_predictor
+from ..experiment import Context, Experiment, Outcome
+from ..experiment import replace as replace_option
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
 from ..plant import Plant, PlantSpec
+from ..plant.spec import SpecError
 from ..plant.targets import thesis_circular, thesis_linear
 from ..seeding import derive_seed
+from ..settings import SettingsError
 from ..vision import crosshairs_centre, zoomed_to_centred
 
+#: Table 4.2's target motions (linear along base x or y, the circle): the one definition.
 MOTIONS = ("linear-x", "linear-y", "circular")
+#: The predictors a look-then-move trial can use (``p5cli.estimation.predictors``).
+ESTIMATORS = PREDICTORS
+MAX_HORIZON_S = 60.0
+MAX_INTERVAL_S = 5.0
+IMAGES_RANGE = (2, 100)
+MAX_LATENCY_S = 10.0
 
 
-def calibration_task(cal: Calibration) -> dict:
-    """A calibration as plain data for a task."""
-    return {"coefficients": list(cal.map.coefficients), "laser_px": [float(v) for v in cal.laser_px],
-            "source": cal.source}
+@dataclass(frozen=True)
+class LookSettings:
+    """The look-then-move trial's settings (experiments/intercept.toml), checked here for
+    every caller: the CLI, ``p5 sweep``, timing and compare-estimators."""
+
+    images: int
+    interval_s: float
+    latency_s: float | str          # sim s of the calculation, or "measured" (this machine's wall time)
+    estimator: str
+    sigma_px: float
+    settle_s: float
+    start_box_cm: float
+    horizons_s: tuple[float, ...]
+    trials: int
+    motions: tuple[str, ...] = ("linear-y", "linear-x")
+
+    def __post_init__(self):
+        check_estimator(self.estimator, self.images)
+        check_images(self.images)
+        check_interval(self.interval_s)
+        check_latency(self.latency_s)
+        check_horizons(self.horizons_s)
+        for m in self.motions:
+            if m not in MOTIONS:
+                raise SettingsError(f"unknown motion {m!r}; choose from {', '.join(MOTIONS)}")
+        if self.trials < 1:
+            raise SettingsError(f"trials must be at least 1, not {self.trials}")
 
 
-def calibration_from_task(d: dict) -> Calibration:
-    return Calibration(CameraToLink5(*d["coefficients"]), np.asarray(d["laser_px"], dtype=float), d["source"])
+def check_estimator(estimator: str, images: int) -> None:
+    if estimator not in ESTIMATORS:
+        raise SettingsError(f"unknown estimator {estimator!r}; choose from {', '.join(ESTIMATORS)}", "--estimator")
+    if estimator.startswith("thesis") and images != 3:
+        raise SettingsError(f"the thesis's estimator takes exactly 3 images, not {images}; use --estimator cv, ca, "
+                            f"circle or select for more", "--images")
+
+
+def check_images(images) -> None:
+    lo, hi = IMAGES_RANGE
+    if isinstance(images, bool) or not isinstance(images, int) or not lo <= images <= hi:
+        raise SettingsError(f"images must be a whole number in [{lo}, {hi}], not {images!r}", "--images")
+
+
+def check_interval(interval_s) -> None:
+    if isinstance(interval_s, bool) or not isinstance(interval_s, (int, float)) or not 0 < interval_s <= MAX_INTERVAL_S:
+        raise SettingsError(f"the interval must be seconds in (0, {MAX_INTERVAL_S:g}], not {interval_s!r}", "--interval")
+
+
+def check_latency(latency_s) -> None:
+    if latency_s == "measured":
+        return
+    if isinstance(latency_s, bool) or not isinstance(latency_s, (int, float)) or not 0 <= latency_s <= MAX_LATENCY_S:
+        raise SettingsError(f"{latency_s!r}: use 'thesis' (experiments/intercept.toml's), 'measured' (this machine's "
+                            f"wall time) or seconds in [0, {MAX_LATENCY_S:g}]", "--latency")
+
+
+def horizon_error(shown: str) -> str:
+    return (f"{shown} is not an estimation time in seconds in (0, {MAX_HORIZON_S:g}]; e.g. --horizon 5 or "
+            f"--horizon 3,5,7,9")
+
+
+def check_horizons(horizons) -> None:
+    if not horizons:
+        raise SettingsError("give at least one estimation time", "--horizon")
+    for h in horizons:
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0 < h <= MAX_HORIZON_S:
+            raise SettingsError(horizon_error(repr(h)), "--horizon")
+
+
+@dataclass(frozen=True)
+class LookTask:
+    """One look-then-move trial: the plant, calibration, seed and the settings it runs."""
+
+    spec: PlantSpec
+    calibration: Calibration
+    trial: int
+    seed: int
+    motion: str
+    horizon_s: float
+    images: int
+    interval_s: float
+    latency_s: float | str
+    estimator: str
+    sigma_px: float
+    settle_s: float
+    start_box_cm: float
+    row: str = ""
+
+
+def look_task(spec: PlantSpec, cal: Calibration, look: LookSettings, trial: int, seed: int, motion: str,
+              horizon_s: float, row: str = "") -> LookTask:
+    """The task of one trial with ``look``'s settings."""
+    return LookTask(spec, cal, trial, seed, motion, float(horizon_s), int(look.images), float(look.interval_s),
+                    look.latency_s, look.estimator, float(look.sigma_px), float(look.settle_s),
+                    float(look.start_box_cm), row)
 
 
 def draw_motion(spec: PlantSpec, motion: str, rng: np.random.Generator, start_box_cm: float, t0_s: float):
@@ -57,7 +159,7 @@ def centre_px(frame):
     return None if c is None else zoomed_to_centred(np.array(c))
 
 
-def calculate(frames, cal: Calibration, T_base_link5, task: dict):
+def calculate(frames, cal: Calibration, T_base_link5, task: LookTask):
     """The images to joint angles (the timed part): centres, estimate, calibration, IK.
 
     The thesis's estimator uses the nominal interval as its dT (as the PDP-11 did); the
@@ -70,8 +172,8 @@ def calculate(frames, cal: Calibration, T_base_link5, task: dict):
             return None, None, None, "lost"
         obs.append(c)
     t = np.array([f.t_s for f in frames]) - frames[-1].t_s
-    predictor = make_predictor(task["estimator"], sigma_px=task["sigma_px"], dt_s=task["interval_s"])
-    pred, _cov = predictor.fit(t, np.array(obs)).predict(task["horizon_s"])
+    predictor = make_predictor(task.estimator, sigma_px=task.sigma_px, dt_s=task.interval_s)
+    pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
     target = cal.pointer_target(pred, T_base_link5)
     try:
         q = working_joints(*target)
@@ -80,30 +182,30 @@ def calculate(frames, cal: Calibration, T_base_link5, task: dict):
     return q, pred, target, "ok"
 
 
-def look_and_move(task: dict, plant: Plant, cal: Calibration, rng: np.random.Generator) -> dict:
+def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator) -> dict:
     """Setup, images, calculation, latency, guard and move; leaves the plant after the move."""
-    spec = plant.spec
+    spec, cal = plant.spec, task.calibration
     plant.laser_on = False  # the pointer's pixel is known from the calibration
     q_home = home_joints()
-    plant.step(task["settle_s"])
-    target_motion = draw_motion(spec, task["motion"], rng, task["start_box_cm"], plant.now)
+    plant.step(task.settle_s)
+    target_motion = draw_motion(spec, task.motion, rng, task.start_box_cm, plant.now)
     plant.place_object(target_motion)
     frames = []
-    for k in range(int(task["images"])):
+    for k in range(int(task.images)):
         if k:
-            plant.step(task["interval_s"])
+            plant.step(task.interval_s)
         frames.append(plant.snap())
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
     q, pred, target, status = calculate(frames, cal, T05, task)
     calc_wall_s = time.perf_counter() - t_wall
-    latency = calc_wall_s if task["latency_s"] == "measured" else float(task["latency_s"])
+    latency = calc_wall_s if task.latency_s == "measured" else float(task.latency_s)
     plant.step(latency)
     # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
-    if task["motion"] == "linear-x":
+    if task.motion == "linear-x":
         direction = math.copysign(1.0, target_motion.vx_cm_s)
-    elif task["motion"] == "linear-y":
+    elif task.motion == "linear-y":
         direction = -math.copysign(1.0, target_motion.vy_cm_s)
     else:
         direction = math.nan
@@ -123,17 +225,16 @@ def look_and_move(task: dict, plant: Plant, cal: Calibration, rng: np.random.Gen
     return rec
 
 
-def intercept_trial(task: dict) -> dict:
-    """One Table 4.2 trial (``task``: spec, calibration, seed, trial, motion, horizon_s,
-    images, interval_s, latency_s, estimator, sigma_px, settle_s, start_box_cm)."""
-    spec = PlantSpec(task["spec"], "<task>")
-    cal = calibration_from_task(task["calibration"])
-    rng = np.random.default_rng([task["seed"], 1])
-    with Plant(seed=task["seed"], spec=spec) as plant:
-        rec = look_and_move(task, plant, cal, rng)
+def intercept_trial(task: LookTask) -> dict:
+    """One Table 4.2 trial: look, move, wait until ``horizon_s`` after the last image, snap;
+    err = object centre minus the laser's calibrated pixel (full-frame px)."""
+    cal = task.calibration
+    rng = np.random.default_rng([task.seed, 1])
+    with Plant(seed=task.seed, spec=task.spec) as plant:
+        rec = look_and_move(task, plant, rng)
         err = (math.nan, math.nan)
         if rec["status"] == "ok":
-            plant.step(max(0.0, rec["t3_s"] + task["horizon_s"] - plant.now))
+            plant.step(max(0.0, rec["t3_s"] + task.horizon_s - plant.now))
             frame = plant.snap()
             c = centre_px(frame)
             if c is None:
@@ -143,19 +244,16 @@ def intercept_trial(task: dict) -> dict:
             rec["t_final_s"] = frame.t_s
         ox, oy = plant.object_xy()
         sim_s = plant.now
-    motion = task["motion"]
-    return {"row": task.get("row", ""), "trial": task["trial"], "seed": task["seed"], "motion": motion.split("-")[0],
-            "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task["horizon_s"],
-            "status": rec["status"], "err_x": err[0], "err_y": err[1], "estimator": task["estimator"],
-            "images": task["images"], "interval_s": task["interval_s"],
+    motion = task.motion
+    return {"row": task.row, "trial": task.trial, "seed": task.seed, "motion": motion.split("-")[0],
+            "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task.horizon_s,
+            "status": rec["status"], "err_x": err[0], "err_y": err[1], "estimator": task.estimator,
+            "images": task.images, "interval_s": task.interval_s,
             **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},
             "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}
 
 
 # ----------------------------------------------------------------- Table 4.2
-EXPERIMENT = "intercept"
-TABLE = "4.2"
-ESTIMATORS = PREDICTORS
 SUMMARY_COLUMNS = {
     "mean_err_x": "mean of |err_x| over ok trials, full-frame px (the thesis's 'mean error': see docs/experiments.md)",
     "mean_err_y": "mean of |err_y|",
@@ -176,25 +274,23 @@ def row_name(motion: str, horizon: float) -> str:
     return f"circular T={t}" if motion == "circular" else f"linear {motion[-1]} T={t}"
 
 
-def check_in_view(spec: PlantSpec, protocol: dict, motions, images: int, interval_s: float) -> None:
+def check_in_view(spec: PlantSpec, look: LookSettings, motions) -> None:
     """SpecError unless the disk stays inside the camera's field for the whole look (the
-    images a trial takes from home), wherever the protocol may start it: a linear motion
+    images a trial takes from home), wherever the settings may start it: a linear motion
     from start_box_cm off home moving away for the look; the circle about its centre."""
-    from ..plant.spec import SpecError
-
     cam, geo, tg = spec.camera, spec.geometry, spec.targets
     half = [n / 2 / cam.px_per_cm_full for n in cam.full_size_px]  # the field's half-width, half-height at the table
     room = min(half) - spec.object.radius_cm
     # the look: the images' spacing, plus a frame of sync wait and readout before each
-    look_s = (images - 1) * interval_s + images * 2.0 / cam.fps
+    look_s = (look.images - 1) * look.interval_s + look.images * 2.0 / cam.fps
     if any(m.startswith("linear") for m in motions):
         v = tg.linear_speed_px_s / cam.px_per_cm_full
-        reach = float(protocol["start_box_cm"]) + v * look_s
+        reach = float(look.start_box_cm) + v * look_s
         if reach > room:
-            v_max = max(room - float(protocol["start_box_cm"]), 0.0) / look_s * cam.px_per_cm_full
+            v_max = max(room - float(look.start_box_cm), 0.0) / look_s * cam.px_per_cm_full
             raise SpecError(f"targets.linear_speed_px_s = {tg.linear_speed_px_s:g} takes the disk out of the "
                             f"{2 * half[0]:g} x {2 * half[1]:g} cm field during the {look_s:.2f} s look (it may start "
-                            f"{protocol['start_box_cm']:g} cm off home): at most {v_max:.0f} px/s is allowed here")
+                            f"{look.start_box_cm:g} cm off home): at most {v_max:.0f} px/s is allowed here")
     if "circular" in motions:
         off = math.hypot(tg.circle_centre_xy_cm[0] - geo.home_xyz_cm[0], tg.circle_centre_xy_cm[1] - geo.home_xyz_cm[1])
         if off + tg.circle_radius_cm > room:
@@ -202,38 +298,20 @@ def check_in_view(spec: PlantSpec, protocol: dict, motions, images: int, interva
                             f"leaves the field: radius + offset must be at most {room:.1f} cm")
 
 
-def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, motions, horizons, trials: int,
-               estimator: str, latency, images: int | None = None, interval_s: float | None = None) -> list[dict]:
+def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,
+               trials: int | None = None) -> list[LookTask]:
     """One task per (motion, horizon, trial), in Table 4.2's row order; each trial's seed
-    derives from (seed, row name, trial index) alone."""
-    n_images = int(protocol["images"] if images is None else images)
-    dt = float(protocol["interval_s"] if interval_s is None else interval_s)
-    if estimator not in ESTIMATORS:
-        raise ValueError(f"unknown estimator {estimator!r}; choose from {', '.join(ESTIMATORS)}")
-    if estimator.startswith("thesis") and n_images != 3:
-        raise ValueError(f"the thesis's estimator takes exactly 3 images, not {n_images}")
-    check_in_view(spec, protocol, motions, n_images, dt)
-    spec_dict = spec.as_dict()
-    tasks = []
-    for motion in motions:
-        for T in horizons:
-            row = row_name(motion, T)
-            for i in range(trials):
-                tasks.append({**trial_task(spec_dict, cal_task, protocol, i, derive_seed(seed, EXPERIMENT, row, i),
-                                           motion, T, estimator, latency, n_images, dt), "row": row})
-    return tasks
+    derives from (seed, row name, trial index) alone, so every estimator and look sees
+    the same trials."""
+    motions = look.motions if motions is None else motions
+    horizons = look.horizons_s if horizons is None else horizons
+    n = look.trials if trials is None else trials
+    check_in_view(spec, look, motions)
+    return [look_task(spec, cal, look, i, derive_seed(seed, "intercept", row_name(m, T), i), m, T, row_name(m, T))
+            for m in motions for T in horizons for i in range(n)]
 
 
-def trial_task(spec_dict: dict, cal_task: dict, protocol: dict, trial: int, seed: int, motion: str, horizon_s: float,
-               estimator: str, latency, images: int, interval_s: float) -> dict:
-    """The task of one look-then-move trial (Table 4.2's and the timing experiment's)."""
-    return {"spec": spec_dict, "calibration": cal_task, "trial": trial, "seed": seed, "motion": motion,
-            "horizon_s": float(horizon_s), "images": int(images), "interval_s": float(interval_s),
-            "latency_s": latency, "estimator": estimator, "sigma_px": float(protocol["sigma_px"]),
-            "settle_s": float(protocol["settle_s"]), "start_box_cm": float(protocol["start_box_cm"])}
-
-
-def summarise(trials: pd.DataFrame) -> pd.DataFrame:
+def summarise_table(trials: pd.DataFrame) -> pd.DataFrame:
     """Table 4.2: one line per row, mean and standard deviation of the absolute errors (the
     thesis's statistic), with the signed ones beside them."""
     lines = []
@@ -254,3 +332,205 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
                        if g.status.str.startswith("fault:").any() else {}))
         lines.append(line)
     return pd.DataFrame(lines)
+
+
+def plot_table_42(summary: pd.DataFrame, path: Path) -> None:
+    """Mean |error| against T per motion block, simulated (bars: sd) beside the thesis's."""
+    from ..plots import pyplot, save
+    from ..reference import thesis_tables
+
+    ref = thesis_tables()
+    ref = ref[ref.table == "4.2"]
+    groups = [(m, a) for m, a in summary[["motion", "axis"]].drop_duplicates().itertuples(index=False)]
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.5 * len(groups), 4), squeeze=False)
+    for ax, (motion, axis) in zip(axes[0], groups):
+        g = summary[(summary.motion == motion) & (summary.axis == axis)].sort_values("horizon")
+        for q, colour in (("x", "C0"), ("y", "C1")):
+            ax.errorbar(g.horizon, g[f"mean_err_{q}"], yerr=g[f"std_{q}"], color=colour, marker="o", capsize=3,
+                        label=f"simulated |err {q}|")
+            th = ref[ref.row.isin(g.row) & (ref.quantity == f"mean_err_{q}")].set_index("row").reindex(g.row)
+            ax.plot(g.horizon, th.value.to_numpy(), color=colour, ls="--", marker="s", mfc="none",
+                    label=f"thesis {q}")
+        ax.set(title=f"{motion} {axis}".strip(), xlabel="estimation time T (s)", ylabel="mean error (full-frame px)")
+        ax.legend(fontsize=8)
+    fig.suptitle("Table 4.2: overall system error, simulated (bars: sd) and thesis")
+    save(fig, path)
+
+
+def _span(values) -> str:
+    v = [x for x in values if np.isfinite(x)]
+    if not v:
+        return "n/a"
+    lo, hi = min(v), max(v)
+    return f"{lo:.2g}" if f"{lo:.2g}" == f"{hi:.2g}" else f"{lo:.2g}-{hi:.2g}"
+
+
+def intercept_why(folder: Path) -> str:
+    """Table 4.2's differences in words, from the run's comparison and trials: the ratio
+    to the thesis on each axis, the inactive axis against the active one (the thesis's
+    own observation), the signed lead along the motion, and the circle's size."""
+    comp = pd.read_csv(folder / "comparison.csv").set_index(["row", "quantity"])
+    trials = pd.read_csv(folder / "trials.csv")
+    ok = trials[trials.status == "ok"]
+    parts = []
+    for axis, other in (("y", "x"), ("x", "y")):
+        rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if r.startswith(f"linear {axis} ")]
+        if not rows:
+            continue
+        act = [comp.loc[(r, f"mean_err_{axis}")] for r in rows]
+        ina = [comp.loc[(r, f"mean_err_{other}")] for r in rows]
+        std = [comp.loc[(r, q)].ratio for r in rows for q in ("std_x", "std_y")]
+        g = ok[ok.axis == axis]
+        lead = (g[f"err_{axis}"] * g.direction_px).groupby(g.row, sort=False).mean()
+        word = "lags behind" if lead.mean() > 0 else "leads"
+        parts.append(
+            f"Linear {axis}: the active axis is {_span([a.ratio for a in act])} times the thesis's over "
+            f"{rows[0].split()[-1]} to {rows[-1].split()[-1]}; on average the laser {word} the disk by "
+            f"{_span(abs(lead))} px along the motion (the signed error). The inactive axis is "
+            f"{_span([i.simulated / a.simulated for i, a in zip(ina, act)])} of the active one (thesis: "
+            f"{_span([i.thesis / a.thesis for i, a in zip(ina, act)])}), {_span([i.ratio for i in ina])} times the "
+            f"thesis's; the standard deviations are {_span(std)} times the thesis's.")
+    rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if r.startswith("circular")]
+    if rows:
+        mag = [math.hypot(comp.loc[(r, "mean_err_x")].simulated, comp.loc[(r, "mean_err_y")].simulated) for r in rows]
+        th = [math.hypot(comp.loc[(r, "mean_err_x")].thesis, comp.loc[(r, "mean_err_y")].thesis) for r in rows]
+        parts.append(f"Circular: the mean error's magnitude is {_span([m / t for m, t in zip(mag, th)])} times the "
+                     f"thesis's over {rows[0].split()[-1]} to {rows[-1].split()[-1]} ({mag[0]:.0f} px against "
+                     f"{th[0]:.0f} at the shortest T); a linear predictor on the circle misses by the circle's "
+                     f"curvature over the look and the horizon.")
+    parts.append("Which plant parameter moves which of these numbers is not measured by this run.")
+    return " ".join(parts)
+
+
+# ----------------------------------------------------------------- CLI options
+def _horizons_option(ctx, param, value):
+    """--horizon 5, --horizon 3,5,7,9 or --horizon 3 --horizon 5 -> [floats] (None: the TOML's)."""
+    if not value:
+        return None
+    out = []
+    for text in value:
+        for part in text.split(","):
+            try:
+                h = float(part)
+            except ValueError:
+                h = math.nan
+            if not 0 < h <= MAX_HORIZON_S:
+                raise click.BadParameter(horizon_error(repr(part.strip())))
+            out.append(h)
+    return tuple(dict.fromkeys(out))
+
+
+def _latency_option(ctx, param, value):
+    if value in ("thesis", "measured"):
+        return value
+    try:
+        v = float(value)
+    except ValueError:
+        v = math.nan
+    try:
+        check_latency(v)
+    except SettingsError:
+        raise click.BadParameter(f"{value!r}: use 'thesis' (experiments/intercept.toml's), 'measured' (this "
+                                 f"machine's wall time) or seconds in [0, {MAX_LATENCY_S:g}]") from None
+    return v
+
+
+def look_options() -> list:
+    """The options every look-then-move command takes (Table 4.2's and the sweep's knobs)."""
+    return [
+        click.option("--horizon", "horizons", multiple=True, callback=_horizons_option, metavar="T[,T...]",
+                     help="Estimation time(s) T in s, repeatable or comma-separated (default 3,5,7,9)."),
+        click.option("--estimator", type=click.Choice(list(ESTIMATORS)), default=None,
+                     help="thesis (default): the listing's arithmetic (which made Table 4.2); thesis-text: its "
+                          "equations; cv, ca: Kalman filters; circle: a circle fit; select: the better of cv and "
+                          "circle."),
+        click.option("--images", type=click.IntRange(*IMAGES_RANGE), default=None,
+                     help="Images before the prediction (default 3; the thesis's estimator takes exactly 3)."),
+        click.option("--interval", "interval_s", type=click.FloatRange(0.0, MAX_INTERVAL_S, min_open=True),
+                     default=None, help="Wait between snaps, s (default 0.25, the thesis's)."),
+        click.option("--latency", default="thesis", show_default=True, callback=_latency_option,
+                     help="Sim time the calculation takes: 'thesis' (experiments/intercept.toml), "
+                          "'measured' (this machine's wall time) or seconds."),
+    ]
+
+
+def configure_look(look: LookSettings, opts: dict) -> LookSettings:
+    """``look`` with the look options applied (each checked by LookSettings itself)."""
+    changes = {}
+    if opts.get("horizons"):
+        changes["horizons_s"] = tuple(opts["horizons"])
+    for key, field in (("estimator", "estimator"), ("images", "images"), ("interval_s", "interval_s")):
+        if opts.get(key) is not None:
+            changes[field] = opts[key]
+    if opts.get("latency") not in (None, "thesis"):
+        changes["latency_s"] = opts["latency"]
+    if opts.get("trials") is not None:
+        changes["trials"] = opts["trials"]
+    try:
+        return replace(look, **changes)
+    except SettingsError as exc:
+        raise SettingsError(str(exc), exc.option) from None
+
+
+# ----------------------------------------------------------------- the experiments
+AXES = {"x": ("linear-x",), "y": ("linear-y",), "both": ("linear-y", "linear-x")}
+
+
+class Intercept(Experiment):
+    """Table 4.2 for some motions: trials.csv, summary.csv, comparison.csv, table-4.2.png."""
+
+    settings_class = LookSettings
+    settings_name = "intercept"
+    table = "4.2"
+    calibration = True
+    count = "trials"
+    count_help = "Trials per row (default 100, the thesis's)."
+    quick = {"trials": 10}
+    plots = ("table-4.2.png",)
+    units = "full-frame px (X = 2x - 256, Y = 2y - 240); err = object centre minus laser spot"
+
+    def __init__(self, name: str, motions: tuple[str, ...], title: str, help: str, axis_option: bool):
+        self.name, self.motions, self.title, self.help, self.axis_option = name, motions, title, help, axis_option
+
+    def default_settings(self, path=None):
+        return replace(super().default_settings(path), motions=self.motions)
+
+    def options(self):
+        axis = [click.option("--axis", type=click.Choice(list(AXES)), default="both", show_default=True,
+                             help="Pure x motion, pure y motion, or both (Table 4.2's two linear blocks).")]
+        return (axis if self.axis_option else []) + look_options()
+
+    def configure(self, settings, opts):
+        if self.axis_option and opts.get("axis"):
+            settings = replace(settings, motions=AXES[opts["axis"]])
+        return configure_look(settings, opts)
+
+    def tasks(self, ctx: Context):
+        return look_tasks(ctx.spec, ctx.calibration, ctx.settings, ctx.seed)
+
+    trial = staticmethod(intercept_trial)
+
+    def summarise(self, ctx: Context, records: list) -> Outcome:
+        trials = pd.DataFrame(records)
+        return Outcome(trials, summarise_table(trials), float(trials.sim_s.sum()),
+                       manifest={"summary_columns": SUMMARY_COLUMNS})
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        plot_table_42(outcome.summary, out / "table-4.2.png")
+
+    def headline(self, comparison):
+        return comparison[comparison.quantity.str.startswith("mean_err")]
+
+    def why(self, folder: Path, root: Path) -> str:
+        return intercept_why(folder)
+
+
+LINEAR = Intercept("intercept-linear", AXES["both"],
+                   "Table 4.2: overall system error, linear motion (full-frame px, mean |error|)",
+                   "Table 4.2, linear motion: three images, predict T ahead, move, error at T (full-frame px).",
+                   axis_option=True)
+CIRCULAR = Intercept("intercept-circular", ("circular",),
+                     "Table 4.2: overall system error, circular motion (full-frame px, mean |error|)",
+                     "Table 4.2, circular motion (10.16 cm at 1.5 rpm): the same look-then-move trials.",
+                     axis_option=False)

@@ -16,17 +16,40 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..estimation import thesis_predict
 from ..estimation.kalman import GeneralKalman, constant_velocity, prediction_variance
+from ..experiment import Context, Experiment, Input, Outcome
 from ..plant import Plant, PlantSpec
 from ..plant.targets import thesis_circular
+from ..seeding import derive_seed
 from ..vision import crosshairs_centre, zoomed_to_centred
 
-EXPERIMENT = "kalman"
+
+@dataclass(frozen=True)
+class KalmanSettings:
+    """experiments/kalman.toml."""
+
+    interval_s: float
+    prediction_times_s: tuple[float, ...]
+    fig41_images: int
+    fig41_accel_std_px_s2: float
+    circle_duration_s: float
+    circle_accel_std_px_s2: float
+    fig43_horizon_s: float
+
+
+@dataclass(frozen=True)
+class CircleTask:
+    spec: PlantSpec
+    seed: int
+    duration_s: float
+    interval_s: float
 
 
 def measurement_sigma_px(static_summary: pd.DataFrame, zoom: int) -> float:
@@ -67,22 +90,23 @@ def system_variances(linear_trials: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def circle_observations(spec: PlantSpec, seed: int, duration_s: float, interval_s: float) -> pd.DataFrame:
+def circle_observations(task: CircleTask) -> dict:
     """The circling disk seen from home: exposures exactly ``interval_s`` apart (a multiple
-    of the field period), cross-hairs centres in full-frame centred px."""
+    of the field period), cross-hairs centres in full-frame centred px: ``{"rows": [...],
+    "sim_s": ...}``."""
     rows = []
-    with Plant(seed=seed, spec=spec) as plant:
+    with Plant(seed=task.seed, spec=task.spec) as plant:
         plant.laser_on = False
         plant.step(1.0)
-        plant.place_object(thesis_circular(spec, phase0_rad=0.0, t0_s=plant.now))
+        plant.place_object(thesis_circular(task.spec, phase0_rad=0.0, t0_s=plant.now))
         t0 = plant.now
-        for k in range(int(round(duration_s / interval_s)) + 1):
-            plant.step(max(0.0, t0 + k * interval_s - plant.now))
+        for k in range(int(round(task.duration_s / task.interval_s)) + 1):
+            plant.step(max(0.0, t0 + k * task.interval_s - plant.now))
             f = plant.snap()
             c = crosshairs_centre(f.binary)
             X, Y = zoomed_to_centred(np.array(c)) if c is not None else (math.nan, math.nan)
-            rows.append({"k": k, "t_s": round(f.t_s - t0, 6), "obs_x": X, "obs_y": Y})
-    return pd.DataFrame(rows)
+            rows.append({"k": k, "t_s": round(f.t_s - t0, 6), "obs_x": float(X), "obs_y": float(Y)})
+        return {"rows": rows, "sim_s": plant.now, "seed": task.seed}
 
 
 def filter_circle(obs: pd.DataFrame, interval_s: float, sigma_px: float, accel_std: float) -> pd.DataFrame:
@@ -124,10 +148,9 @@ def linear_predictor_on_circle(obs: pd.DataFrame, interval_s: float, horizon_s: 
 
 
 def plot_figures(fig41: pd.DataFrame, system: pd.DataFrame, fig42: pd.DataFrame, fig43: pd.DataFrame, out) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plots import pyplot, save
 
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5))
     ax.semilogy(fig41.prediction_time_s, fig41.filter_var_px2, "k-", label="filter (CV, 3 images)")
     for col, lab, m in (("var_x_px2", "X data", "o"), ("var_y_px2", "Y data", "s"), ("var_r_px2", "R data", "^")):
@@ -135,9 +158,7 @@ def plot_figures(fig41: pd.DataFrame, system: pd.DataFrame, fig42: pd.DataFrame,
     ax.set(xlabel="prediction time (s)", ylabel="error variance (full-frame px$^2$)",
            title="Fig 4.1: variance of the estimation error")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "figure-4.1.png", dpi=110)
-    plt.close(fig)
+    save(fig, out / "figure-4.1.png")
 
     _circle_figure(plt, fig42, fig42.est_x, fig42.est_y, "-", "filter estimates", fig42.t_s, fig42.residual_px,
                    "|observation - estimate| (px)", "the filter locks on",
@@ -158,6 +179,71 @@ def _circle_figure(plt, obs, path_x, path_y, style, label, t, err, err_label, er
     axes[1].plot(t, err, "-")
     axes[1].set(xlabel="time (s)", ylabel=err_label, title=err_title)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from ..plots import save
+
+    save(fig, path)
+
+
+class Kalman(Experiment):
+    name = "kalman"
+    title = "Figs 4.1-4.3: the Kalman model"
+    help = ("Figs 4.1-4.3: the Kalman model's error variance against the linear runs, and the filter and the "
+            "thesis's predictor on circular motion.")
+    settings_class = KalmanSettings
+    settings_name = "kalman"
+    plots = ("figure-4.1.png", "figure-4.2.png", "figure-4.3.png")
+    inputs = (Input("--linear", "intercept-linear", ("trials.csv",), "Folder of a `p5 intercept-linear` run "
+                    "(Fig 4.1's data)."),
+              Input("--static", "static-imaging", ("summary.csv",), "Folder of a `p5 static-imaging` run (the "
+                    "measurement noise)."))
+    units = "full-frame px; variances px^2; the thesis gives Figs 4.1-4.3 as plots only (no numbers to compare)"
+
+    def tasks(self, ctx: Context):
+        s = ctx.settings
+        return [CircleTask(ctx.spec, derive_seed(ctx.seed, self.name, "circle"), float(s.circle_duration_s),
+                           float(s.interval_s))]
+
+    trial = staticmethod(circle_observations)
+
+    def summarise(self, ctx, records):
+        s = ctx.settings
+        linear = pd.read_csv(ctx.input("intercept-linear") / "trials.csv")
+        static = pd.read_csv(ctx.input("static-imaging") / "summary.csv")
+        sigma = measurement_sigma_px(static, int(ctx.spec.camera.zoom))
+        dt = float(s.interval_s)
+        curve = filter_variance_curve(sigma, s.prediction_times_s, dt, int(s.fig41_images),
+                                      float(s.fig41_accel_std_px_s2))
+        fig41 = curve.merge(system_variances(linear), on="prediction_time_s", how="outer").sort_values("prediction_time_s")
+        obs = pd.DataFrame(records[0]["rows"])
+        fig42 = filter_circle(obs, dt, sigma, float(s.circle_accel_std_px_s2))
+        fig43 = linear_predictor_on_circle(obs, dt, float(s.fig43_horizon_s))
+        trials = obs.assign(seed=records[0]["seed"], status=np.where(obs.obs_x.notna(), "ok", "lost"))
+        return Outcome(trials, fig41.assign(row=[f"T={t:g}" for t in fig41.prediction_time_s]),
+                       float(s.circle_duration_s) + 1.0,
+                       files={"figure-4.1.csv": fig41, "figure-4.2.csv": fig42, "figure-4.3.csv": fig43},
+                       manifest={"measurement_sigma_px": sigma})
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        f = outcome.files
+        fig41 = f["figure-4.1.csv"]
+        cols = ["var_x_px2", "var_y_px2", "var_r_px2"]
+        plot_figures(fig41[["prediction_time_s", "filter_var_px2"]].dropna(),
+                     fig41.dropna(subset=cols, how="all")[["prediction_time_s", *cols]],
+                     f["figure-4.2.csv"], f["figure-4.3.csv"], out)
+
+    def report_body(self, folder: Path, root: Path) -> str:
+        from ..report import counts_line
+
+        return ("_The thesis gives these as figures only; the numbers behind the plots are in the CSVs._\n"
+                + counts_line(folder))
+
+    def why(self, folder: Path, root: Path) -> str:
+        f = pd.read_csv(folder / "figure-4.1.csv").dropna(subset=["var_x_px2", "var_y_px2"])
+        ratio = (f[["var_x_px2", "var_y_px2"]].min(axis=1) / f.filter_var_px2)
+        return (f"Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; "
+                f"the system's variance is {ratio.min():.2g}-{ratio.max():.2g} times it over T = "
+                f"{f.prediction_time_s.min():g}-{f.prediction_time_s.max():g} s (the smaller of X and Y), the "
+                f"second-difference noise of Table 4.2 and the plant's slow motion added to the centre noise.")
+
+
+EXPERIMENT = Kalman()

@@ -11,18 +11,51 @@ pixel); the next move commands z = standoff + h interpolated at the camera's nex
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..calibration import Calibration
+from ..experiment import Context, Experiment, Outcome
+from ..output import read_manifest
 from ..kinematics import fk, working_joints
-from ..plant import Plant, PlantSpec, Static
+from ..plant import Plant, PlantSpec, Static, Surface, TableScene
 from ..seeding import derive_seed
-from ..vision import centres, zoomed_to_centred
-from .intercept import calibration_from_task
+from ..vision import METHODS, centres, zoomed_to_centred
+from .static_imaging import rows_of
 
-EXPERIMENT = "laser-depth"
+
+@dataclass(frozen=True)
+class DepthSettings:
+    """experiments/laser-depth.toml."""
+
+    standoff_cm: float
+    x_start_cm: float
+    x_end_cm: float
+    step_cm: float
+    settle_s: float
+    calibration_z_cm: tuple[float, float]
+    spot_method: str
+    surfaces: tuple[Surface, ...]
+
+    def __post_init__(self):
+        from ..settings import SettingsError
+
+        if self.spot_method not in METHODS:
+            raise SettingsError(f"spot_method must be one of {', '.join(METHODS)}, not {self.spot_method!r}")
+        if not (self.step_cm > 0 and self.x_end_cm >= self.x_start_cm):
+            raise SettingsError("the traverse needs step_cm > 0 and x_end_cm >= x_start_cm")
+
+
+@dataclass(frozen=True)
+class DepthTask:
+    spec: PlantSpec
+    calibration: Calibration
+    surface: Surface
+    seed: int
+    settings: DepthSettings
 
 
 def _spot_u(plant: Plant, method: str) -> float:
@@ -32,60 +65,51 @@ def _spot_u(plant: Plant, method: str) -> float:
     return float(zoomed_to_centred(np.array(found[0]))[0])
 
 
-def depth_run(task: dict) -> dict:
-    spec = PlantSpec(task["spec"], "<task>")
-    cal: Calibration = calibration_from_task(task["calibration"])
+def depth_run(task: DepthTask) -> dict:
+    spec, cal, s = task.spec, task.calibration, task.settings
     drop = float(spec.mount.drop_cm)
     rows = []
-    with Plant(seed=task["seed"], spec=spec, surface=task["surface"]) as plant:
+    with Plant(seed=task.seed, spec=spec, scene=TableScene(surface=task.surface)) as plant:
         plant.place_object(Static(-500.0, 0.0))  # nothing on the table but the relief
         # depth calibration over the flat start of the table
         us, inv_z = [], []
-        for z in task["calibration_z_cm"]:
-            plant.move_to(working_joints(task["x_start_cm"], 0.0, z))
-            plant.step(task["settle_s"])
-            us.append(_spot_u(plant, task["spot_method"]))
+        for z in s.calibration_z_cm:
+            plant.move_to(working_joints(s.x_start_cm, 0.0, z))
+            plant.step(s.settle_s)
+            us.append(_spot_u(plant, s.spot_method))
             inv_z.append(1.0 / (z - drop))
         k, cx = np.polyfit(inv_z, us, 1)  # u = cx + k / Z
         # the spot's base x offset from link 5, from the camera calibration of the laser pixel
-        T_start = fk(working_joints(task["x_start_cm"], 0.0))
+        T_start = fk(working_joints(s.x_start_cm, 0.0))
         spot_dx = float(cal.table_point(cal.laser_px, T_start)[0] - T_start[0, 3])
         map_x, map_h = [], []
-        x = task["x_start_cm"]
-        while x <= task["x_end_cm"] + 1e-9:
+        x = s.x_start_cm
+        while x <= s.x_end_cm + 1e-9:
             h_cmd = float(np.interp(x, map_x, map_h)) if map_x else 0.0
-            z_cmd = task["standoff_cm"] + h_cmd
+            z_cmd = s.standoff_cm + h_cmd
             res = plant.move_to(working_joints(x, 0.0, z_cmd))
-            plant.step(task["settle_s"])
+            plant.step(s.settle_s)
             z_actual = float(plant.link5_pose()[2, 3])
-            u = _spot_u(plant, task["spot_method"])
+            u = _spot_u(plant, s.spot_method)
             ok = math.isfinite(u) and u > cx
             h_est = (z_cmd - drop) - k / (u - cx) if ok else math.nan
             if ok:
                 map_x.append(x + spot_dx)
                 map_h.append(h_est)
-            h_cam = plant.surface_height_cm(x)
-            h_spot = plant.surface_height_cm(x + spot_dx)
-            rows.append({"surface": task["surface"]["name"], "seed": task["seed"], "x_cm": x,
+            h_cam = plant.scene.surface_height_cm(x)
+            h_spot = plant.scene.surface_height_cm(x + spot_dx)
+            rows.append({"surface": task.surface.name, "seed": task.seed, "x_cm": x,
                          "status": "ok" if ok else "lost", "z_cmd_cm": z_cmd, "z_link5_cm": z_actual,
                          "surface_under_camera_cm": h_cam, "standoff_cm": z_actual - h_cam,
-                         "standoff_error_cm": z_actual - h_cam - task["standoff_cm"], "spot_x_cm": x + spot_dx,
+                         "standoff_error_cm": z_actual - h_cam - s.standoff_cm, "spot_x_cm": x + spot_dx,
                          "surface_at_spot_cm": h_spot, "height_measured_cm": h_est,
                          "height_error_cm": h_est - h_spot if ok else math.nan, "spot_u_px": u,
                          "move_s": res.duration_s})
-            x = round(x + task["step_cm"], 6)
+            x = round(x + s.step_cm, 6)
         return {"rows": rows, "sim_s": plant.now, "k": float(k), "cx": float(cx), "spot_dx_cm": spot_dx}
 
 
-def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int) -> list[dict]:
-    keys = ("standoff_cm", "x_start_cm", "x_end_cm", "step_cm", "settle_s")
-    return [{"spec": spec.as_dict(), "calibration": cal_task, "surface": dict(s),
-             "seed": derive_seed(seed, EXPERIMENT, s["name"]), **{k: float(protocol[k]) for k in keys},
-             "calibration_z_cm": [float(z) for z in protocol["calibration_z_cm"]],
-             "spot_method": protocol["spot_method"]} for s in protocol["surfaces"]]
-
-
-def summarise(trials: pd.DataFrame) -> pd.DataFrame:
+def summarise_surfaces(trials: pd.DataFrame) -> pd.DataFrame:
     lines = []
     for surf, g in trials.groupby("surface", sort=False):
         ok = g[g.status == "ok"]
@@ -96,3 +120,62 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
                       "height_error_rms_cm": float(np.sqrt(np.mean(ok.height_error_cm ** 2))),
                       "height_error_max_cm": float(ok.height_error_cm.abs().max())})
     return pd.DataFrame(lines)
+
+
+class LaserDepth(Experiment):
+    name = "laser-depth"
+    title = "Beyond the thesis: holding a height with the laser (cm)"
+    help = ("Hold a fixed height over a step and a ramp from the laser spot's image shift (thesis ch. V, Fig 5.2); "
+            "height and standoff errors in cm.")
+    settings_class = DepthSettings
+    settings_name = "laser-depth"
+    calibration = True
+    plots = ("laser-depth.png",)
+    units = "cm; standoff_error = link-5 height above the surface under it minus the standoff"
+    why_label = "Why it matters"
+
+    def tasks(self, ctx: Context):
+        return [DepthTask(ctx.spec, ctx.calibration, sf, derive_seed(ctx.seed, self.name, sf.name), ctx.settings)
+                for sf in ctx.settings.surfaces]
+
+    trial = staticmethod(depth_run)
+
+    def summarise(self, ctx, records):
+        trials = rows_of(records)
+        return Outcome(trials, summarise_surfaces(trials), sum(r["sim_s"] for r in records),
+                       manifest={"depth_calibration": [{k: r[k] for k in ("k", "cx", "spot_dx_cm")} for r in records]})
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        from ..plots import pyplot, save
+
+        trials = outcome.trials
+        surfaces = list(dict.fromkeys(trials.surface))
+        fig, axes = pyplot().subplots(1, len(surfaces), figsize=(5.5 * len(surfaces), 4), squeeze=False)
+        for ax, surf in zip(axes[0], surfaces):
+            g = trials[trials.surface == surf]
+            ax.plot(g.x_cm, g.surface_under_camera_cm, "k-", label="surface under the camera")
+            ax.plot(g.spot_x_cm, g.height_measured_cm, "o", ms=3, label="height from the laser spot")
+            ax.plot(g.x_cm, g.z_link5_cm - ctx.settings.standoff_cm, "-", label="link 5 minus the standoff")
+            ax.set(title=surf, xlabel="base x (cm)", ylabel="height (cm)")
+            ax.legend(fontsize=8)
+        save(fig, out / "laser-depth.png")
+
+    def report_body(self, folder: Path, root: Path) -> str:
+        from ..report import table
+
+        return table(pd.read_csv(folder / "summary.csv"))
+
+    def why(self, folder: Path, root: Path) -> str:
+        s = pd.read_csv(folder / "summary.csv")
+        man = read_manifest(folder)
+        k = np.mean([d["k"] for d in man["depth_calibration"]])
+        z = man["settings"]["standoff_cm"] - man["spec"]["mount"]["drop_cm"]
+        return (f"The spot's image column shifts as f b / Z with the range Z; two snaps at known heights calibrate "
+                f"it (here {k / z ** 2:.2g} full-frame px per cm of height at the working range); the spot maps "
+                f"the surface ahead of the camera and each move commands the standoff above the mapped height. "
+                f"The height error's RMS is {', '.join(f'{v:.2g}' for v in s.height_error_rms_cm)} cm and the "
+                f"standoff's worst error {', '.join(f'{v:.2g}' for v in s.standoff_error_max_cm)} cm "
+                f"({', '.join(s.row)}): the spot's sub-pixel centre, and the spot straddling an edge.")
+
+
+EXPERIMENT = LaserDepth()

@@ -10,29 +10,55 @@ the trials is the repeatability of arm plus imaging.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
 import pandas as pd
 
+from ..calibration import Calibration
+from ..experiment import Context, Experiment, Outcome
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
 from ..plant import Plant, PlantSpec, Static
+from ..reference import thesis_value
 from ..seeding import derive_seed
-from .intercept import calibration_from_task, centre_px
+from ..settings import SettingsError
+from .intercept import centre_px
 
-EXPERIMENT = "repeatability"
-TABLE = "repeatability"
 ROW = "100 trials"  # the thesis's row name, whatever the trial count (n is a column)
 
 
-def repeat_trial(task: dict) -> dict:
-    spec = PlantSpec(task["spec"], "<task>")
-    cal = calibration_from_task(task["calibration"])
-    rec = {"trial": task["trial"], "seed": task["seed"], "status": "ok", "x0": math.nan, "y0": math.nan,
+@dataclass(frozen=True)
+class RepeatabilitySettings:
+    """experiments/repeatability.toml."""
+
+    trials: int
+    object_xy_cm: tuple[float, float]
+    settle_s: float
+    post_move_s: float
+
+    def __post_init__(self):
+        if self.trials < 1:
+            raise SettingsError(f"trials must be at least 1, not {self.trials}")
+
+
+@dataclass(frozen=True)
+class RepeatTask:
+    spec: PlantSpec
+    calibration: Calibration
+    trial: int
+    seed: int
+    settings: RepeatabilitySettings
+
+
+def repeat_trial(task: RepeatTask) -> dict:
+    cal, s = task.calibration, task.settings
+    rec = {"trial": task.trial, "seed": task.seed, "status": "ok", "x0": math.nan, "y0": math.nan,
            "x": math.nan, "y": math.nan, "err_x": math.nan, "err_y": math.nan, "err_r": math.nan,
            "move_s": math.nan, "settled": False, "sim_s": math.nan}
-    with Plant(seed=task["seed"], spec=spec) as plant:
+    with Plant(seed=task.seed, spec=task.spec) as plant:
         plant.laser_on = False
-        plant.step(task["settle_s"])
-        plant.place_object(Static(*task["object_xy_cm"]))
+        plant.step(s.settle_s)
+        plant.place_object(Static(*s.object_xy_cm))
         c0 = centre_px(plant.snap())
         if c0 is None:
             return {**rec, "status": "lost"}
@@ -44,7 +70,7 @@ def repeat_trial(task: dict) -> dict:
             return {**rec, "status": "unreachable"}
         res = plant.move_to(q)
         rec.update(move_s=res.duration_s, settled=res.settled)
-        plant.step(task["post_move_s"])
+        plant.step(s.post_move_s)
         c1 = centre_px(plant.snap())
         rec["sim_s"] = plant.now
     if c1 is None:
@@ -54,14 +80,7 @@ def repeat_trial(task: dict) -> dict:
     return rec
 
 
-def make_tasks(spec: PlantSpec, protocol: dict, cal_task: dict, seed: int, trials: int) -> list[dict]:
-    spec_dict = spec.as_dict()
-    return [{"spec": spec_dict, "calibration": cal_task, "trial": i, "seed": derive_seed(seed, EXPERIMENT, i),
-             "object_xy_cm": list(protocol["object_xy_cm"]), "settle_s": float(protocol["settle_s"]),
-             "post_move_s": float(protocol["post_move_s"])} for i in range(trials)]
-
-
-def summarise(trials: pd.DataFrame) -> pd.DataFrame:
+def summarise_trials(trials: pd.DataFrame) -> pd.DataFrame:
     """Standard deviations of the final error in x, y and r = sqrt(x^2 + y^2) (ok trials),
     with the means beside them (full-frame px)."""
     ok = trials[trials.status == "ok"]
@@ -70,3 +89,54 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
         line[f"mean_err_{q}"] = float(ok[f"err_{q}"].mean()) if len(ok) else math.nan
         line[f"std_{q}"] = float(ok[f"err_{q}"].std(ddof=1)) if len(ok) > 1 else math.nan
     return pd.DataFrame([line])
+
+
+class Repeatability(Experiment):
+    name = "repeatability"
+    title = "Repeatability (full-frame px)"
+    help = ("Repeatability: image a still object from home, move the laser over it, image again (error = disk minus "
+            "laser, full-frame px).")
+    settings_class = RepeatabilitySettings
+    settings_name = "repeatability"
+    table = "repeatability"
+    calibration = True
+    count = "trials"
+    count_help = "Trials (default 100, the thesis's)."
+    quick = {"trials": 20}
+    plots = ("repeatability.png",)
+    units = "full-frame px (X = 2x - 256, Y = 2y - 240); std with ddof=1"
+
+    def tasks(self, ctx: Context):
+        return [RepeatTask(ctx.spec, ctx.calibration, i, derive_seed(ctx.seed, self.name, i), ctx.settings)
+                for i in range(ctx.settings.trials)]
+
+    trial = staticmethod(repeat_trial)
+
+    def summarise(self, ctx, records):
+        trials = pd.DataFrame(records)
+        return Outcome(trials, summarise_trials(trials), float(trials.sim_s.sum()))
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        from ..plots import pyplot, save
+
+        fig, ax = pyplot().subplots(figsize=(5, 5))
+        ok = outcome.trials[outcome.trials.status == "ok"]
+        ax.scatter(ok.err_x, ok.err_y, s=10)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.axvline(0, color="k", lw=0.5)
+        ax.set(xlabel="error x (full-frame px)", ylabel="error y (full-frame px)", aspect="equal",
+               title=f"repeatability: disk minus laser after the move ({len(ok)} trials)")
+        save(fig, out / "repeatability.png")
+
+    def why(self, folder: Path, root: Path) -> str:
+        s = pd.read_csv(folder / "summary.csv").iloc[0]
+        tx, ty, tr = (thesis_value(self.table, ROW, f"std_{q}") for q in ("x", "y", "r"))
+        bound = math.sqrt(tx ** 2 + ty ** 2)
+        return (f"The simulated sigma_x, sigma_y are {s.std_x / tx:.2g} and {s.std_y / ty:.2g} times the thesis's "
+                f"({s.std_x:.2f}, {s.std_y:.2f} against {tx:g}, {ty:g} px): the simulated arm settles inside the "
+                f"CAMAC's count tolerance and its mount rings down before the snap, while the thesis blames the "
+                f"P-5's end-of-move dynamics. The thesis's sigma_r as scanned ({tr:g}) cannot be the spread of r "
+                f"given its sigma_x and sigma_y (at most {bound:.1f} px).")
+
+
+EXPERIMENT = Repeatability()

@@ -11,44 +11,64 @@ plant seeded from (seed, shape), arm holding home, the shape still at ``object_x
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..plant import Plant, PlantSpec, Static
+from ..experiment import Context, Experiment, Outcome
+from ..plant import Plant, PlantSpec, Shape, Static, TableScene
 from ..seeding import derive_seed
-from .static_imaging import measure_still
+from ..settings import SettingsError
+from ..vision import METHODS
+from .static_imaging import measure_still, rows_of
 
-EXPERIMENT = "shape-bias"
+
+@dataclass(frozen=True)
+class ShapeSettings:
+    """experiments/shape-bias.toml."""
+
+    measurements: int
+    interval_s: float
+    settle_s: float
+    object_xy_cm: tuple[float, float]
+    methods: tuple[str, ...]
+    shapes: tuple[Shape, ...]
+
+    def __post_init__(self):
+        if self.measurements < 1:
+            raise SettingsError(f"measurements must be at least 1, not {self.measurements}")
+        if any(m not in METHODS for m in self.methods) or "moments" not in self.methods:
+            raise SettingsError(f"methods must include moments (the reference) and be some of {', '.join(METHODS)}")
 
 
-def shape_run(task: dict) -> dict:
-    spec = PlantSpec(task["spec"], "<task>")
-    shape = {k: v for k, v in task["shape"].items() if k != "name"}
+@dataclass(frozen=True)
+class ShapeTask:
+    spec: PlantSpec
+    shape: Shape
+    seed: int
+    settings: ShapeSettings
+
+
+def shape_run(task: ShapeTask) -> dict:
+    s, spec = task.settings, task.spec
     rows = []
-    with Plant(seed=task["seed"], spec=spec, shape=shape) as plant:
+    with Plant(seed=task.seed, spec=spec, scene=TableScene(shape=task.shape)) as plant:
         plant.laser_on = False
-        plant.step(task["settle_s"])
-        x, y = task["object_xy_cm"]
+        plant.step(s.settle_s)
+        x, y = s.object_xy_cm
         plant.place_object(Static(x, y))
         # the true centre's pixel: the shape's centre (top face) through the pinhole model
         p_cam = np.linalg.solve(plant.camera_pose(), [x, y, spec.object.thickness_cm, 1.0])[:3]
         tx, ty = plant.intrinsics.project(p_cam)
-        for m in measure_still(plant, task["measurements"], task["interval_s"], task["methods"]):
+        for m in measure_still(plant, s.measurements, s.interval_s, s.methods):
             m.pop("t_s")
-            rows.append({"shape": task["shape"]["name"], "seed": task["seed"], **m, "true_x": float(tx),
-                         "true_y": float(ty)})
+            rows.append({"shape": task.shape.name, "seed": task.seed, **m, "true_x": float(tx), "true_y": float(ty)})
         return {"rows": rows, "sim_s": plant.now}
 
 
-def make_tasks(spec: PlantSpec, protocol: dict, seed: int, measurements: int) -> list[dict]:
-    return [{"spec": spec.as_dict(), "shape": dict(s), "seed": derive_seed(seed, EXPERIMENT, s["name"]),
-             "measurements": measurements, "interval_s": float(protocol["interval_s"]),
-             "settle_s": float(protocol["settle_s"]), "object_xy_cm": list(protocol["object_xy_cm"]),
-             "methods": list(protocol["methods"])} for s in protocol["shapes"]]
-
-
-def summarise(trials: pd.DataFrame) -> pd.DataFrame:
+def summarise_shapes(trials: pd.DataFrame) -> pd.DataFrame:
     """Per shape and method: bias (mean centre minus the true pixel), its distance from the
     moments centroid, scatter; zoomed px."""
     lines = []
@@ -63,3 +83,62 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
     df["off_moments"] = [math.hypot(r.bias_x - ref.at[r.shape, "bias_x"], r.bias_y - ref.at[r.shape, "bias_y"])
                          if r.shape in ref.index else math.nan for r in df.itertuples()]
     return df
+
+
+class ShapeBias(Experiment):
+    name = "shape-bias"
+    title = "Beyond the thesis: centre bias on non-symmetric objects (zoomed px)"
+    help = ("Centre bias of every method on the disk, a turned square and a turned rectangle (thesis ch. V: the "
+            "turtle's true centroid where the cross-hairs are biased).")
+    settings_class = ShapeSettings
+    settings_name = "shape-bias"
+    count = "measurements"
+    count_help = "Frames per shape (default 100)."
+    quick = {"measurements": 10}
+    plots = ("shapes.png",)
+    units = ("zoomed px from the top-left; bias = mean centre minus the pinhole projection of the true centre; "
+             "off_moments = distance from the moments centroid's mean")
+    why_label = "Why it matters"
+
+    def tasks(self, ctx: Context):
+        return [ShapeTask(ctx.spec, sh, derive_seed(ctx.seed, self.name, sh.name), ctx.settings)
+                for sh in ctx.settings.shapes]
+
+    trial = staticmethod(shape_run)
+
+    def summarise(self, ctx, records):
+        trials = rows_of(records)
+        return Outcome(trials, summarise_shapes(trials), sum(r["sim_s"] for r in records))
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        from ..plots import pyplot, save
+
+        summary, methods = outcome.summary, ctx.settings.methods
+        shapes = list(dict.fromkeys(summary["shape"]))
+        fig, ax = pyplot().subplots(figsize=(7, 4))
+        width = 0.8 / len(methods)
+        for k, m in enumerate(methods):
+            g = summary[summary.method == m].set_index("shape").reindex(shapes)
+            ax.bar(np.arange(len(shapes)) + k * width, g.bias, width, label=m)
+        ax.set_xticks(np.arange(len(shapes)) + 0.4 - width / 2, shapes, fontsize=8)
+        ax.set(ylabel="|mean centre - true centre| (zoomed px)", title="centre bias by shape and method")
+        ax.legend(fontsize=8)
+        save(fig, out / "shapes.png")
+
+    def report_body(self, folder: Path, root: Path) -> str:
+        from ..report import table
+
+        return table(pd.read_csv(folder / "summary.csv"), drop=("shape", "method", "seed"))
+
+    def why(self, folder: Path, root: Path) -> str:
+        s = pd.read_csv(folder / "summary.csv")
+        worst = s.loc[s.off_moments.idxmax()]
+        turtle = s[s.method == "turtle"].off_moments.max()
+        return (f"The cross-hairs take chord midpoints, the centre only of shapes symmetric about the chords: the "
+                f"largest departure from the area centroid is {worst.off_moments:.2g} zoomed px ({worst.method} on "
+                f"the {worst['shape']}), while the turtle's boundary centroid stays within {turtle:.2g} px of it on "
+                f"every shape. The common offset of all methods from the pinhole truth is the camera's pose, not the "
+                f"methods.")
+
+
+EXPERIMENT = ShapeBias()

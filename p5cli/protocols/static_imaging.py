@@ -9,18 +9,61 @@ Centres are zoomed px from the top-left (Table 4.1's unit); R = sqrt(x^2 + y^2).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from ..experiment import Context, Experiment, Outcome
 from ..plant import Plant, PlantSpec, Static
 from ..reference import thesis_tables
 from ..seeding import derive_seed
-from ..vision import centres, crosshairs_centre
+from ..settings import SettingsError
+from ..vision import METHODS, centres, crosshairs_centre
 
-EXPERIMENT = "static-imaging"
+NAME = "static-imaging"
 TABLE = "4.1"
 QUANTITIES = ["mean_x", "mean_y", "mean_R", "std_x", "std_y", "std_R"]
+
+
+@dataclass(frozen=True)
+class StaticSettings:
+    """experiments/static-imaging.toml."""
+
+    measurements: int
+    runs: tuple[str, ...]
+    positions: int
+    interval_s: float
+    settle_s: float
+    laser_on: bool
+    methods: tuple[str, ...]
+    acf_max_lag: int
+
+    def __post_init__(self):
+        if self.measurements < 1:
+            raise SettingsError(f"measurements must be at least 1, not {self.measurements}")
+        if not 1 <= self.positions <= 5:
+            raise SettingsError(f"positions must be 1 to 5 (Table 4.1's), not {self.positions}")
+        if any(m not in METHODS for m in self.methods) or "crosshairs" not in self.methods:
+            raise SettingsError(f"methods must include crosshairs and be some of {', '.join(METHODS)}")
+
+
+@dataclass(frozen=True)
+class StaticTask:
+    """One run of Table 4.1 (a row: position and run letter)."""
+
+    spec: PlantSpec
+    row: str
+    position: int
+    run: str
+    seed: int
+    target_px: tuple[float, float]
+    measurements: int
+    interval_s: float
+    settle_s: float
+    laser_on: bool
+    methods: tuple[str, ...]
 
 
 def row_names(positions: int, runs) -> list[str]:
@@ -55,20 +98,18 @@ def centre_of(binary, method: str):
     return found[0] if found else None
 
 
-def static_run(task: dict) -> dict:
-    """One run of Table 4.1 (a trial): ``task`` keys spec, row, position, run, seed,
-    target_px, measurements, interval_s, settle_s, laser_on, methods.  Returns
-    ``{"rows": [one record per measurement and method], "sim_s": sim seconds used}``."""
-    spec = PlantSpec(task["spec"], "<task>")
+def static_run(task: StaticTask) -> dict:
+    """One run of Table 4.1: ``{"rows": [one record per measurement and method], "sim_s":
+    sim seconds used}``."""
     rows = []
-    with Plant(seed=task["seed"], spec=spec) as plant:
-        plant.laser_on = bool(task["laser_on"])
-        plant.step(task["settle_s"])  # the drives settle (and the mount sags) before the disk is placed
-        xy = object_xy_for_pixel(plant, task["target_px"])
+    with Plant(seed=task.seed, spec=task.spec) as plant:
+        plant.laser_on = bool(task.laser_on)
+        plant.step(task.settle_s)  # the drives settle (and the mount sags) before the disk is placed
+        xy = object_xy_for_pixel(plant, task.target_px)
         plant.place_object(Static(*xy))
-        for m in measure_still(plant, task["measurements"], task["interval_s"], task["methods"]):
-            rows.append({"row": task["row"], "position": task["position"], "run": task["run"],
-                         "seed": task["seed"], **m, "R": math.hypot(m["x"], m["y"]),
+        for m in measure_still(plant, task.measurements, task.interval_s, task.methods):
+            rows.append({"row": task.row, "position": task.position, "run": task.run,
+                         "seed": task.seed, **m, "R": math.hypot(m["x"], m["y"]),
                          "object_x_cm": xy[0], "object_y_cm": xy[1]})
         return {"rows": rows, "sim_s": plant.now}
 
@@ -95,17 +136,11 @@ def measure_still(plant: Plant, measurements: int, interval_s: float, methods):
             yield row
 
 
-def make_tasks(spec: PlantSpec, protocol: dict, seed: int, measurements: int) -> list[dict]:
-    tasks = []
-    for p in range(1, int(protocol["positions"]) + 1):
-        for r in protocol["runs"]:
-            row = f"{p}{r}"
-            tasks.append({"spec": spec.as_dict(), "row": row, "position": p, "run": r,
-                          "seed": derive_seed(seed, EXPERIMENT, row), "target_px": thesis_position_px(p),
-                          "measurements": measurements, "interval_s": float(protocol["interval_s"]),
-                          "settle_s": float(protocol["settle_s"]), "laser_on": bool(protocol["laser_on"]),
-                          "methods": list(protocol["methods"])})
-    return tasks
+def make_tasks(spec: PlantSpec, settings: StaticSettings, seed: int) -> list[StaticTask]:
+    return [StaticTask(spec, f"{p}{r}", p, r, derive_seed(seed, NAME, f"{p}{r}"), thesis_position_px(p),
+                       settings.measurements, float(settings.interval_s), float(settings.settle_s),
+                       bool(settings.laser_on), tuple(settings.methods))
+            for p in range(1, int(settings.positions) + 1) for r in settings.runs]
 
 
 # ----------------------------------------------------------------- analysis
@@ -178,10 +213,9 @@ def time_scales(trials: pd.DataFrame, interval_s: float, max_lag: int, method: s
 
 
 def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_allan) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plots import pyplot, save
 
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, axis in zip(axes, ("x", "y")):
         for row, g in acf[acf.axis == axis].groupby("row", sort=False):
@@ -191,9 +225,7 @@ def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_alla
     axes[0].set_ylabel("autocorrelation")
     axes[1].legend(fontsize=7, ncol=2)
     fig.suptitle("Table 4.1 runs: how long the static scatter stays correlated")
-    fig.tight_layout()
-    fig.savefig(path_acf, dpi=110)
-    plt.close(fig)
+    save(fig, path_acf)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, axis in zip(axes, ("x", "y")):
         for row, g in allan[allan.axis == axis].groupby("row", sort=False):
@@ -201,6 +233,77 @@ def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_alla
         ax.set(title=f"centre {axis}: Allan deviation", xlabel="averaging time (s)")
     axes[0].set_ylabel("Allan deviation (zoomed px)")
     axes[1].legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path_allan, dpi=110)
-    plt.close(fig)
+    save(fig, path_allan)
+
+
+def rows_of(results: list) -> pd.DataFrame:
+    """The per-frame records of runs that return ``{"rows": [...], "sim_s": ...}``."""
+    return pd.DataFrame([r for res in results for r in res["rows"]])
+
+
+class StaticImaging(Experiment):
+    name = NAME
+    title = "Table 4.1: static image-processing error (zoomed px)"
+    help = ("Table 4.1: centre scatter of a still object at 5 field positions, runs A and B.\n\nWrites trials.csv "
+            "(one row per measurement and centre method), summary.csv (Table 4.1, cross-hairs, zoomed px), "
+            "methods.csv (every method's scatter), comparison.csv, acf/allan CSV and PNG (the scatter's time scale) "
+            "and manifest.json.")
+    settings_class = StaticSettings
+    settings_name = NAME
+    table = TABLE
+    count = "measurements"
+    count_help = "Measurements per run (default 1000, the thesis's)."
+    quick = {"measurements": 50}
+    plots = ("acf.png", "allan.png")
+    units = "zoomed px from the top-left pixel's centre (Table 4.1); std with ddof=1"
+
+    def tasks(self, ctx: Context):
+        return make_tasks(ctx.spec, ctx.settings, ctx.seed)
+
+    trial = staticmethod(static_run)
+
+    def summarise(self, ctx, records):
+        trials = rows_of(records)
+        acf, allan = time_scales(trials, float(ctx.settings.interval_s), int(ctx.settings.acf_max_lag))
+        from ..output import status_counts
+
+        return Outcome(trials, summarise(trials), sum(r["sim_s"] for r in records),
+                       files={"methods.csv": methods_table(trials), "acf.csv": acf, "allan.csv": allan},
+                       counts=status_counts(trials[trials.method == "crosshairs"]),
+                       manifest={"counts_by_method": {m: status_counts(g) for m, g in trials.groupby("method")}})
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        plot_time_scales(outcome.files["acf.csv"], outcome.files["allan.csv"], out / "acf.png", out / "allan.png")
+
+    def headline(self, comparison):
+        return comparison[comparison.row == "average"]
+
+    def report_body(self, folder: Path, root: Path) -> str:
+        from ..report import counts_line, fmt, pivot
+
+        comp = pd.read_csv(folder / "comparison.csv")
+        text = pivot(comp[comp.quantity.str.startswith("std")]) + counts_line(folder)
+        m = pd.read_csv(folder / "methods.csv")
+        m = m[m.row == "average"][["method", "std_x", "std_y", "std_R"]]
+        return text + ("\nEvery centre method on the same frames (average of the runs' sigma, zoomed px):\n\n"
+                       "| method | std_x | std_y | std_R |\n|---|---|---|---|\n"
+                       + "\n".join(f"| {r.method} | {fmt(r.std_x)} | {fmt(r.std_y)} | {fmt(r.std_R)} |"
+                                   for r in m.itertuples()) + "\n")
+
+    def why(self, folder: Path, root: Path) -> str:
+        comp = pd.read_csv(folder / "comparison.csv").set_index(["row", "quantity"])
+        s = pd.read_csv(folder / "summary.csv").set_index("row").drop("average")
+        m = pd.read_csv(folder / "methods.csv").query("row == 'average'").set_index("method")
+        allan = pd.read_csv(folder / "allan.csv").groupby("tau_s").allan_dev_px.mean()
+        noisiest = m.std_x.idxmax()
+        avg = [comp.loc[("average", q)] for q in ("std_x", "std_y", "std_R")]
+        return (f"The average sigmas are {', '.join(f'{a.ratio:.2g}' for a in avg)} times the thesis's (x, y, R). "
+                f"sigma_y < sigma_x in {int((s.std_y < s.std_x).sum())} of {len(s)} runs (the thesis: in every run). "
+                f"The scatter is the held pose's slow motion more than frame noise: the centre's Allan deviation "
+                f"is {allan.iloc[0]:.2g} zoomed px at {allan.index[0]:g} s and {allan.max():.2g} at its largest "
+                f"({allan.idxmax():g} s). Of the centre methods on the same frames, {noisiest} is the noisiest "
+                f"(sigma_x {m.std_x.max():.3g} against {m.std_x.min():.3g}); the thesis dropped the turtle for its "
+                f"noise. The held-pose disturbances are set in plant.toml from physical reasoning, not fitted.")
+
+
+EXPERIMENT = StaticImaging()

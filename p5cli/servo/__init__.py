@@ -1,5 +1,6 @@
-"""Closed-loop eye-in-hand visual servoing (the second source, digest/servoing.md):
-the point interaction matrix, on-line depth estimation, and the control law."""
+"""The closed-loop eye-in-hand control library (the second source): the point interaction
+matrix, on-line depth estimation, the control law, the SSD feature tracker.  The
+experiments that use it (the servo loop, the grasp) are under ``p5cli/protocols``."""
 
 from .control import ControlLaw, stability_measure
 from .depth import InverseDepthEstimator

@@ -1,4 +1,4 @@
-"""The control law (digest/servoing.md eq 4.13) and its stability measure.
+"""The control law (the servoing paper's eq 4.13) and its stability measure.
 
 With features y(k), desired y_des, J = T L (the per-period Jacobian) and delay d:
 

@@ -1,4 +1,4 @@
-"""On-line inverse-depth estimation per feature (digest/servoing.md, eqs 4.14-4.20).
+"""On-line inverse-depth estimation per feature (the servoing paper's eqs 4.14-4.20).
 
 With zeta = 1/Z the measured displacement of a feature over one period is
 dy(k) = zeta(k) h(k-d) + g(k-d) + noise, where h = T [x tz - tx, y tz - ty] is the

@@ -1,4 +1,4 @@
-"""The point interaction matrix (digest/servoing.md section 3; Chaumette and Hutchinson 2006).
+"""The point interaction matrix (the servoing paper's section 3; Chaumette and Hutchinson 2006).
 
 Normalised image coordinates (x, y) = (X/Z, Y/Z) of a point at depth Z in the camera
 frame move, for a camera twist (tx, ty, tz, rx, ry, rz) (the camera's own velocity in its

@@ -1,4 +1,4 @@
-"""SSD feature tracking on grey frames (digest/servoing.md section 2; the paper's section 3.1).
+"""SSD feature tracking on grey frames (the servoing paper's section 3.1).
 
 Matching: a feature at pixel p of image A is found in image B at the displacement
 d = (u, v) inside the search area Omega = [-search, search]^2 that minimises

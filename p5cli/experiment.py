@@ -1,0 +1,147 @@
+"""What one experiment is: the small interface every module under ``p5cli/protocols``
+implements, and what the runner hands it.
+
+An experiment is a name and a title, a frozen ``Settings`` dataclass read from
+``experiments/NAME.toml``, ``tasks(ctx)`` (one frozen, picklable task per trial, each
+carrying its own seed), ``trial(task) -> record`` (a module-level function, so any worker
+can run it), ``summarise(ctx, records) -> Outcome`` (the thesis's table and any further
+tables), ``plot``, the thesis table it sits beside, and ``why(folder)``: its difference
+from the thesis in words computed from the run's own files.  The CLI's commands,
+``p5 run NAME``, ``p5 reproduce --quick``'s counts and order, and REPORT.md's sections
+are all generated from the registry of these (``p5cli.protocols.EXPERIMENTS``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, ClassVar, Sequence
+
+import pandas as pd
+
+from .plant import PlantSpec
+from .settings import SettingsError, load_settings
+
+
+@dataclass(frozen=True)
+class Context:
+    """What one run of an experiment knows: the plant, the experiment seed, its settings,
+    the calibration (experiments that point the laser), and the folders of the other
+    experiments' results it reads (``inputs``: experiment name -> folder)."""
+
+    spec: PlantSpec
+    seed: int
+    settings: Any
+    calibration: Any = None
+    inputs: dict = field(default_factory=dict)
+
+    def input(self, name: str) -> Path:
+        """The folder of experiment ``name``'s results (FileNotFoundError when unset)."""
+        if name not in self.inputs:
+            raise FileNotFoundError(f"this run needs the results of `p5 {name}`")
+        return Path(self.inputs[name])
+
+
+@dataclass
+class Outcome:
+    """What ``summarise`` returns: trials.csv's and summary.csv's frames, further CSVs
+    (file name -> frame), extra manifest fields, the counts by status (default: the
+    trials' status column) and the sim seconds the trials used."""
+
+    trials: pd.DataFrame
+    summary: pd.DataFrame
+    sim_s: float
+    files: dict = field(default_factory=dict)
+    manifest: dict = field(default_factory=dict)
+    counts: dict | None = None
+
+
+@dataclass(frozen=True)
+class Input:
+    """A folder of another experiment's results that this one reads: the CLI option
+    (``--static``), the experiment that makes it and the files it needs there."""
+
+    option: str
+    experiment: str
+    files: tuple[str, ...]
+    help: str
+
+
+class Experiment:
+    """The interface (class attributes are the declarations; see the module docstring)."""
+
+    name: ClassVar[str]
+    title: ClassVar[str]                    # REPORT.md's heading
+    help: ClassVar[str]                     # the command's --help text
+    settings_class: ClassVar[type]
+    settings_name: ClassVar[str]            # experiments/NAME.toml (several experiments may share one)
+    table: ClassVar[str] = "none"           # the thesis table in thesis_tables.csv, or "none"
+    calibration: ClassVar[bool] = False     # needs a camera calibration
+    count: ClassVar[str | None] = None      # the settings field `--trials` sets
+    count_help: ClassVar[str] = ""
+    quick: ClassVar[dict] = {}              # settings for `p5 reproduce --quick`
+    plots: ClassVar[tuple[str, ...]] = ()
+    inputs: ClassVar[tuple[Input, ...]] = ()
+    units: ClassVar[str] = ""
+    why_label: ClassVar[str] = "Why it differs"
+
+    # ------------------------------------------------------------- settings
+    def default_settings(self, path: str | Path | None = None):
+        """The settings from ``experiments/<settings_name>.toml`` (or ``path``)."""
+        return load_settings(self.settings_class, self.settings_name, path)
+
+    def options(self) -> list[Callable]:
+        """Further click options of this experiment's command."""
+        return []
+
+    def configure(self, settings, opts: dict):
+        """The settings with the command's options applied (``--trials`` and ``options()``)."""
+        if self.count and opts.get("trials") is not None:
+            settings = replace(settings, {self.count: opts["trials"]}, "--trials")
+        return settings
+
+    def quick_settings(self, settings):
+        """The reduced settings of ``p5 reproduce --quick``."""
+        return dataclasses.replace(settings, **self.quick) if self.quick else settings
+
+    # ------------------------------------------------------------------ run
+    def tasks(self, ctx: Context) -> Sequence:
+        raise NotImplementedError
+
+    trial: ClassVar[Callable[[Any], Any]]
+
+    def summarise(self, ctx: Context, records: list) -> Outcome:
+        raise NotImplementedError
+
+    def plot(self, ctx: Context, outcome: Outcome, out: Path) -> None:
+        """Write ``plots`` into ``out`` (default: none)."""
+
+    # --------------------------------------------------------------- output
+    def headline(self, comparison: pd.DataFrame) -> pd.DataFrame:
+        """The comparison lines the command prints (default: all)."""
+        return comparison
+
+    def echo(self, summary: pd.DataFrame) -> list[str]:
+        """Further lines the command prints after the comparison."""
+        return []
+
+    def report_body(self, folder: Path, root: Path) -> str:
+        """REPORT.md's table for this experiment (default: simulated / thesis (ratio) per
+        row and quantity, and the counts)."""
+        from .report import counts_line, pivot
+
+        return pivot(pd.read_csv(folder / "comparison.csv")) + counts_line(folder)
+
+    def why(self, folder: Path, root: Path) -> str:
+        """How this run differs from the thesis, in words computed from ``folder``'s files."""
+        return ""
+
+
+def replace(settings, changes: dict, option: str):
+    """``dataclasses.replace`` whose SettingsError names the CLI ``option``."""
+    try:
+        return dataclasses.replace(settings, **changes)
+    except SettingsError as exc:
+        raise SettingsError(str(exc), option) from None
+

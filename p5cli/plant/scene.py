@@ -1,0 +1,255 @@
+"""What stands on the table: the scene's bodies, and how they move.
+
+A scene is described first (``TableScene``, ``GraspScene``: plain, picklable settings)
+and built by ``Plant`` in two stages around the robot, so every world adds its PyBullet
+bodies in one fixed order (floor, table, relief, robot, object, laser spot), which keeps
+its frames identical run to run:
+
+- ``build_ground``: the floor plane, the black table (top face = base plane z = 0, as
+  the thesis places its objects), and for the laser-depth experiment (thesis ch. V,
+  Fig 5.2) a black relief on it.
+- ``build_objects`` (after the robot): the white object.  ``TableScene`` has the thesis's
+  disk, or for the ch. V shape experiments a turned square or rectangle: kinematic
+  bodies put on their target path at every physics step.  ``GraspScene`` has a dynamic
+  puck with dark dots resting on a carrier plate that a stiff drive moves along the path,
+  so a lifted puck leaves its motion.
+
+Positions at this API are base-frame cm; PyBullet's are metres (converted here).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._quiet import quiet_fds
+
+with quiet_fds():
+    import pybullet as pb
+
+M_PER_CM = 0.01
+CM_PER_M = 100.0
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A white object of the ch. V shape experiments: ``kind`` disk, square (``side_cm``)
+    or rectangle (``sides_cm`` = (x, y) before the turn), turned ``yaw_deg`` about z."""
+
+    name: str
+    kind: str = "disk"
+    side_cm: float | None = None
+    sides_cm: tuple[float, float] | None = None
+    yaw_deg: float = 0.0
+
+    def __post_init__(self):
+        if self.kind not in ("disk", "square", "rectangle"):
+            raise ValueError(f"unknown object shape {self.kind!r}; choose disk, square or rectangle")
+
+
+@dataclass(frozen=True)
+class Surface:
+    """Black relief across the table (thesis ch. V, Fig 5.2): a ``step`` of ``height_cm``
+    from ``x_cm`` on, or a ``ramp`` rising from ``x0_cm`` to ``height_cm`` at ``x1_cm``
+    and flat beyond."""
+
+    name: str
+    kind: str
+    height_cm: float
+    x_cm: float | None = None
+    x0_cm: float | None = None
+    x1_cm: float | None = None
+
+    def __post_init__(self):
+        if self.kind not in ("step", "ramp"):
+            raise ValueError(f"unknown surface {self.kind!r}; choose step or ramp")
+
+    def height_at_cm(self, x_cm: float) -> float:
+        """Height of the relief's top at base x, cm."""
+        h = float(self.height_cm)
+        if self.kind == "step":
+            return h if x_cm >= float(self.x_cm) else 0.0
+        x0, x1 = float(self.x0_cm), float(self.x1_cm)
+        return 0.0 if x_cm <= x0 else (h if x_cm >= x1 else h * (x_cm - x0) / (x1 - x0))
+
+
+def pose_matrix(pos, quat, scale: float = 1.0) -> np.ndarray:
+    """A 4 x 4 pose from PyBullet's position and quaternion, the position times ``scale``."""
+    T = np.eye(4)
+    T[:3, :3] = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+    T[:3, 3] = np.asarray(pos) * scale
+    return T
+
+
+def _box(bc, half, rgba, pos, quat=(0.0, 0.0, 0.0, 1.0), mass: float = 0.0) -> int:
+    return bc.createMultiBody(mass, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
+                              bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
+                              basePosition=pos, baseOrientation=quat)
+
+
+class TableScene:
+    """The thesis's world: the table and one kinematic white object (disk or shape), with
+    an optional relief.  ``TableScene(shape=None, surface=None)``."""
+
+    #: a hand on link 5 (the URDF's fingers) is needed by this scene
+    needs_hand = False
+
+    def __init__(self, shape: Shape | None = None, surface: Surface | None = None):
+        self.shape = shape if shape is not None else Shape("disk")
+        self.surface = surface
+        self.bc = None
+        self.target = None
+
+    # ----------------------------------------------------------------- build
+    def build_ground(self, bc, spec) -> None:
+        """Floor plane, table and relief (before the robot)."""
+        self.bc, self.spec = bc, spec
+        geo = spec.geometry
+        floor_z = geo.floor_z_cm * M_PER_CM
+        bc.createMultiBody(0, bc.createCollisionShape(pb.GEOM_PLANE), -1, basePosition=[0, 0, floor_z])
+        # the table: a black box whose top is the plane z = 0
+        sx, sy = (v * M_PER_CM / 2 for v in geo.table_size_cm)
+        tcx, tcy = (v * M_PER_CM for v in geo.table_centre_xy_cm)
+        self.table = _box(bc, [sx, sy, -floor_z / 2], [*spec.table.rgb, 1], [tcx, tcy, floor_z / 2])
+        if self.surface is not None:
+            self._build_relief(self.surface)
+
+    def _build_relief(self, surf: Surface) -> None:
+        bc, geo = self.bc, self.spec.geometry
+        rgba = [*self.spec.table.rgb, 1]
+        x_end = geo.table_centre_xy_cm[0] + geo.table_size_cm[0] / 2
+        half_w = geo.table_size_cm[1] / 2 * M_PER_CM
+        y_c = geo.table_centre_xy_cm[1] * M_PER_CM
+        h = float(surf.height_cm)
+
+        def block(x0, x1, z_top):  # a flat-topped block from x0 to x1, standing on the table
+            t = z_top * M_PER_CM
+            _box(bc, [(x1 - x0) / 2 * M_PER_CM, half_w, t / 2], rgba, [(x0 + x1) / 2 * M_PER_CM, y_c, t - t / 2],
+                 pb.getQuaternionFromEuler([0.0, 0.0, 0.0]))
+
+        if surf.kind == "step":
+            block(float(surf.x_cm), x_end, h)
+            return
+        x0, x1 = float(surf.x0_cm), float(surf.x1_cm)
+        ang = math.atan2(h, x1 - x0)
+        length = math.hypot(x1 - x0, h)
+        thick = 0.5
+        # a thin slab whose top face runs from (x0, 0) to (x1, h)
+        mid_x, mid_z = (x0 + x1) / 2, h / 2
+        centre = [(mid_x + math.sin(ang) * thick / 2) * M_PER_CM, y_c, (mid_z - math.cos(ang) * thick / 2) * M_PER_CM]
+        _box(bc, [length / 2 * M_PER_CM, half_w, thick / 2 * M_PER_CM], rgba, centre,
+             pb.getQuaternionFromEuler([0.0, -ang, 0.0]))
+        block(x1, x_end, h)
+
+    def build_objects(self, bc, spec) -> None:
+        """The white object (kinematic: moved by the target motion, massless to the solver)."""
+        obj = spec.object
+        th = obj.thickness_cm * M_PER_CM
+        self._half_h = th / 2
+        self._quat = [0.0, 0.0, 0.0, 1.0]
+        s = self.shape
+        if s.kind == "disk":
+            r = obj.radius_cm * M_PER_CM
+            col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=th)
+            vis = bc.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=th, rgbaColor=[*obj.rgb, 1])
+        else:
+            w, h = (s.side_cm,) * 2 if s.kind == "square" else s.sides_cm
+            half = [w * M_PER_CM / 2, h * M_PER_CM / 2, th / 2]
+            col = bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
+            vis = bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[*obj.rgb, 1])
+            self._quat = list(pb.getQuaternionFromEuler([0.0, 0.0, math.radians(s.yaw_deg)]))
+        self.object = bc.createMultiBody(0, col, vis, basePosition=[0, 0, th / 2], baseOrientation=self._quat)
+
+    # ---------------------------------------------------------------- motion
+    @property
+    def moving(self) -> bool:
+        """Whether ``update`` must run on every physics step."""
+        return bool(getattr(self.target, "moving", False))
+
+    def place(self, target, t_s: float) -> None:
+        """Give the object a motion (``targets.Static``/``Linear``/``Circular``) from ``t_s``."""
+        self.target = target
+        self.update(t_s)
+
+    def update(self, t_s: float) -> None:
+        """Put the object where its motion has it at sim time ``t_s``."""
+        x, y = self.target.xy_cm(t_s)
+        self.bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM, self._half_h], self._quat)
+
+    def surface_height_cm(self, x_cm: float) -> float:
+        """Height of the relief's top at base x (0 where there is none), cm."""
+        return 0.0 if self.surface is None else self.surface.height_at_cm(x_cm)
+
+
+class GraspScene(TableScene):
+    """The grasp world (the second source's experiment): the object a dynamic puck of
+    ``gripper.object_height_cm`` with dark dots on its top (texture for the SSD tracker),
+    resting on a black carrier plate that a fixed constraint of ``carrier_max_force_N``
+    drives along the target path: the carriage of the linear motion, or a patch of the
+    turntable of the circular one.  Lifted, the puck leaves it."""
+
+    needs_hand = True
+
+    def __init__(self):
+        super().__init__()
+
+    def build_objects(self, bc, spec) -> None:
+        g, obj = spec.gripper, spec.object
+        r = obj.radius_cm * M_PER_CM
+        h = g.object_height_cm * M_PER_CM
+        ct = g.carrier_thickness_cm * M_PER_CM
+        half_c = [g.carrier_side_cm * M_PER_CM / 2] * 2 + [ct / 2]
+        self._carrier_top = ct
+        self._carrier_z = ct / 2 + 0.0005
+        self.carrier = _box(bc, half_c, [*spec.table.rgb, 1], [0, 0, self._carrier_z], mass=float(g.carrier_mass_kg))
+        bc.changeDynamics(self.carrier, -1, lateralFriction=float(g.object_friction))
+        self._carrier_cid = bc.createConstraint(self.carrier, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
+                                                [0, 0, self._carrier_z])
+        # the dots: thin cylinders standing on the top face (the tiny renderer draws no boxes in a shape array)
+        d = g.texture_dot_diameter_cm * M_PER_CM / 2
+        dots = [tuple(v * M_PER_CM for v in xy) for xy in g.texture_dots_cm]
+        vis = bc.createVisualShapeArray(
+            shapeTypes=[pb.GEOM_CYLINDER] * (1 + len(dots)), radii=[r] + [d] * len(dots),
+            lengths=[h] + [0.0006] * len(dots),
+            rgbaColors=[[*obj.rgb, 1]] + [[*g.texture_rgb, 1]] * len(dots),
+            visualFramePositions=[[0, 0, 0]] + [[x, y, h / 2 + 0.0002] for x, y in dots])
+        col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h)
+        self._half_h = h / 2
+        self._quat = [0.0, 0.0, 0.0, 1.0]
+        self.object = bc.createMultiBody(float(g.object_mass_kg), col, vis, basePosition=[0, 0, ct + h / 2])
+        bc.changeDynamics(self.object, -1, lateralFriction=float(g.object_friction))
+
+    @property
+    def moving(self) -> bool:
+        return True  # the carrier's drive is updated on every step, at rest too
+
+    def place(self, target, t_s: float) -> None:
+        """The carrier and the puck on it put at the path's start, at rest."""
+        self.target = target
+        x, y = target.xy_cm(t_s)
+        quat = pb.getQuaternionFromEuler([0.0, 0.0, target.yaw_rad(t_s)])
+        self.bc.resetBasePositionAndOrientation(self.carrier, [x * M_PER_CM, y * M_PER_CM, self._carrier_z], quat)
+        self.bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM,
+                                                              self._carrier_top + self._half_h], quat)
+        for body in (self.carrier, self.object):
+            self.bc.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        self.update(t_s)
+
+    def update(self, t_s: float) -> None:
+        """The carrier's drive follows the path; the puck rides on it."""
+        x, y = self.target.xy_cm(t_s)
+        quat = pb.getQuaternionFromEuler([0.0, 0.0, self.target.yaw_rad(t_s)])
+        self.bc.changeConstraint(self._carrier_cid, [x * M_PER_CM, y * M_PER_CM, self._carrier_z], quat,
+                                 maxForce=float(self.spec.gripper.carrier_max_force_N))
+
+    def object_pose_cm(self) -> np.ndarray:
+        """T_base_object of the puck as PyBullet has it now, cm."""
+        pos, quat = self.bc.getBasePositionAndOrientation(self.object)
+        return pose_matrix(pos, quat, CM_PER_M)
+
+    @property
+    def carrier_top_cm(self) -> float:
+        """Height of the carrier plate's top (where the puck rests), cm."""
+        return self._carrier_top * CM_PER_M

@@ -1,0 +1,174 @@
+"""Every predictor on the Table 4.2 trial (thesis ch. V's future work): estimator x motion
+x horizon x look, beside the Cramer-Rao bound for white centre noise.
+
+Every estimator sees the same trials: a trial's seed derives from (seed, row name,
+trial index) alone, so the first trials of each cell are the same trials as Table 4.2's,
+and differences between rows are the estimators'.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..estimation.bounds import crlb_circular, crlb_linear
+from ..experiment import Context, Experiment, Input, Outcome
+from ..settings import SettingsError, load_settings
+from .intercept import ESTIMATORS, MOTIONS, LookSettings, intercept_trial, look_tasks
+from .kalman import measurement_sigma_px
+
+
+@dataclass(frozen=True)
+class CompareSettings:
+    """experiments/compare-estimators.toml; the trial's other settings are intercept.toml's."""
+
+    estimators: tuple[str, ...]
+    motions: tuple[str, ...]
+    horizons_s: tuple[float, ...]
+    looks: tuple[tuple[int, float], ...]   # (images, wait between snaps in s)
+    trials: int
+    look: LookSettings | None = None
+
+    def __post_init__(self):
+        if any(e not in ESTIMATORS for e in self.estimators):
+            raise SettingsError(f"estimators must be some of {', '.join(ESTIMATORS)}")
+        if any(m not in MOTIONS for m in self.motions):
+            raise SettingsError(f"motions must be some of {', '.join(MOTIONS)}")
+        if self.trials < 1:
+            raise SettingsError(f"trials must be at least 1, not {self.trials}")
+
+
+def short_term_sigma_px(allan: pd.DataFrame, tau_s: float, zoom: int) -> float:
+    """The static run's Allan deviation at averaging time ``tau_s`` (log-log interpolation,
+    mean over runs and axes), in full-frame px: the frame-to-frame part of the scatter."""
+    a = allan.groupby("tau_s").allan_dev_px.mean()
+    tau = float(np.clip(tau_s, a.index.min(), a.index.max()))
+    return float(zoom * np.exp(np.interp(np.log(tau), np.log(a.index.to_numpy()), np.log(a.to_numpy()))))
+
+
+def estimator_table(trials: pd.DataFrame, spec, sigma: float, allan: pd.DataFrame) -> pd.DataFrame:
+    """Mean and RMS error magnitude per (estimator, motion, horizon, look), with the
+    Cramer-Rao RMS bound for white centre noise of ``sigma`` and of the short-term sigma."""
+    r_px = float(spec.targets.circle_radius_cm) * float(spec.camera.px_per_cm_full)
+    w = 2 * np.pi * float(spec.targets.circle_rpm) / 60.0
+    lines = []
+    keys = ["estimator", "motion_name", "horizon", "images", "interval_s"]
+    for (est, motion, T, images, interval), g in trials.groupby(keys, sort=False):
+        ok = g[g.status == "ok"]
+        spacing = float(((g.t3_s - g.t1_s) / max(images - 1, 1)).median())
+        t_img = np.arange(images) * spacing - (images - 1) * spacing
+        sigma_short = short_term_sigma_px(allan, spacing, int(spec.camera.zoom))
+        crlb = (lambda s_px: crlb_circular(t_img, T, s_px, r_px, w)) if motion == "circular" else \
+            (lambda s_px: crlb_linear(t_img, T, s_px))
+        bound, bound_short = crlb(sigma), crlb(sigma_short)
+        rms = float(np.sqrt(np.mean(ok.err ** 2))) if len(ok) else np.nan
+        lines.append({"estimator": est, "motion": motion, "horizon": T, "images": int(images), "interval": interval,
+                      "trials": len(g), "mean_err": float(ok.err.mean()) if len(ok) else np.nan, "rms_err": rms,
+                      "bound": bound, "efficiency": rms / bound, "ok": len(ok), "lost": int((g.status == "lost").sum()),
+                      "look_s": round(spacing * (images - 1), 4), "sigma_short_px": sigma_short,
+                      "bound_short": bound_short, "efficiency_short": rms / bound_short})
+    return pd.DataFrame(lines)
+
+
+class CompareEstimators(Experiment):
+    name = "compare-estimators"
+    title = "Beyond the thesis: predictors compared (full-frame px, |error| per trial)"
+    help = ("Every predictor on the Table 4.2 trial: estimator x motion x horizon, with the thesis's three images "
+            "and a 2 s look, beside the Cramer-Rao bound (estimators.csv).")
+    settings_class = CompareSettings
+    settings_name = "compare-estimators"
+    calibration = True
+    count = "trials"
+    count_help = "Trials per cell (default 16)."
+    quick = {"trials": 2}
+    plots = ("estimators.png",)
+    inputs = (Input("--static", "static-imaging", ("summary.csv", "allan.csv"),
+                    "Folder of a `p5 static-imaging` run (sigma for the bound)."),)
+    units = ("full-frame px; err = |object centre minus laser spot| per trial; bound: Cramer-Rao RMS bound for white "
+             "centre noise of measurement_sigma_px (Table 4.1's scatter); bound_short: the same for sigma_short_px, "
+             "the static run's Allan deviation at the image spacing (the scatter's fast part; the slow part is "
+             "common to a look)")
+    why_label = "Why it matters"
+
+    def default_settings(self, path=None):
+        return replace(super().default_settings(path), look=load_settings(LookSettings, "intercept"))
+
+    def tasks(self, ctx: Context):
+        s = ctx.settings
+        tasks = []
+        for est in s.estimators:
+            for images, interval in s.looks:
+                if est.startswith("thesis") and int(images) != 3:
+                    continue
+                look = replace(s.look, estimator=est, images=int(images), interval_s=float(interval))
+                tasks += look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions, s.horizons_s, s.trials)
+        return tasks
+
+    trial = staticmethod(intercept_trial)
+
+    def summarise(self, ctx, records):
+        static = ctx.input("static-imaging")
+        sigma = measurement_sigma_px(pd.read_csv(static / "summary.csv"), int(ctx.spec.camera.zoom))
+        trials = pd.DataFrame(records)
+        trials["motion_name"] = [f"{m}-{a}" if a else m for m, a in zip(trials.motion, trials.axis.fillna(""))]
+        trials["err"] = np.hypot(trials.err_x, trials.err_y)
+        table = estimator_table(trials, ctx.spec, sigma, pd.read_csv(static / "allan.csv"))
+        summary = table.assign(row=[f"{r.estimator} {r.motion} T={r.horizon:g} n={r.images}"
+                                    for r in table.itertuples()])
+        return Outcome(trials.drop(columns=["motion_name"]), summary, float(trials.sim_s.sum()),
+                       files={"estimators.csv": table}, manifest={"measurement_sigma_px": sigma})
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        from ..plots import pyplot, save
+
+        table = outcome.files["estimators.csv"]
+        looks = table[["images", "look_s"]].drop_duplicates().sort_values("images")
+        motions = list(dict.fromkeys(table.motion))
+        fig, axes = pyplot().subplots(len(looks), len(motions), figsize=(4.5 * len(motions), 3.8 * len(looks)),
+                                      squeeze=False, sharey="col")
+        for i, lk in enumerate(looks.itertuples()):
+            for j, motion in enumerate(motions):
+                ax = axes[i][j]
+                g = table[(table.images == lk.images) & (table.motion == motion)]
+                for est, h in g.groupby("estimator", sort=False):
+                    ax.semilogy(h.horizon, h.mean_err, marker="o", label=est)
+                b = g.groupby("horizon").bound.first()
+                ax.semilogy(b.index, b.values, "k--", label="Cramer-Rao bound (RMS)")
+                ax.set(title=f"{motion}, {lk.images} images over {lk.look_s:.2f} s", xlabel="T (s)",
+                       ylabel="mean |error| (full-frame px)")
+                ax.legend(fontsize=7)
+        save(fig, out / "estimators.png")
+
+    def report_body(self, folder: Path, root: Path) -> str:
+        from ..report import fmt
+
+        t = pd.read_csv(folder / "estimators.csv")
+        t = t.assign(col=[f"{r.motion} T={r.horizon:g} n={r.images}" for r in t.itertuples()])
+        cols = list(dict.fromkeys(t.col))
+        lines = ["| estimator | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+        for est, g in t.groupby("estimator", sort=False):
+            g = g.set_index("col")
+            lines.append(f"| {est} | " + " | ".join(
+                f"{fmt(g.at[c, 'mean_err'])} ({fmt(g.at[c, 'efficiency'])})" if c in g.index else ""
+                for c in cols) + " |")
+        b = t.groupby("col", sort=False).agg(bound=("bound", "first"), short=("bound_short", "first"))
+        lines.append("| bound (bound_short) | " + " | ".join(
+            f"{fmt(b.at[c, 'bound'])} ({fmt(b.at[c, 'short'])})" for c in cols) + " |")
+        return "Mean |error| (efficiency = RMS error / bound):\n\n" + "\n".join(lines) + "\n"
+
+    def why(self, folder: Path, root: Path) -> str:
+        t = pd.read_csv(folder / "estimators.csv")
+        below = t[t.efficiency < 1]
+        best = t.loc[t.groupby(["motion", "horizon", "images"]).mean_err.idxmin()]
+        wins = best.estimator.value_counts()
+        return (f"Not a thesis table: every predictor on the same trials beside the Cramer-Rao bound for white "
+                f"centre noise. The lowest mean error in a cell goes to "
+                f"{', '.join(f'{e} ({n})' for e, n in wins.items())} of {len(best)} cells. {len(below)} of "
+                f"{len(t)} cells have an efficiency below 1 against `bound`: there the scatter is not white, its "
+                f"slow part being common to a look (bound_short uses the fast part alone).")
+
+
+EXPERIMENT = CompareEstimators()

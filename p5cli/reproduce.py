@@ -1,0 +1,94 @@
+"""``p5 snapshot`` and ``p5 reproduce``: what the wrist camera sees, and every experiment
+of the registry in order into one folder with REPORT.md."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .experiment import Context
+from .runner import RunOptions, is_complete, run_experiment
+
+
+def run_snapshot(out: Path, spec, seed: int, joints=None, object_xy=None, settle_s: float = 0.5) -> dict:
+    """What the wrist camera sees: grey.png, binary.png and snapshot.json in ``out``."""
+    import matplotlib.image as mpimg
+
+    from . import __version__
+    from .kinematics import home_joints
+    from .output import write_json_atomic
+    from .plant import Plant, Static
+    from .plots import pyplot
+
+    pyplot()
+    t_wall = time.perf_counter()
+    with Plant(seed=seed, spec=spec) as plant:
+        plant.set_joints(home_joints() if joints is None else joints)
+        xy = tuple(spec.geometry.home_xyz_cm[:2]) if object_xy is None else tuple(object_xy)
+        plant.place_object(Static(*xy))
+        plant.step(settle_s)
+        frame = plant.snap()
+        mpimg.imsave(out / "grey.png", frame.grey, cmap="gray", vmin=0, vmax=255)
+        mpimg.imsave(out / "binary.png", frame.binary.astype(np.uint8) * 255, cmap="gray", vmin=0, vmax=255)
+        info = {
+            "seed": seed, "t_s": frame.t_s, "joints_deg": np.degrees(plant.joints()).round(4).tolist(),
+            "T_base_link5_cm": frame.T_base_link5.round(5).tolist(), "object_xy_cm": list(xy),
+            "image_size_px": list(frame.grey.shape[::-1]), "object_pixels": int(frame.binary.sum()),
+            "plant_file": spec.source, "wall_s": round(time.perf_counter() - t_wall, 3), "version": __version__,
+        }
+    write_json_atomic(out / "snapshot.json", info)
+    return info
+
+
+def quick_counts() -> dict:
+    """``p5 reproduce --quick``'s reduced settings, by experiment."""
+    from .protocols import EXPERIMENTS
+
+    return {name: exp.quick for name, exp in EXPERIMENTS.items() if exp.quick}
+
+
+def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
+                  progress=None, on_step=None, faults: dict | None = None) -> Path:
+    """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
+    experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
+    interrupted one; ``progress(label)`` gives a progress factory for each experiment;
+    ``on_step(name, seconds, comparison)`` after each."""
+    from dataclasses import replace
+
+    from .calibration import ensure_calibration
+    from .plant import load_spec
+    from .protocols import EXPERIMENTS
+
+    clean = load_spec()
+    spec = clean.with_faults(faults or {})  # the experiments run under the faults, the calibration clean
+    done = on_step or (lambda name, seconds, comp: None)
+
+    t = time.perf_counter()
+    snap = root / "snapshot"
+    if not (run.resume and (snap / "snapshot.json").exists()):
+        snap.mkdir(parents=True, exist_ok=True)
+        run_snapshot(snap, clean, seed)
+    done("snapshot", time.perf_counter() - t, None)
+    t = time.perf_counter()
+    cal = ensure_calibration(root / "calibration", clean, seed, run.resume)
+    done("calibration", time.perf_counter() - t, None)
+    for name, exp in EXPERIMENTS.items():
+        t = time.perf_counter()
+        d = root / name
+        d.mkdir(parents=True, exist_ok=True)
+        if run.resume and is_complete(d):
+            comp = pd.read_csv(d / "comparison.csv")
+        else:
+            settings = exp.default_settings()
+            if quick:
+                settings = exp.quick_settings(settings)
+            ctx = Context(spec, seed, settings, cal if exp.calibration else None,
+                          {i.experiment: root / i.experiment for i in exp.inputs})
+            _, comp = run_experiment(exp, d, ctx, replace(run, progress=progress(name) if progress else None))
+        done(name, time.perf_counter() - t, comp)
+    from .report import write_report
+
+    return write_report(root)

@@ -1,0 +1,131 @@
+"""Typed settings: every experiment's settings are one frozen dataclass, read from its TOML.
+
+The defaults ship inside the package (``p5cli/data/experiments/NAME.toml``; the
+checkout's ``experiments/`` holds the same files); ``--settings FILE`` passes another.
+A file must give every key the dataclass has no default for, no unknown key, and values
+of the declared kinds; the dataclass's ``__post_init__`` checks what depends on several
+keys, so a setting changed later (``dataclasses.replace``, the CLI's flags, a sweep cell)
+is checked by the same code.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .plant.spec import SpecError, read_toml
+
+
+class SettingsError(SpecError):
+    """Settings that are not allowed; ``option`` names the CLI flag that set them, if any."""
+
+    def __init__(self, message: str, option: str | None = None):
+        super().__init__(message)
+        self.option = option
+
+
+def settings_path(name: str) -> Path:
+    """The package's default settings file of experiment ``name``."""
+    return Path(str(resources.files("p5cli.data").joinpath("experiments", f"{name}.toml")))
+
+
+def load_settings(cls, name: str, path: str | Path | None = None):
+    """``cls`` from experiment ``name``'s default TOML, or from ``path``."""
+    path = Path(path) if path is not None else settings_path(name)
+    return from_mapping(cls, read_toml(path, "settings"), str(path))
+
+
+def from_mapping(cls, data: dict[str, Any], source: str):
+    """``cls(**data)`` with every value checked against the field's declared type."""
+    if not isinstance(data, dict):
+        raise SettingsError(f"{source}: expected a table of keys, not {data!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise SettingsError(f"{source}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(fields)}")
+    kw = {}
+    for name, f in fields.items():
+        if name in data:
+            kw[name] = coerce(hints[name], data[name], f"{source}: {name}")
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise SettingsError(f"{source}: missing key {name!r}")
+    try:
+        return cls(**kw)
+    except SettingsError as exc:
+        raise SettingsError(f"{source}: {exc}") from None
+
+
+def _kind(tp) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def coerce(tp, v: Any, where: str) -> Any:
+    """``v`` as type ``tp`` (float, int, bool, str, tuples, unions, dataclasses, None),
+    or SettingsError naming ``where``."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        errors = []
+        for arm in typing.get_args(tp):
+            try:
+                return coerce(arm, v, where)
+            except SettingsError as exc:
+                errors.append(str(exc))
+        kinds = " or ".join(_kind(a) for a in typing.get_args(tp))
+        raise SettingsError(f"{where} must be {kinds}, not {v!r}")
+    if tp is type(None):
+        if v is not None:
+            raise SettingsError(f"{where} must be empty, not {v!r}")
+        return None
+    if tp is float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise SettingsError(f"{where} must be a finite number, not {v!r}")
+        return float(v)
+    if tp is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise SettingsError(f"{where} must be a whole number, not {v!r}")
+        return v
+    if tp is bool:
+        if not isinstance(v, bool):
+            raise SettingsError(f"{where} must be true or false, not {v!r}")
+        return v
+    if tp is str:
+        if not isinstance(v, str):
+            raise SettingsError(f"{where} must be a string, not {v!r}")
+        return v
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(v, (list, tuple)):
+            raise SettingsError(f"{where} must be a list, not {v!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(coerce(args[0], x, f"{where}[{i}]") for i, x in enumerate(v))
+        if len(v) != len(args):
+            raise SettingsError(f"{where} must be a list of {len(args)}, not {len(v)}")
+        return tuple(coerce(a, x, f"{where}[{i}]") for i, (a, x) in enumerate(zip(args, v)))
+    if dataclasses.is_dataclass(tp):
+        try:
+            return from_mapping(tp, v, where)
+        except ValueError as exc:
+            raise SettingsError(str(exc)) from None
+    raise TypeError(f"{where}: no reader for the type {tp!r}")
+
+
+def plain(obj: Any) -> Any:
+    """Settings and tasks as JSON-ready data (manifests, the journal's key): dataclasses
+    as dicts, tuples as lists, a plant or a calibration as its own plain form."""
+    if hasattr(obj, "as_plain"):
+        return obj.as_plain()
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [plain(x) for x in obj]
+    if isinstance(obj, dict):
+        return {k: plain(v) for k, v in obj.items()}
+    if isinstance(obj, float) and math.isnan(obj):
+        return None
+    return obj
