@@ -1,9 +1,11 @@
-"""Run benchmarks: trials per second on 1 and 2 workers, where the time of the
-slowest experiment goes, and the full reproduction at the thesis's counts, per experiment.
+"""Run benchmarks: where each experiment's time goes, a frame's cost beside the renderer's
+floor, trials per second on 1 and 2 workers and on a Dask LocalCluster, and the full
+reproduction at the thesis's counts, per experiment.
 
-    .venv/bin/python benchmarks/bench_runs.py [--skip-full]
+    .venv/bin/python benchmarks/bench_runs.py [--skip-full] [--skip-dask]
 
-A benchmark prints figures; it asserts nothing.  The full reproduction writes into a
+A benchmark prints figures; it asserts nothing.  Ratios are taken within one run (the
+two sides timed in turn), so a machine's drift cancels.  Every run writes into a
 temporary folder, never into results/.
 """
 
@@ -15,31 +17,122 @@ import os
 import pstats
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from dataclasses import replace
+import numpy as np
 
-from p5cli.calibration import CALIBRATION_FILE, load_calibration, run_calibration
-from p5cli.plant import load_spec
+from p5cli.calibration import ensure_calibration
+from p5cli.experiment import Context
+from p5cli.plant import Plant, Static, load_spec
+from p5cli.protocols import EXPERIMENTS
 from p5cli.protocols import intercept as icp
-from p5cli.protocols import static_imaging as stat
 from p5cli.reproduce import reproduce_all
-from p5cli.runner import RunOptions, run_tasks
+from p5cli.runner import RunOptions, run_experiment, run_tasks
 
-#: Profile buckets by the Python function that spends the time (cProfile charges PyBullet's
-#: C calls, made through BulletClient's partials, to their caller): the first match wins.
+#: Profile buckets by where the time is spent (a function's own time, never double
+#: counted; cProfile charges PyBullet's C calls to the Python function that makes them, so
+#: "rendering" is the renderer call and "physics steps" the drive loop with Bullet's step
+#: inside it; ``step_costs`` splits the latter): the first match wins.
 BUCKETS = [
-    ("rendering", ("render_clean", "getCameraImage")),
-    ("physics", ("physics_step", "_camac_tick", "_advance", "stepSimulation", "move_to")),
-    ("vision", ("p5cli/vision/", "scipy/ndimage")),
-    ("camera noise", ("expose", "binarise", "rgb_to_grey")),
+    ("rendering", ("world.py:_render",)),
+    ("physics steps", ("arm.py:physics_step", "world.py:_advance", "p5cli/plant/scene.py", "p5cli/plant/targets.py",
+                       "arm.py:_camac_tick", "arm.py:counts_of", "arm.py:step", "arm.py:_refresh")),
+    ("start-up", ("world.py:__init__", "world.py:_build_world", "p5cli/plant/urdf.py", "gripper.py:__init__",
+                  "arm.py:__init__", "world.py:_take_client", "world.py:_give_client", "world.py:close")),
+    ("vision", ("p5cli/vision/", "scipy/ndimage", "p5cli/servo/tracker.py", "attempt.py:find_blob")),
+    ("camera noise", ("camera.py:expose", "camera.py:binarise", "camera.py:rgb_to_grey", "world.py:_depth_cm",
+                      "world.py:_table_depth_cm")),
 ]
 
 
-def trials_per_second(tmp: Path) -> None:
+def _bucket(stats: pstats.Stats) -> dict[str, float]:
+    totals = {name: 0.0 for name, _ in BUCKETS}
+    totals["the rest"] = 0.0
+    for (path, _line, func), (_cc, _nc, tottime, _ct, _callers) in stats.stats.items():
+        where = f"{path}:{func}"
+        for name, pats in BUCKETS:
+            if any(p in where for p in pats):
+                totals[name] += tottime
+                break
+        else:
+            totals["the rest"] += tottime
+    return totals
+
+
+def profile_experiments(tmp: Path) -> None:
+    """Each experiment at its quick settings, serially in this process, under cProfile."""
     spec = load_spec()
-    run_calibration(tmp / "cal", spec, seed=0)
-    cal = load_calibration(tmp / "cal" / CALIBRATION_FILE)
+    cal = ensure_calibration(tmp / "calibration", spec, 0)
+    rows = []
+    for name, exp in EXPERIMENTS.items():
+        d = tmp / name
+        d.mkdir()
+        ctx = Context(spec, 0, exp.quick_settings(exp.default_settings()), cal if exp.calibration else None,
+                      {i.experiment: tmp / i.experiment for i in exp.inputs})
+        prof = cProfile.Profile()
+        t = time.perf_counter()
+        prof.enable()
+        run_experiment(exp, d, ctx, RunOptions(workers=1))
+        prof.disable()
+        wall = time.perf_counter() - t
+        b = _bucket(pstats.Stats(prof))
+        total = sum(b.values()) or 1.0
+        rows.append((name, wall, {k: v / total for k, v in b.items()}))
+    names = [n for n, _ in BUCKETS] + ["the rest"]
+    print("where the time goes, each experiment at its --quick settings on 1 worker (% of its profiled time):")
+    print(f"  {'experiment':<20} {'wall s':>7} " + " ".join(f"{n[:14]:>14}" for n in names))
+    for name, wall, share in rows:
+        print(f"  {name:<20} {wall:7.1f} " + " ".join(f"{100 * share[n]:13.0f}%" for n in names))
+
+
+def frame_costs(pairs: int = 40) -> None:
+    """A frame's cost at home beside the renderer's floor there: the same view with only the
+    objects drawn (the floor and the table left out, no segmentation, no noise)."""
+    with Plant(seed=0) as plant:
+        plant.place_object(Static(92.0, 3.0))
+        plant.laser_on = True
+
+        def floor_render():
+            plant._place_laser_spot()
+            plant.scene.show_ground(False)
+            plant._render(plant.camera_pose(), segmentation=False)
+
+        kinds = {"renderer floor (objects only)": floor_render,
+                 "render_clean, short cut": lambda: plant.render_clean(),
+                 "render_clean, full scene": lambda: plant.render_clean(full=True),
+                 "snap (render, noise, threshold, sync wait)": lambda: plant.snap()}
+        times = {k: [] for k in kinds}
+        for _ in range(pairs):
+            for k, fn in kinds.items():
+                t = time.perf_counter()
+                fn()
+                times[k].append(time.perf_counter() - t)
+        base = np.array(times["renderer floor (objects only)"])
+        print("one 256 x 240 frame at home (median of", pairs, "interleaved rounds; ratio to the floor, pair by pair):")
+        for k, v in times.items():
+            v = np.array(v)
+            print(f"  {k:<44} {1e3 * np.median(v):6.2f} ms   x{np.median(v / base):.2f}")
+
+
+def step_costs(steps: int = 4800) -> None:
+    """One physics step of a held arm: the whole step, and Bullet's stepSimulation alone."""
+    with Plant(seed=0) as plant:
+        plant.place_object(Static(92.0, 3.0))
+        t = time.perf_counter()
+        plant.step(steps * plant.dt)
+        whole = (time.perf_counter() - t) / steps
+        t = time.perf_counter()
+        for _ in range(steps):
+            plant._bc.stepSimulation()
+        bullet = (time.perf_counter() - t) / steps
+    print(f"one physics step, holding: {1e6 * whole:.1f} us, of which Bullet's stepSimulation {1e6 * bullet:.1f} us "
+          f"(Python and the drive's PyBullet calls: {1e6 * (whole - bullet):.1f} us)")
+
+
+def trials_per_second(tmp: Path, dask: bool) -> None:
+    spec = load_spec()
+    cal = ensure_calibration(tmp / "cal", spec, 0)
     look = replace(icp.LINEAR.default_settings(), motions=("linear-x", "circular"), horizons_s=(3.0, 9.0), trials=24)
     tasks = icp.look_tasks(spec, cal, look, 0)
     rates = {}
@@ -47,36 +140,19 @@ def trials_per_second(tmp: Path) -> None:
         t = time.perf_counter()
         run_tasks(icp.intercept_trial, tasks, workers=w)
         rates[w] = len(tasks) / (time.perf_counter() - t)
-        print(f"Table 4.2 trials, {w} worker(s): {rates[w]:.2f} trials/s ({len(tasks)} trials, process start included)")
+        print(f"Table 4.2 trials, {w} worker(s): {rates[w]:.2f} trials/s ({len(tasks)} trials, pool start included)")
     print(f"speed-up on 2 workers: {rates[2] / rates[1]:.2f} (this machine has {os.cpu_count()} CPUs)")
+    if not dask:
+        return
+    from distributed import LocalCluster
 
-
-def profile_static_imaging() -> None:
-    spec = load_spec()
-    task = stat.make_tasks(spec, replace(stat.EXPERIMENT.default_settings(), measurements=200), 0)[0]
-    prof = cProfile.Profile()
-    t = time.perf_counter()
-    prof.enable()
-    stat.static_run(task)
-    prof.disable()
-    wall = time.perf_counter() - t
-    st = pstats.Stats(prof)
-    # tottime per function, summed by bucket (a function's own time, never double-counted)
-    totals = {name: 0.0 for name, _ in BUCKETS}
-    other = 0.0
-    for (path, _line, func), (_cc, _nc, tottime, _ct, _callers) in st.stats.items():
-        where = f"{path}:{func}"
-        for name, pats in BUCKETS:
-            if any(p in where for p in pats):
-                totals[name] += tottime
-                break
-        else:
-            other += tottime
-    total = sum(totals.values()) + other
-    print(f"static-imaging, one run of 200 measurements x 4 methods: {wall:.2f} s wall "
-          f"({1e3 * wall / 200:.1f} ms per measurement)")
-    for name, v in [*totals.items(), ("bookkeeping and the rest", other)]:
-        print(f"  {name:<26} {v:6.2f} s  {100 * v / total:5.1f}%")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        run_tasks(icp.intercept_trial, tasks[:2], scheduler=cluster.scheduler_address)  # the workers' imports
+        t = time.perf_counter()
+        run_tasks(icp.intercept_trial, tasks, scheduler=cluster.scheduler_address)
+        rate = len(tasks) / (time.perf_counter() - t)
+    print(f"Dask LocalCluster, 2 workers: {rate:.2f} trials/s; parallel efficiency {rate / rates[1] / 2:.0%} "
+          f"(rate over twice the 1-worker rate)")
 
 
 def full_reproduction() -> None:
@@ -94,11 +170,15 @@ def full_reproduction() -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description="p5 run benchmarks")
-    ap.add_argument("--skip-full", action="store_true", help="leave out the full reproduction (~7 min)")
+    ap.add_argument("--skip-full", action="store_true", help="leave out the full reproduction (minutes)")
+    ap.add_argument("--skip-dask", action="store_true", help="leave out the Dask LocalCluster")
     args = ap.parse_args()
+    frame_costs()
+    step_costs()
     with tempfile.TemporaryDirectory() as d:
-        trials_per_second(Path(d))
-    profile_static_imaging()
+        trials_per_second(Path(d), not args.skip_dask)
+    with tempfile.TemporaryDirectory() as d:
+        profile_experiments(Path(d))
     if not args.skip_full:
         full_reproduction()
 

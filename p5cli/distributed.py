@@ -3,7 +3,7 @@
 Start a cluster with ``dask scheduler`` on one machine and ``dask worker
 tcp://HOST:8786 --nthreads 1`` on each (one thread per worker process: a PyBullet
 client lives in the process that made it).  Every worker needs this package installed
-(``pip install -e '.[dask]'``) and the project's ``experiments/`` files.
+(``pip install '.[dask]'``; the default plant and settings ship inside it).
 """
 
 from __future__ import annotations

@@ -108,3 +108,20 @@ def headline(root: Path) -> str:
             th = f"{g.at['mean_err_x', 'thesis']:.2f}, {g.at['mean_err_y', 'thesis']:.2f}"
             lines.append(f"| 4.2 | {row}: mean \\|error\\| x, y (full-frame px) | {sim} | {th} |")
     return "\n".join(lines) + "\n"
+
+
+def run_time(root: Path) -> str:
+    """The run's wall time in words, from its manifests: the whole, the thesis's
+    experiments, the grasp."""
+    from .protocols import EXPERIMENTS
+
+    root = Path(root)
+    walls = {n: read_manifest(root / n)["wall_seconds"] for n in ["snapshot", "calibration", *EXPERIMENTS]
+             if (root / n / "manifest.json").exists()}
+    total = sum(walls.values())
+    grasp = walls.get("grasp", 0.0)
+    workers = read_manifest(root / "static-imaging").get("workers", "")
+    return (f"`make reproduce` runs all of them at the thesis's counts: the committed run took "
+            f"{total / 60:.1f} minutes of wall time on {workers} workers ({(total - grasp) / 60:.1f} for the "
+            f"thesis's experiments and the other extensions, {grasp / 60:.1f} for the 300 grasps; the sum of "
+            f"its manifests' wall seconds).\n")

@@ -144,10 +144,26 @@ def _serial(fn, items) -> Iterator[tuple[int, Any]]:
         yield i, trial(t)
 
 
+#: The worker pool, kept from one run to the next in this process (``p5 reproduce`` runs
+#: every experiment on the same workers; starting a pool of fresh interpreters costs ~1 s).
+_POOL: dict = {"pool": None, "workers": 0}
+
+
+def _pool(workers: int, fresh: bool = False) -> ProcessPoolExecutor:
+    """The kept pool of ``workers`` processes (a new one when ``fresh``, when the count
+    differs, or when none is kept)."""
+    if fresh or _POOL["pool"] is None or _POOL["workers"] != workers:
+        if _POOL["pool"] is not None:
+            _POOL["pool"].shutdown(wait=False, cancel_futures=True)
+        # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited
+        _POOL.update(pool=ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")),
+                     workers=workers)
+    return _POOL["pool"]
+
+
 def _processes(fn, items, workers: int) -> Iterator[tuple[int, Any]]:
-    # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited.
     # A worker killed mid-trial breaks the pool: every trial it had not returned is run
-    # again in a fresh pool.  The kill fault strikes in the first pool only: a trial it
+    # again in a fresh pool.  The kill fault strikes in the first attempt only: a trial it
     # dooms that the break left unstarted runs once, marked fault:kill all the same.
     from concurrent.futures.process import BrokenProcessPool
 
@@ -155,8 +171,13 @@ def _processes(fn, items, workers: int) -> Iterator[tuple[int, Any]]:
     first = True
     while pending:
         retry = []
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        try:
+            pool = _pool(workers, fresh=not first)
             futures = {pool.submit(_Trial(fn, die=first), t): (i, t) for i, t in pending}
+        except BrokenProcessPool:  # the kept pool died since the last run
+            pool = _pool(workers, fresh=True)
+            futures = {pool.submit(_Trial(fn, die=first), t): (i, t) for i, t in pending}
+        try:
             for fut in as_completed(futures):
                 i, t = futures[fut]
                 try:
@@ -167,6 +188,9 @@ def _processes(fn, items, workers: int) -> Iterator[tuple[int, Any]]:
                     retry.append((i, t))
                     continue
                 yield i, result
+        finally:  # a run abandoned half-way (an error, an interrupt) leaves nothing queued in the kept pool
+            for fut in futures:
+                fut.cancel()
         if len(retry) == len(pending) and not first:
             raise RuntimeError("worker processes keep dying on trials the kill fault does not touch")
         pending, first = sorted(retry), False

@@ -1,27 +1,33 @@
-"""Regenerate README.md's headline table from the committed reference run (results/).
+"""Regenerate README.md's parts that come from the committed reference run (results/):
+the headline table and the reproduction's wall time.
 
     .venv/bin/python scripts/update_readme.py
 
-The table sits between the markers below; tests/test_tables.py fails when it differs from
+Each part sits between its markers; tests/test_tables.py fails when one differs from
 what this script would write, so the README never shows numbers the run did not make.
 """
 
 from pathlib import Path
 
-from p5cli.report import headline
+from p5cli.report import headline, run_time
 
 ROOT = Path(__file__).resolve().parents[1]
-START, END = "<!-- headline:start (scripts/update_readme.py) -->", "<!-- headline:end -->"
+PARTS = {"headline": headline, "runtime": run_time}
 
 
-def render(text: str, table: str) -> str:
-    a, b = text.index(START) + len(START), text.index(END)
-    return text[:a] + "\n" + table + text[b:]
+def render(text: str, root: Path) -> str:
+    """``text`` with every part between ``<!-- NAME:start ... -->`` and ``<!-- NAME:end -->``
+    rewritten from the run in ``root``."""
+    for name, make in PARTS.items():
+        start, end = f"<!-- {name}:start (scripts/update_readme.py) -->", f"<!-- {name}:end -->"
+        a, b = text.index(start) + len(start), text.index(end)
+        text = text[:a] + "\n" + make(root) + text[b:]
+    return text
 
 
 def main() -> None:
     path = ROOT / "README.md"
-    path.write_text(render(path.read_text(), headline(ROOT / "results")))
+    path.write_text(render(path.read_text(), ROOT / "results"))
     print(f"updated {path}")
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from p5cli.kinematics import JOINT_LIMITS_RAD, fk, home_joints, working_joints
-from p5cli.plant import Plant, Static
+from p5cli.plant import GraspScene, Plant, Shape, Static, Surface, TableScene
 from p5cli.plant.camera import rgb_to_grey
 
 
@@ -173,3 +173,34 @@ def test_noise_is_sparse_and_thresholded(plant):
 def test_rgb_to_grey_weights():
     px = np.array([[[255, 255, 255, 255], [0, 0, 0, 255]]], dtype=np.uint8)
     assert np.allclose(rgb_to_grey(px), [[255.0, 0.0]])
+
+
+_SCENES = {"disk": lambda: None,
+           "rectangle": lambda: TableScene(shape=Shape("r", "rectangle", sides_cm=(4.0, 1.5), yaw_deg=30.0)),
+           "step": lambda: TableScene(surface=Surface("s", "step", 5.0, x_cm=95.0)),
+           "grasp": lambda: GraspScene()}
+
+
+@pytest.mark.parametrize("name", list(_SCENES))
+def test_the_render_short_cut_gives_the_full_frame(spec, name):
+    """Over poses that see only the table and poses that see past its edge, laser on and
+    off: the frame without the floor and table drawn equals the full frame, pixel for
+    pixel; and the short cut is taken where it can be."""
+    with Plant(seed=0, spec=spec, scene=_SCENES[name]()) as plant:
+        plant.place_object(Static(92.0, 2.0))
+        plant.step(0.3)
+        for x, y in [(90, 0), (92, 2), (76, 15), (94, 15), (103, 0), (46, 0), (40, 20), (120, -50), (135, 0)]:
+            for z in (60.0,) if name != "grasp" else (60.0, 30.0):
+                plant.set_joints(working_joints(x, y, z))
+                for laser in (True, False):
+                    plant.laser_on = laser
+                    full, short = plant.render_clean(full=True), plant.render_clean()
+                    diff = np.argwhere(full != short)
+                    assert len(diff) == 0, f"{name} at ({x}, {y}, {z}) laser {laser}: pixels (row, col) {diff[:5].tolist()}"
+        counts = plant.render_counts
+    if name == "step":
+        assert counts["short"] == 0  # a relief sends every frame through the full path
+    else:
+        assert counts["short"] >= 8 and counts["full"] > counts["short"] // 2
+    if name == "disk":
+        assert counts["back"] >= 1  # poses where the disk's rim meets the table: the full path decides

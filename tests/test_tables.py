@@ -136,10 +136,8 @@ def test_readme_headline_is_the_committed_run():
     spec = importlib.util.spec_from_file_location("update_readme", root / "scripts" / "update_readme.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    from p5cli.report import headline
-
     text = (root / "README.md").read_text()
-    assert mod.render(text, headline(REFERENCE)) == text, "run scripts/update_readme.py after a reference run"
+    assert mod.render(text, REFERENCE) == text, "run scripts/update_readme.py after a reference run"
 
 
 def test_closed_loop_reference_meets_issue_7s_targets():

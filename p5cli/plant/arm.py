@@ -33,6 +33,7 @@ PyBullet integrates everything; nothing here sets a position except ``teleport``
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -121,6 +122,31 @@ class CamacDrive:
         self.v_cmd = np.zeros(5)
         self.integral = np.zeros(5)
         self.settled = True
+        # the per-step loop runs on Python floats (the same IEEE arithmetic as the arrays, without
+        # numpy's per-call cost on five numbers) and calls PyBullet directly with the client's id
+        self._kp, self._ki, self._tau_max = self.kp.tolist(), self.ki.tolist(), self.tau_max.tolist()
+        self._k_m, self._c_m, self._i_m = self.k_mount.tolist(), self.c_mount.tolist(), self.mount_inertia.tolist()
+        cid = bc._client
+        self._get_states = functools.partial(pb.getJointStates, physicsClientId=cid)
+        self._set_torques = functools.partial(pb.setJointMotorControlArray, physicsClientId=cid)
+        self._step_simulation = functools.partial(pb.stepSimulation, physicsClientId=cid)
+        self._refresh()
+
+    @property
+    def integral(self) -> np.ndarray:
+        """The velocity loops' integrals of the velocity error, rad (one per arm joint)."""
+        return np.array(self._integral)
+
+    @integral.setter
+    def integral(self, value) -> None:
+        self._integral = [float(v) for v in np.asarray(value, dtype=float).reshape(5)]
+
+    def _refresh(self) -> None:
+        """The tick-rate state as Python floats for the per-step loop."""
+        self._v = self.v_cmd.tolist()
+        self._tb = self.tach_bias.x.tolist()
+        self._rest = self.mount_rest.x.tolist()
+        self._vibl = self.vib.tolist()
 
     # ----------------------------------------------------------- encoders
     def counts_of(self, q) -> np.ndarray:
@@ -145,6 +171,7 @@ class CamacDrive:
             self.bc.resetJointState(self.robot, j, float(v), 0.0)
         self.target_counts = self.counts_of(q)
         self.v_cmd[:] = 0.0
+        self._refresh()
         # preload the integrators with the gravity torque so the hold starts balanced
         full = list(q) + [float(v) for v in self.mount_rest.x] + self._extra
         zeros = [0.0] * len(full)
@@ -175,26 +202,31 @@ class CamacDrive:
         self.vib = self.vib_std * self.rng.standard_normal(2)
 
     def physics_step(self, step_index: int) -> None:
-        """One physics step: the CAMAC tick when due, the analogue loops, then PyBullet."""
-        states = self.bc.getJointStates(self.robot, self.all_idx)
-        q = np.array([s[0] for s in states])
-        qd = np.array([s[1] for s in states])
+        """One physics step: the CAMAC tick when due, the analogue loops, then PyBullet.
+
+        Per joint i: ev = v_cmd - (qdot + b); the integrator advances by ev dt unless the
+        torque kp ev + ki integral saturates; the torque is clipped at the motor's limit.
+        The mount: tau_m = -k (q_m - q_rest) - c qdot_m + I_m a_vib."""
+        states = self._get_states(self.robot, self.all_idx)
         if step_index % self.tick_steps == 0:
-            self._camac_tick(q[:5])
+            self._camac_tick(np.array([s[0] for s in states[:5]]))
             if self.faults is not None:
                 j = self.faults.stalled_joint(step_index, self.dt)
                 if j is not None:
                     self.v_cmd[j] = 0.0  # the stalled joint's drive ignores the CAMAC
-        # tachometer loop with integral action; integrate only when not saturated
-        ev = self.v_cmd - (qd[:5] + self.tach_bias.x)
-        integ = self.integral + ev * self.dt
-        tau = self.kp * ev + self.ki * integ
-        sat = np.abs(tau) > self.tau_max
-        self.integral = np.where(sat, self.integral, integ)
-        tau = np.clip(tau, -self.tau_max, self.tau_max)
-        # compliant mount
-        tau_m = (-self.k_mount * (q[5:] - self.mount_rest.x) - self.c_mount * qd[5:]
-                 + self.mount_inertia * self.vib)
-        self.bc.setJointMotorControlArray(self.robot, self.all_idx, pb.TORQUE_CONTROL,
-                                          forces=np.concatenate([tau, tau_m]).tolist())
-        self.bc.stepSimulation()
+            self._refresh()
+        dt, v, tb, integral = self.dt, self._v, self._tb, self._integral
+        forces = []
+        for i in range(5):
+            ev = v[i] - (states[i][1] + tb[i])
+            integ = integral[i] + ev * dt
+            tau = self._kp[i] * ev + self._ki[i] * integ
+            lim = self._tau_max[i]
+            if not abs(tau) > lim:  # integrate only when not saturated
+                integral[i] = integ
+            forces.append(min(max(tau, -lim), lim))
+        for j in range(2):  # the compliant mount
+            q_m, qd_m = states[5 + j][0], states[5 + j][1]
+            forces.append(-self._k_m[j] * (q_m - self._rest[j]) - self._c_m[j] * qd_m + self._i_m[j] * self._vibl[j])
+        self._set_torques(self.robot, self.all_idx, pb.TORQUE_CONTROL, forces=forces)
+        self._step_simulation()

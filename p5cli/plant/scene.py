@@ -19,6 +19,7 @@ Positions at this API are base-frame cm; PyBullet's are metres (converted here).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -106,13 +107,16 @@ class TableScene:
     def build_ground(self, bc, spec) -> None:
         """Floor plane, table and relief (before the robot)."""
         self.bc, self.spec = bc, spec
+        self._reset_pose = functools.partial(pb.resetBasePositionAndOrientation, physicsClientId=bc._client)
         geo = spec.geometry
         floor_z = geo.floor_z_cm * M_PER_CM
-        bc.createMultiBody(0, bc.createCollisionShape(pb.GEOM_PLANE), -1, basePosition=[0, 0, floor_z])
+        self.floor = bc.createMultiBody(0, bc.createCollisionShape(pb.GEOM_PLANE), -1, basePosition=[0, 0, floor_z])
         # the table: a black box whose top is the plane z = 0
         sx, sy = (v * M_PER_CM / 2 for v in geo.table_size_cm)
         tcx, tcy = (v * M_PER_CM for v in geo.table_centre_xy_cm)
         self.table = _box(bc, [sx, sy, -floor_z / 2], [*spec.table.rgb, 1], [tcx, tcy, floor_z / 2])
+        self._ground_rgba = {self.floor: [1.0, 1.0, 1.0, 1.0], self.table: [*spec.table.rgb, 1.0]}
+        self._ground_shown = True
         if self.surface is not None:
             self._build_relief(self.surface)
 
@@ -162,6 +166,43 @@ class TableScene:
             self._quat = list(pb.getQuaternionFromEuler([0.0, 0.0, math.radians(s.yaw_deg)]))
         self.object = bc.createMultiBody(0, col, vis, basePosition=[0, 0, th / 2], baseOrientation=self._quat)
 
+    # ------------------------------------------------------------- rendering
+    def covers_view(self, T_base_cam_cm: np.ndarray, K: np.ndarray, size, margin_px: float = 2.0) -> bool:
+        """Whether the table's top covers the whole image: every ray through the image's
+        corners (``margin_px`` beyond them) points down and meets the plane z = 0 inside
+        the table.  The image of a rectangle on a plane is convex, so then every pixel's
+        ray meets the table top (or something standing on it) first: the floor and the
+        table's sides cannot be seen.  Never with a relief on the table (its blocks'
+        bottom faces lie in the table's top)."""
+        if self.surface is not None:
+            return False
+        g = self.spec.geometry
+        (cx, cy), (sx, sy) = g.table_centre_xy_cm, g.table_size_cm
+        w, h = size
+        R, o = T_base_cam_cm[:3, :3], T_base_cam_cm[:3, 3]
+        if o[2] <= 0.0:
+            return False
+        for u in (-0.5 - margin_px, w - 0.5 + margin_px):
+            for v in (-0.5 - margin_px, h - 0.5 + margin_px):
+                ray = R @ np.array([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], 1.0])
+                if ray[2] >= 0.0:
+                    return False
+                s = -o[2] / ray[2]
+                x, y = o[0] + s * ray[0], o[1] + s * ray[1]
+                if not (cx - sx / 2 < x < cx + sx / 2 and cy - sy / 2 < y < cy + sy / 2):
+                    return False
+        return True
+
+    def show_ground(self, shown: bool) -> None:
+        """Draw the floor and the table (True), or leave them out of the renderer's picture
+        (their colours' alpha 0; a visual change only: their collision shapes are as they
+        were)."""
+        if shown == self._ground_shown:
+            return
+        for body, rgba in self._ground_rgba.items():
+            self.bc.changeVisualShape(body, -1, rgbaColor=rgba if shown else [*rgba[:3], 0.0])
+        self._ground_shown = shown
+
     # ---------------------------------------------------------------- motion
     @property
     def moving(self) -> bool:
@@ -174,9 +215,10 @@ class TableScene:
         self.update(t_s)
 
     def update(self, t_s: float) -> None:
-        """Put the object where its motion has it at sim time ``t_s``."""
+        """Put the object where its motion has it at sim time ``t_s`` (every physics step
+        of a moving object: PyBullet is called directly with the client's id)."""
         x, y = self.target.xy_cm(t_s)
-        self.bc.resetBasePositionAndOrientation(self.object, [x * M_PER_CM, y * M_PER_CM, self._half_h], self._quat)
+        self._reset_pose(self.object, [x * M_PER_CM, y * M_PER_CM, self._half_h], self._quat)
 
     def surface_height_cm(self, x_cm: float) -> float:
         """Height of the relief's top at base x (0 where there is none), cm."""

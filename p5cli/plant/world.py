@@ -37,6 +37,30 @@ from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOI
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0
+#: The table top's grey by (table colour, lighting, image size): see ``Plant._table_grey``.
+_TABLE_GREY: dict = {}
+#: Emptied PyBullet clients kept for the next plants of this process (at most ``_MAX_FREE``).
+_FREE_CLIENTS: list = []
+_MAX_FREE = 4
+
+
+def _take_client() -> BulletClient:
+    if _FREE_CLIENTS:
+        return _FREE_CLIENTS.pop()
+    with quiet_fds():
+        return BulletClient(connection_mode=pb.DIRECT)
+
+
+def _give_client(bc: BulletClient) -> None:
+    if len(_FREE_CLIENTS) < _MAX_FREE:
+        bc.resetSimulation()
+        _FREE_CLIENTS.append(bc)
+    else:
+        bc.disconnect()
+
+
+#: A fragment this close to the table's plane (relative depth) counts as meeting it.
+_TIE = 2e-5
 
 
 @dataclass
@@ -86,8 +110,7 @@ class Plant:
         cam_ss, dist_ss = np.random.SeedSequence(self.seed).spawn(2)
         self.intrinsics = Intrinsics.from_spec(self.spec)
         self.vidicon = Vidicon(self.spec, np.random.default_rng(cam_ss))
-        with quiet_fds():
-            self._bc = BulletClient(connection_mode=pb.DIRECT)
+        self._bc = _take_client()
         self._closed = False
         phys = self.spec.physics
         self.dt = float(phys.dt_s)
@@ -98,6 +121,16 @@ class Plant:
         self._frame_steps = self._whole_steps(1.0 / self.spec.camera.fps, "the video frame period 1/fps")
         self._sync_steps = self._whole_steps(1.0 / self.spec.camera.sync_hz, "the vertical sync period 1/sync_hz")
         self.scene = scene if scene is not None else TableScene()
+        self._pixel_rays = None
+        #: frames rendered without the floor and table, with everything, and sent back to the full path
+        self.render_counts = {"short": 0, "full": 0, "back": 0}
+        #: A list collects every snap's clean image (``frames_seen``); clean images in
+        #: ``frames_given`` are used by the next snaps instead of rendering.  A run of the same
+        #: seed and the same calls renders the same images (rendering changes no physics, and
+        #: the camera's noise is still drawn for each), so a second run can be given the
+        #: first's: an experiment that branches after a common look renders it once.
+        self.frames_seen: list | None = None
+        self.frames_given: list = []
         with quiet_fds():
             self._build_world(d5_cm)
         self.faults = FaultInjector(self.spec.fault_rates(), self.seed)
@@ -258,20 +291,90 @@ class Plant:
         self._bc.resetBasePositionAndOrientation(self.spot, (pos + normal * self._spot_h).tolist(),
                                                  _quat_z_to(normal))
 
-    def render_clean(self) -> np.ndarray:
-        """The noiseless grey image (float 0-255) PyBullet renders right now, zoomed size."""
+    def render_clean(self, full: bool = False) -> np.ndarray:
+        """The noiseless grey image (float 0-255) PyBullet renders right now, zoomed size.
+
+        Where the table covers the whole view (``scene.covers_view``), the renderer is not
+        asked to draw the floor or the table (most of its fill): it leaves their pixels
+        empty, and they take the grey the renderer gives the table's top, which is one
+        value (a flat face of one colour under a light straight down; measured once per
+        process from a full frame, and the short cut is not used if it is not one value).
+        A pixel where something was drawn at or beyond the table's plane (a face meeting
+        the table, whose pixel the drawing order decides, or a body hidden under it) sends
+        the frame back through the full path.  So the frame is the same pixel for pixel;
+        ``full=True`` draws everything (the reference the tests hold the short cut to)."""
         self._place_laser_spot()
+        w, h = self.intrinsics.zoom_size
+        T_base_cam = self.camera_pose()
+        fast = not full and self.scene.covers_view(T_base_cam, self.intrinsics.K_zoom, (w, h))
+        fill = self._table_grey() if fast else None
+        if fill is not None:
+            self.scene.show_ground(False)
+            img = self._render(T_base_cam, segmentation=True)
+            mask = np.asarray(img[4]).reshape(h, w) >= 0
+            drawn = np.flatnonzero(mask)
+            if not np.any(self._depth_cm(img, drawn) >= self._table_depth_cm(T_base_cam, drawn) * (1.0 - _TIE)):
+                grey = np.full((h, w), fill)
+                if len(drawn):  # the grey of the drawn pixels' bounding box (at least 2 wide: numpy's
+                    # arithmetic for a one-pixel-wide image differs in the last bit from a wider one's)
+                    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+                    r0, r1 = rows[0], rows[-1] + 1
+                    c0, c1 = min(cols[0], w - 2), max(cols[-1] + 1, min(cols[0], w - 2) + 2)
+                    rgba = np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4)
+                    box = rgb_to_grey(rgba[r0:r1, c0:c1])
+                    sub = mask[r0:r1, c0:c1]
+                    grey[r0:r1, c0:c1][sub] = box[sub]
+                self.render_counts["short"] += 1
+                return grey
+            self.render_counts["back"] += 1
+        self.render_counts["full"] += 1
+        self.scene.show_ground(True)
+        img = self._render(T_base_cam, segmentation=False)
+        return rgb_to_grey(np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4))
+
+    def _depth_cm(self, img, pixels: np.ndarray) -> np.ndarray:
+        """Depth along the optical axis of the drawn fragment at each of ``pixels`` (flat
+        indices), cm, from the renderer's z-buffer b: z = f n / (f - (f - n) b)."""
+        n, f = self.intrinsics.near_cm, self.intrinsics.far_cm
+        b = np.asarray(img[3], dtype=float).reshape(-1)[pixels]
+        return f * n / (f - (f - n) * b)
+
+    def _table_depth_cm(self, T_base_cam: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+        """Depth along the optical axis at which each of ``pixels``' rays meets z = 0, cm."""
+        if self._pixel_rays is None:
+            w, h = self.intrinsics.zoom_size
+            K = self.intrinsics.K_zoom
+            u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+            self._pixel_rays = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)]).reshape(3, -1)
+        down = T_base_cam[2, :3] @ self._pixel_rays[:, pixels]  # each ray's base-z per unit depth
+        with np.errstate(divide="ignore"):
+            return np.where(down < 0, -T_base_cam[2, 3] / down, np.inf)
+
+    def _render(self, T_base_cam: np.ndarray, segmentation: bool):
         cam = self.spec.camera
         w, h = self.intrinsics.zoom_size
-        T_world_cam_m = self.camera_pose()
+        T_world_cam_m = T_base_cam.copy()
         T_world_cam_m[:3, 3] *= M_PER_CM
-        img = self._bc.getCameraImage(
+        return self._bc.getCameraImage(
             w, h, viewMatrix=gl_view(T_world_cam_m), projectionMatrix=self.intrinsics.gl_projection(),
             renderer=pb.ER_TINY_RENDERER, shadow=0, lightDirection=[0.0, 0.0, 1.0],
             lightAmbientCoeff=cam.light_ambient, lightDiffuseCoeff=cam.light_diffuse,
-            lightSpecularCoeff=0.0, flags=pb.ER_NO_SEGMENTATION_MASK)
-        rgba = np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4)
-        return rgb_to_grey(rgba)
+            lightSpecularCoeff=0.0, flags=0 if segmentation else pb.ER_NO_SEGMENTATION_MASK)
+
+    def _table_grey(self) -> float | None:
+        """The grey the renderer gives the table's top here (None: not one value), from one
+        full frame of the present view; cached for the process by colour and lighting."""
+        cam = self.spec.camera
+        key = (tuple(self.spec.table.rgb), cam.light_ambient, cam.light_diffuse, self.intrinsics.zoom_size)
+        if key not in _TABLE_GREY:
+            self.scene.show_ground(True)
+            img = self._render(self.camera_pose(), segmentation=True)
+            w, h = self.intrinsics.zoom_size
+            grey = rgb_to_grey(np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4))
+            table = grey[np.asarray(img[4]).reshape(h, w) == self.scene.table]
+            values = np.unique(table)
+            _TABLE_GREY[key] = float(values[0]) if len(values) == 1 else None
+        return _TABLE_GREY[key]
 
     def snap(self) -> Frame:
         """Acquire a zoomed frame: wait for the next vertical sync (RS-170: 60 fields/s),
@@ -281,16 +384,20 @@ class Plant:
         t_exp = self.now
         T05 = self.link5_pose()
         drop, burst, hide = self.faults.frame_faults() if self.faults.active else (False, False, False)
-        if hide:  # something passes over the target: it is not in this image (no physics step in between)
+        if self.frames_given:  # the same frame as a run of the same seed rendered before (see __init__)
+            clean = self.frames_given.pop(0)
+        elif hide:  # something passes over the target: it is not in this image (no physics step in between)
             obj = self.scene.object
             pos, orn = self._bc.getBasePositionAndOrientation(obj)
             vel = self._bc.getBaseVelocity(obj)
             self._bc.resetBasePositionAndOrientation(obj, [pos[0], pos[1], -5.0], orn)
-            clean = self.render_clean()
+            clean = self.render_clean(full=True)  # under the table, which must be drawn to hide it
             self._bc.resetBasePositionAndOrientation(obj, pos, orn)
             self._bc.resetBaseVelocity(obj, *vel)
         else:
             clean = self.render_clean()
+        if self.frames_seen is not None:
+            self.frames_seen.append(clean)
         grey = self.vidicon.expose(clean)
         if burst:
             grey = self.faults.burst(grey)
@@ -304,9 +411,11 @@ class Plant:
 
     # -------------------------------------------------------------- lifetime
     def close(self) -> None:
+        """End the plant; its PyBullet client is emptied (``resetSimulation``) and kept for
+        the next plant in this process (a fresh connection costs more than the reset)."""
         if not self._closed:
-            self._bc.disconnect()
             self._closed = True
+            _give_client(self._bc)
 
     def __enter__(self) -> "Plant":
         return self

@@ -17,7 +17,7 @@ import pandas as pd
 from ..estimation.bounds import crlb_circular, crlb_linear
 from ..experiment import Context, Experiment, Input, Outcome
 from ..settings import SettingsError, load_settings
-from .intercept import ESTIMATORS, MOTIONS, LookSettings, intercept_trial, look_tasks
+from .intercept import ESTIMATORS, MOTIONS, BranchTask, LookSettings, branch_trial, look_tasks
 from .kalman import measurement_sigma_px
 
 
@@ -97,22 +97,35 @@ class CompareEstimators(Experiment):
         return replace(super().default_settings(path), look=load_settings(LookSettings, "intercept"))
 
     def tasks(self, ctx: Context):
+        """One task per look (images, interval) x motion x horizon x trial, carrying every
+        estimator that takes that look (the thesis's only the three images): the look is
+        simulated and rendered once and each estimator's trial branches from it."""
         s = ctx.settings
         tasks = []
-        for est in s.estimators:
-            for images, interval in s.looks:
-                if est.startswith("thesis") and int(images) != 3:
-                    continue
-                look = replace(s.look, estimator=est, images=int(images), interval_s=float(interval))
-                tasks += look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions, s.horizons_s, s.trials)
+        for images, interval in s.looks:
+            ests = tuple(e for e in s.estimators if not (e.startswith("thesis") and int(images) != 3))
+            if not ests:
+                continue
+            look = replace(s.look, estimator=ests[0], images=int(images), interval_s=float(interval))
+            tasks += [BranchTask(t, ests) for t in look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions,
+                                                               s.horizons_s, s.trials)]
         return tasks
 
-    trial = staticmethod(intercept_trial)
+    trial = staticmethod(branch_trial)
 
     def summarise(self, ctx, records):
+        s = ctx.settings
         static = ctx.input("static-imaging")
         sigma = measurement_sigma_px(pd.read_csv(static / "summary.csv"), int(ctx.spec.camera.zoom))
-        trials = pd.DataFrame(records)
+        # the rows in estimator, look, motion, horizon, trial order
+        looks = {(int(i), float(dt)): k for k, (i, dt) in enumerate(s.looks)}
+        order = {"estimator": {e: k for k, e in enumerate(s.estimators)},
+                 "motion": {m: k for k, m in enumerate(s.motions)}, "horizon": {h: k for k, h in enumerate(s.horizons_s)}}
+        flat = [r for group in records for r in group]
+        flat.sort(key=lambda r: (order["estimator"][r["estimator"]], looks[(r["images"], r["interval_s"])],
+                                 order["motion"][f"{r['motion']}-{r['axis']}" if r["axis"] else r["motion"]],
+                                 order["horizon"][r["horizon"]], r["trial"]))
+        trials = pd.DataFrame(flat)
         trials["motion_name"] = [f"{m}-{a}" if a else m for m, a in zip(trials.motion, trials.axis.fillna(""))]
         trials["err"] = np.hypot(trials.err_x, trials.err_y)
         table = estimator_table(trials, ctx.spec, sigma, pd.read_csv(static / "allan.csv"))

@@ -182,9 +182,12 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask):
     return q, pred, target, "ok"
 
 
-def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator) -> dict:
-    """Setup, images, calculation, latency, guard and move; leaves the plant after the move."""
+def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None) -> dict:
+    """Setup, images, calculation, latency, guard and move; leaves the plant after the move.
+    The look's clean images are left in ``plant.frames_seen``; given ``look_frames`` (those
+    of a run with the same seed), the look uses them instead of rendering again."""
     spec, cal = plant.spec, task.calibration
+    plant.frames_seen, plant.frames_given = [], list(look_frames or [])
     plant.laser_on = False  # the pointer's pixel is known from the calibration
     q_home = home_joints()
     plant.step(task.settle_s)
@@ -195,6 +198,7 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator) -> dic
         if k:
             plant.step(task.interval_s)
         frames.append(plant.snap())
+    plant.frames_given = []
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
@@ -228,10 +232,45 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator) -> dic
 def intercept_trial(task: LookTask) -> dict:
     """One Table 4.2 trial: look, move, wait until ``horizon_s`` after the last image, snap;
     err = object centre minus the laser's calibrated pixel (full-frame px)."""
+    return _intercept(task)[0]
+
+
+@dataclass(frozen=True)
+class BranchTask:
+    """One look and every estimator in ``estimators`` applied to it: ``look`` is the first
+    estimator's trial; the others are the same trial with their own estimator."""
+
+    look: LookTask
+    estimators: tuple[str, ...]
+
+    @property
+    def spec(self) -> PlantSpec:
+        return self.look.spec
+
+    @property
+    def seed(self) -> int:
+        return self.look.seed
+
+
+def branch_trial(task: BranchTask) -> list[dict]:
+    """``intercept_trial`` for each estimator, the look rendered once: each later run of the
+    same seed is given the first run's look images (``Plant.frames_given``), so every
+    record is the one its own trial gives."""
+    records, frames = [], None
+    for est in task.estimators:
+        rec, seen = _intercept(replace(task.look, estimator=est), frames)
+        frames = seen if frames is None else frames
+        records.append(rec)
+    return records
+
+
+def _intercept(task: LookTask, look_frames: list | None = None) -> tuple[dict, list]:
+    """The trial's record, and the look's clean images."""
     cal = task.calibration
     rng = np.random.default_rng([task.seed, 1])
     with Plant(seed=task.seed, spec=task.spec) as plant:
-        rec = look_and_move(task, plant, rng)
+        rec = look_and_move(task, plant, rng, look_frames)
+        seen, plant.frames_seen = plant.frames_seen, None
         err = (math.nan, math.nan)
         if rec["status"] == "ok":
             plant.step(max(0.0, rec["t3_s"] + task.horizon_s - plant.now))
@@ -250,7 +289,7 @@ def intercept_trial(task: LookTask) -> dict:
             "status": rec["status"], "err_x": err[0], "err_y": err[1], "estimator": task.estimator,
             "images": task.images, "interval_s": task.interval_s,
             **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},
-            "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}
+            "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}, seen
 
 
 # ----------------------------------------------------------------- Table 4.2

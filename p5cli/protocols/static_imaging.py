@@ -94,7 +94,7 @@ def centre_of(binary, method: str):
     """The first object's centre by ``method`` (zoomed px), or None."""
     if method == "crosshairs":
         return crosshairs_centre(binary)
-    found = centres(binary, method=method)
+    found = centres(binary, method=method, first=True)
     return found[0] if found else None
 
 

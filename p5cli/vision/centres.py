@@ -158,7 +158,8 @@ def turtle_boundary(img: np.ndarray, y0: int, x0: int, max_steps: int | None = N
         y, x = y + dy, x + dx
         if (y, x, d) == (y0, x0, 0) and len(seen) > 1:
             break
-    return np.unique(np.array(seen, dtype=int), axis=0) if seen else np.empty((0, 2), dtype=int)
+    # sorted distinct (y, x) pairs: np.unique(..., axis=0)'s rows, without its sort of a structured view
+    return np.array(sorted(set(seen)), dtype=int) if seen else np.empty((0, 2), dtype=int)
 
 
 def _turtle_centre(img, y0: int, x0: int) -> tuple[float, float]:
@@ -174,13 +175,14 @@ def average_filter(binary, size: int = 3, high: float = 250.0, threshold: float 
 
 # ------------------------------------------------------------------ all objects
 def centres(binary, method: str = "crosshairs", integer: bool = False,
-            min_area: int = 6) -> list[tuple[float, float]]:
+            min_area: int = 6, first: bool = False) -> list[tuple[float, float]]:
     """Centres (x, y) of every object in the image, in the thesis's scan order.
 
     For the scan-based methods (cross-hairs, turtle) each object found is erased (its
     connected component) and the scan resumes, as the calibration needs both the laser
     spot and the disk.  ``moments`` returns the area centroid of every connected
-    component of at least ``min_area`` px.
+    component of at least ``min_area`` px.  ``first``: the turtle methods stop at the
+    first object (the same centre, without labelling the image to erase it).
     """
     if method not in METHODS:
         raise ValueError(f"unknown centre method {method!r}; choose from {', '.join(METHODS)}")
@@ -198,6 +200,9 @@ def centres(binary, method: str = "crosshairs", integer: bool = False,
         sum_y = np.bincount(flat, weights=rows, minlength=n + 1)[1:]
         sum_x = np.bincount(flat, weights=cols, minlength=n + 1)[1:]
         return [(float(sum_x[k] / area[k]), float(sum_y[k] / area[k])) for k in np.flatnonzero(area >= min_area)]
+    if first and method != "crosshairs":  # the turtle's first object: no erasing needed
+        hit = next(_first_chords(img), None)
+        return [] if hit is None else [_turtle_centre(img, hit[0], hit[1])]
     work = img.copy()
     lab, _ = ndimage.label(work)
     out = []

@@ -83,9 +83,15 @@ def find_blob(binary: np.ndarray, min_area: int):
     k = int(np.argmax(areas)) + 1
     if areas[k - 1] < min_area:
         return None
-    mask = ndimage.binary_fill_holes(lab == k)
-    rows, cols = np.nonzero(mask)
-    return (np.array([cols.mean(), rows.mean()]), int(mask.sum()),
+    # the holes are filled inside the component's bounding box padded by one background
+    # pixel: everything outside the box is background connected to the image's border, so
+    # this is binary_fill_holes of the whole frame, at the cost of the box
+    r_sl, c_sl = ndimage.find_objects(lab, max_label=k)[k - 1]
+    r0, c0 = r_sl.start, c_sl.start
+    box = np.pad(lab[r_sl, c_sl] == k, 1)
+    rows, cols = np.nonzero(ndimage.binary_fill_holes(box)[1:-1, 1:-1])
+    rows, cols = rows + r0, cols + c0
+    return (np.array([cols.mean(), rows.mean()]), int(len(rows)),
             (int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1))
 
 
