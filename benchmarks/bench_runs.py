@@ -116,18 +116,49 @@ def frame_costs(pairs: int = 40) -> None:
 
 
 def step_costs(steps: int = 4800) -> None:
-    """One physics step of a held arm: the whole step, and Bullet's stepSimulation alone."""
+    """One physics step of the held arm with a moving disk: the whole step, and the time
+    inside Bullet's stepSimulation (timed around the drive's own call)."""
+    from p5cli.plant.targets import thesis_linear
+
     with Plant(seed=0) as plant:
-        plant.place_object(Static(92.0, 3.0))
+        plant.place_object(thesis_linear(plant.spec, "x", (85.0, 0.0), 1.0, plant.now))
+        inner, inside = plant.drive._step_simulation, [0.0]
+
+        def timed():
+            t0 = time.perf_counter()
+            inner()
+            inside[0] += time.perf_counter() - t0
+
+        plant.drive._step_simulation = timed
         t = time.perf_counter()
         plant.step(steps * plant.dt)
         whole = (time.perf_counter() - t) / steps
+    bullet = inside[0] / steps
+    print(f"one physics step, holding with a moving disk: {1e6 * whole:.1f} us, of which Bullet's stepSimulation "
+          f"{1e6 * bullet:.1f} us (the drive's Python and its PyBullet calls: {1e6 * (whole - bullet):.1f} us)")
+
+
+def _burn(n: int) -> int:
+    s = 0
+    for i in range(n):
+        s += i * i
+    return s
+
+
+def machine_ceiling(n: int = 3_000_000) -> float:
+    """What 2 processes give on this machine for pure CPU work: two loops serially over
+    the same two in a pool of 2 (a shared virtual machine may give less than 2)."""
+    import multiprocessing as mp
+
+    t = time.perf_counter()
+    _burn(n), _burn(n)
+    serial = time.perf_counter() - t
+    with mp.get_context("spawn").Pool(2) as pool:
+        pool.map(_burn, [10, 10])
         t = time.perf_counter()
-        for _ in range(steps):
-            plant._bc.stepSimulation()
-        bullet = (time.perf_counter() - t) / steps
-    print(f"one physics step, holding: {1e6 * whole:.1f} us, of which Bullet's stepSimulation {1e6 * bullet:.1f} us "
-          f"(Python and the drive's PyBullet calls: {1e6 * (whole - bullet):.1f} us)")
+        pool.map(_burn, [n, n])
+        parallel = time.perf_counter() - t
+    return serial / parallel
 
 
 def trials_per_second(tmp: Path, dask: bool) -> None:
@@ -141,7 +172,8 @@ def trials_per_second(tmp: Path, dask: bool) -> None:
         run_tasks(icp.intercept_trial, tasks, workers=w)
         rates[w] = len(tasks) / (time.perf_counter() - t)
         print(f"Table 4.2 trials, {w} worker(s): {rates[w]:.2f} trials/s ({len(tasks)} trials, pool start included)")
-    print(f"speed-up on 2 workers: {rates[2] / rates[1]:.2f} (this machine has {os.cpu_count()} CPUs)")
+    print(f"speed-up on 2 workers: {rates[2] / rates[1]:.2f} (this machine has {os.cpu_count()} CPUs; pure CPU "
+          f"work in 2 processes runs {machine_ceiling():.2f}x one here)")
     if not dask:
         return
     from distributed import LocalCluster
