@@ -225,7 +225,7 @@ def run_command(exp, o: dict) -> None:
     """What every experiment command does: load the plant, settings and calibration, check
     the folder and the inputs, run, print the comparison."""
     from .calibration import load_calibration
-    from .runner import require_results, run_experiment
+    from .runner import check_inputs, run_experiment
 
     spec = load_spec(o["plant_file"]).with_faults(o["faults"])
     try:
@@ -235,18 +235,14 @@ def run_command(exp, o: dict) -> None:
             raise
         raise UsageError(str(exc), exc.option) from None
     cal = load_calibration(o["calibration_file"]) if exp.calibration else None
-    inputs = {}
-    for need in exp.inputs:
-        folder = Path(o[_input_dest(need)])
-        for f in need.files:
-            require_results(folder / f, need.experiment)
-        inputs[need.experiment] = folder
+    ctx = Context(spec, o["seed"], settings, cal, {need.experiment: Path(o[_input_dest(need)]) for need in exp.inputs})
+    check_inputs(exp, ctx)  # before the output folder is touched
     out_dir = output_folder(o["out"], o["force"], o["resume"])
     if o["resume"] and is_complete(out_dir):
         click.echo(f"{out_dir} holds a complete run; nothing to resume")
         return
     run = RunOptions(o["workers"], o["scheduler"], o["resume"], _progress(exp.name))
-    summary, comp = run_experiment(exp, out_dir, Context(spec, o["seed"], settings, cal, inputs), run)
+    summary, comp = run_experiment(exp, out_dir, ctx, run)
     click.echo(f"wrote {out_dir}")
     _echo_comparison(exp.headline(comp))
     for line in exp.echo(summary):

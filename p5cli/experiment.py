@@ -139,9 +139,10 @@ class Experiment:
 
 
 def replace(settings, changes: dict, option: str):
-    """``dataclasses.replace`` whose SettingsError names the CLI ``option``."""
+    """``dataclasses.replace`` whose SettingsError names a CLI option: the one the check
+    itself named, else ``option``."""
     try:
         return dataclasses.replace(settings, **changes)
     except SettingsError as exc:
-        raise SettingsError(str(exc), option) from None
+        raise SettingsError(str(exc), exc.option or option) from None
 

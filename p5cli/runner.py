@@ -298,6 +298,14 @@ def require_results(path: Path, command: str) -> Path:
     return Path(path)
 
 
+def check_inputs(exp, ctx) -> None:
+    """FileNotFoundError, naming the command that makes it, unless every folder of another
+    experiment's results that ``exp`` reads (``ctx.inputs``) holds the files it needs."""
+    for need in exp.inputs:
+        for f in need.files:
+            require_results(ctx.input(need.experiment) / f, need.experiment)
+
+
 def run_journaled(fn: Callable, tasks: Sequence, out: Path, run: RunOptions) -> list:
     """``run_tasks`` with the journal in ``out``: resumed when ``run.resume``, else afresh."""
     journal = Path(out) / JOURNAL
@@ -313,14 +321,12 @@ def run_experiment(exp, out: Path, ctx, run: RunOptions = RunOptions(), label: s
     contract.  Nothing is written until every trial has finished.  ``label`` replaces the
     experiment's name in the manifest and comparison (a sweep's cells).  Returns the
     summary and comparison frames."""
-    from .output import manifest, status_counts, write_csv, write_json_atomic
+    from .output import comparison, manifest, status_counts, write_csv, write_json_atomic
     from .settings import plain
 
     t_wall = time.perf_counter()
     name = label or exp.name
-    for need in exp.inputs:
-        for f in need.files:
-            require_results(ctx.input(need.experiment) / f, need.experiment)
+    check_inputs(exp, ctx)
     records = run_journaled(exp.trial, exp.tasks(ctx), out, run)
     res = exp.summarise(ctx, records)
     for fname, df in res.files.items():
@@ -330,8 +336,6 @@ def run_experiment(exp, out: Path, ctx, run: RunOptions = RunOptions(), label: s
     man = manifest(name, ctx.seed, ctx.spec.as_dict(), res.counts or status_counts(res.trials), res.sim_s,
                    time.perf_counter() - t_wall, settings=plain(ctx.settings), **run.info(), **extra,
                    **{f"input_{k}": str(v) for k, v in ctx.inputs.items()}, units=exp.units, **res.manifest)
-    from .output import comparison
-
     write_csv(out / "trials.csv", res.trials)
     write_csv(out / "summary.csv", res.summary)
     comp = comparison(name, exp.table, res.summary)

@@ -234,9 +234,6 @@ class GraspScene(TableScene):
 
     needs_hand = True
 
-    def __init__(self):
-        super().__init__()
-
     def build_objects(self, bc, spec) -> None:
         g, obj = spec.gripper, spec.object
         r = obj.radius_cm * M_PER_CM

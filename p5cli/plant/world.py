@@ -320,8 +320,7 @@ class Plant:
                     rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
                     r0, r1 = rows[0], rows[-1] + 1
                     c0, c1 = min(cols[0], w - 2), max(cols[-1] + 1, min(cols[0], w - 2) + 2)
-                    rgba = np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4)
-                    box = rgb_to_grey(rgba[r0:r1, c0:c1])
+                    box = rgb_to_grey(self._rgba(img)[r0:r1, c0:c1])
                     sub = mask[r0:r1, c0:c1]
                     grey[r0:r1, c0:c1][sub] = box[sub]
                 self.render_counts["short"] += 1
@@ -329,8 +328,12 @@ class Plant:
             self.render_counts["back"] += 1
         self.render_counts["full"] += 1
         self.scene.show_ground(True)
-        img = self._render(T_base_cam, segmentation=False)
-        return rgb_to_grey(np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4))
+        return rgb_to_grey(self._rgba(self._render(T_base_cam, segmentation=False)))
+
+    def _rgba(self, img) -> np.ndarray:
+        """The renderer's colour buffer as an (H, W, 4) uint8 image."""
+        w, h = self.intrinsics.zoom_size
+        return np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4)
 
     def _depth_cm(self, img, pixels: np.ndarray) -> np.ndarray:
         """Depth along the optical axis of the drawn fragment at each of ``pixels`` (flat
@@ -370,8 +373,7 @@ class Plant:
             self.scene.show_ground(True)
             img = self._render(self.camera_pose(), segmentation=True)
             w, h = self.intrinsics.zoom_size
-            grey = rgb_to_grey(np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4))
-            table = grey[np.asarray(img[4]).reshape(h, w) == self.scene.table]
+            table = rgb_to_grey(self._rgba(img))[np.asarray(img[4]).reshape(h, w) == self.scene.table]
             values = np.unique(table)
             _TABLE_GREY[key] = float(values[0]) if len(values) == 1 else None
         return _TABLE_GREY[key]

@@ -25,7 +25,6 @@ from ..calibration import Calibration
 from ..estimation import catch_up_hold
 from ..estimation.predictors import PREDICTORS, make_predictor
 from ..experiment import Context, Experiment, Outcome
-from ..experiment import replace as replace_option
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
 from ..plant import Plant, PlantSpec
 from ..plant.spec import SpecError
@@ -506,10 +505,7 @@ def configure_look(look: LookSettings, opts: dict) -> LookSettings:
         changes["latency_s"] = opts["latency"]
     if opts.get("trials") is not None:
         changes["trials"] = opts["trials"]
-    try:
-        return replace(look, **changes)
-    except SettingsError as exc:
-        raise SettingsError(str(exc), exc.option) from None
+    return replace(look, **changes)
 
 
 # ----------------------------------------------------------------- the experiments

@@ -7,7 +7,6 @@ plant.toml and the phases' settings are experiments/grasp.toml.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
