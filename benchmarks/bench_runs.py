@@ -95,7 +95,7 @@ def frame_costs(pairs: int = 40) -> None:
 
         def floor_render():
             plant._place_laser_spot()
-            plant.scene.show_ground(False)
+            plant.scene.show_ground(floor=False, table=False)
             plant._render(plant.camera_pose(), segmentation=False)
 
         kinds = {"renderer floor (objects only)": floor_render,

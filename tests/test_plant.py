@@ -184,8 +184,8 @@ _SCENES = {"disk": lambda: None,
 @pytest.mark.parametrize("name", list(_SCENES))
 def test_the_render_short_cut_gives_the_full_frame(spec, name):
     """Over poses that see only the table and poses that see past its edge, laser on and
-    off: the frame without the floor and table drawn equals the full frame, pixel for
-    pixel; and the short cut is taken where it can be."""
+    off: the frame drawn without the floor and table (or without the floor) equals the
+    full frame, pixel for pixel; and each path is taken where it can be."""
     with Plant(seed=0, spec=spec, scene=_SCENES[name]()) as plant:
         plant.place_object(Static(92.0, 2.0))
         plant.step(0.3)
@@ -199,8 +199,9 @@ def test_the_render_short_cut_gives_the_full_frame(spec, name):
                     assert len(diff) == 0, f"{name} at ({x}, {y}, {z}) laser {laser}: pixels (row, col) {diff[:5].tolist()}"
         counts = plant.render_counts
     if name == "step":
-        assert counts["short"] == 0  # a relief sends every frame through the full path
+        assert counts["short"] == counts["table"] == 0  # a relief sends every frame through the full path
     else:
-        assert counts["short"] >= 8 and counts["full"] > counts["short"] // 2
+        assert counts["short"] >= 4 and counts["short"] + counts["table"] >= 8 and counts["full"] >= 4
     if name == "disk":
-        assert counts["back"] >= 1  # poses where the disk's rim meets the table: the full path decides
+        assert counts["back"] >= 1 and counts["table"] == counts["back"]  # the disk's rim meets the table: the
+        # short frame cannot decide those pixels, the table path draws them

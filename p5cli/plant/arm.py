@@ -60,16 +60,20 @@ class MoveResult:
 
 class OU:
     """Ornstein-Uhlenbeck process sampled exactly at a fixed step (std ``sigma``, time
-    constant ``tau_s``), started from its stationary distribution."""
+    constant ``tau_s``), started from its stationary distribution.  ``step(z)`` takes the
+    step's standard normals (one per component) and keeps ``x`` as Python floats: the drive
+    advances it every CAMAC tick with its own arithmetic, x = a x + (b sigma) z."""
 
     def __init__(self, rng: np.random.Generator, sigma, tau_s: float, dt_s: float, size: int):
-        self.rng, self.sigma = rng, np.broadcast_to(np.asarray(sigma, dtype=float), (size,)).copy()
+        sig = np.broadcast_to(np.asarray(sigma, dtype=float), (size,)).copy()
         self.a = math.exp(-dt_s / tau_s)
         self.b = math.sqrt(1.0 - self.a * self.a)
-        self.x = self.sigma * rng.standard_normal(size)
+        self.scale = (self.b * sig).tolist()  # b sigma, per component
+        self.x = (sig * rng.standard_normal(size)).tolist()
 
-    def step(self) -> np.ndarray:
-        self.x = self.a * self.x + self.b * self.sigma * self.rng.standard_normal(self.x.shape)
+    def step(self, z) -> list[float]:
+        a = self.a
+        self.x = [a * x + s * zi for x, s, zi in zip(self.x, self.scale, z)]
         return self.x
 
 
@@ -116,21 +120,46 @@ class CamacDrive:
         self.mount_rest = OU(rng, d.mount_drift_std_rad, d.mount_drift_tau_s, self.tick_s, 2)
         self.vib_std = float(d.vibration_accel_std_rad_s2)
         self.rng = rng
-        self.vib = np.zeros(2)
+        self._z, self._zi = [], 0  # the tick's standard normals, drawn from rng in blocks (see _normals)
+        self._vibl = [0.0, 0.0]
         # controller state
         self.target_counts = np.zeros(5, dtype=np.int64)
-        self.v_cmd = np.zeros(5)
+        self._v = [0.0] * 5  # the CAMAC's velocity command, rad/s
         self.integral = np.zeros(5)
         self.settled = True
-        # the per-step loop runs on Python floats (the same IEEE arithmetic as the arrays, without
-        # numpy's per-call cost on five numbers) and calls PyBullet directly with the client's id
+        # the tick and the per-step loop run on Python floats (the same IEEE arithmetic, in the same
+        # order, as numpy's on the arrays, without its per-call cost on five numbers) and call
+        # PyBullet directly with the client's id
+        self._zero = Q_ENCODER_ZERO_RAD.tolist()
         self._kp, self._ki, self._tau_max = self.kp.tolist(), self.ki.tolist(), self.tau_max.tolist()
         self._k_m, self._c_m, self._i_m = self.k_mount.tolist(), self.c_mount.tolist(), self.mount_inertia.tolist()
         cid = bc._client
         self._get_states = functools.partial(pb.getJointStates, physicsClientId=cid)
         self._set_torques = functools.partial(pb.setJointMotorControlArray, physicsClientId=cid)
         self._step_simulation = functools.partial(pb.stepSimulation, physicsClientId=cid)
-        self._refresh()
+
+    #: Ticks' worth of normals drawn at once (9 per tick: 5 tachometer biases, 2 mount rests,
+    #: 2 vibrations).  A Generator's ``standard_normal(n)`` gives the same numbers as n
+    #: draws of one, in order, so the block changes nothing but the cost.
+    _BLOCK_TICKS = 256
+
+    def _normals(self, n: int) -> list[float]:
+        if self._zi + n > len(self._z):
+            self._z = self._z[self._zi:] + self.rng.standard_normal(9 * self._BLOCK_TICKS).tolist()
+            self._zi = 0
+        out = self._z[self._zi:self._zi + n]
+        self._zi += n
+        return out
+
+    @property
+    def v_cmd(self) -> np.ndarray:
+        """The CAMAC's velocity command to the five drives, rad/s."""
+        return np.array(self._v)
+
+    @property
+    def vib(self) -> np.ndarray:
+        """The mount's vibration acceleration this tick, rad/s^2."""
+        return np.array(self._vibl)
 
     @property
     def integral(self) -> np.ndarray:
@@ -140,13 +169,6 @@ class CamacDrive:
     @integral.setter
     def integral(self, value) -> None:
         self._integral = [float(v) for v in np.asarray(value, dtype=float).reshape(5)]
-
-    def _refresh(self) -> None:
-        """The tick-rate state as Python floats for the per-step loop."""
-        self._v = self.v_cmd.tolist()
-        self._tb = self.tach_bias.x.tolist()
-        self._rest = self.mount_rest.x.tolist()
-        self._vibl = self.vib.tolist()
 
     # ----------------------------------------------------------- encoders
     def counts_of(self, q) -> np.ndarray:
@@ -170,8 +192,7 @@ class CamacDrive:
         for j, v in zip(self.mount_idx, self.mount_rest.x):
             self.bc.resetJointState(self.robot, j, float(v), 0.0)
         self.target_counts = self.counts_of(q)
-        self.v_cmd[:] = 0.0
-        self._refresh()
+        self._v = [0.0] * 5
         # preload the integrators with the gravity torque so the hold starts balanced
         full = list(q) + [float(v) for v in self.mount_rest.x] + self._extra
         zeros = [0.0] * len(full)
@@ -181,9 +202,12 @@ class CamacDrive:
         self._correcting = False
 
     # ---------------------------------------------------------------- loops
-    def _camac_tick(self, q_arm: np.ndarray) -> None:
-        err = self.target_counts - self.counts_of(q_arm)
-        E = int(np.max(np.abs(err)))
+    def _camac_tick(self, q_arm) -> None:
+        """The CAMAC loop (p. 60) on the five encoder counts of ``q_arm`` (rad), then the
+        tick's disturbances: tachometer biases, the mount's rest, its vibration."""
+        cpr, zero = self.cpr, self._zero
+        err = [int(t) - math.floor((q - z) * cpr) for t, q, z in zip(self.target_counts.tolist(), q_arm, zero)]
+        E = max(abs(e) for e in err)
         if not self.settled:  # a move in progress: complete once inside the tolerance
             drive = E > self.tol
             self.settled = not drive
@@ -194,12 +218,15 @@ class CamacDrive:
                 self._correcting = False
             drive = self._correcting
         if drive:
-            self.v_cmd = self.v_max * min(1.0, E / self.ramp_counts) * err / E
+            s = self.v_max * min(1.0, E / self.ramp_counts)
+            self._v = [s * e / E for e in err]
         else:
-            self.v_cmd[:] = 0.0
-        self.tach_bias.step()
-        self.mount_rest.step()
-        self.vib = self.vib_std * self.rng.standard_normal(2)
+            self._v = [0.0] * 5
+        z = self._normals(9)
+        self.tach_bias.step(z[:5])
+        self.mount_rest.step(z[5:7])
+        vs = self.vib_std
+        self._vibl = [vs * z[7], vs * z[8]]
 
     def physics_step(self, step_index: int) -> None:
         """One physics step: the CAMAC tick when due, the analogue loops, then PyBullet.
@@ -209,24 +236,22 @@ class CamacDrive:
         The mount: tau_m = -k (q_m - q_rest) - c qdot_m + I_m a_vib."""
         states = self._get_states(self.robot, self.all_idx)
         if step_index % self.tick_steps == 0:
-            self._camac_tick(np.array([s[0] for s in states[:5]]))
+            self._camac_tick([s[0] for s in states[:5]])
             if self.faults is not None:
                 j = self.faults.stalled_joint(step_index, self.dt)
                 if j is not None:
-                    self.v_cmd[j] = 0.0  # the stalled joint's drive ignores the CAMAC
-            self._refresh()
-        dt, v, tb, integral = self.dt, self._v, self._tb, self._integral
+                    self._v[j] = 0.0  # the stalled joint's drive ignores the CAMAC
+        dt, integral = self.dt, self._integral
         forces = []
-        for i in range(5):
-            ev = v[i] - (states[i][1] + tb[i])
+        for i, st, v, tb, kp, ki, lim in zip(range(5), states, self._v, self.tach_bias.x, self._kp, self._ki,
+                                             self._tau_max):
+            ev = v - (st[1] + tb)
             integ = integral[i] + ev * dt
-            tau = self._kp[i] * ev + self._ki[i] * integ
-            lim = self._tau_max[i]
+            tau = kp * ev + ki * integ
             if not abs(tau) > lim:  # integrate only when not saturated
                 integral[i] = integ
             forces.append(min(max(tau, -lim), lim))
-        for j in range(2):  # the compliant mount
-            q_m, qd_m = states[5 + j][0], states[5 + j][1]
-            forces.append(-self._k_m[j] * (q_m - self._rest[j]) - self._c_m[j] * qd_m + self._i_m[j] * self._vibl[j])
+        for st, rest, k, c, im, a in zip(states[5:], self.mount_rest.x, self._k_m, self._c_m, self._i_m, self._vibl):
+            forces.append(-k * (st[0] - rest) - c * st[1] + im * a)  # the compliant mount
         self._set_torques(self.robot, self.all_idx, pb.TORQUE_CONTROL, forces=forces)
         self._step_simulation()

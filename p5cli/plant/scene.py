@@ -96,6 +96,11 @@ class TableScene:
 
     #: a hand on link 5 (the URDF's fingers) is needed by this scene
     needs_hand = False
+    #: The object's pose is a function of sim time alone and nothing in the physics touches
+    #: it (massless, above the table's plane, below the arm): the plant puts it in place
+    #: only when something is about to look at it (a frame, the laser's ray), not on every
+    #: physics step.
+    kinematic = True
 
     def __init__(self, shape: Shape | None = None, surface: Surface | None = None):
         self.shape = shape if shape is not None else Shape("disk")
@@ -116,7 +121,7 @@ class TableScene:
         tcx, tcy = (v * M_PER_CM for v in geo.table_centre_xy_cm)
         self.table = _box(bc, [sx, sy, -floor_z / 2], [*spec.table.rgb, 1], [tcx, tcy, floor_z / 2])
         self._ground_rgba = {self.floor: [1.0, 1.0, 1.0, 1.0], self.table: [*spec.table.rgb, 1.0]}
-        self._ground_shown = True
+        self._ground_shown = (True, True)
         if self.surface is not None:
             self._build_relief(self.surface)
 
@@ -193,14 +198,17 @@ class TableScene:
                     return False
         return True
 
-    def show_ground(self, shown: bool) -> None:
-        """Draw the floor and the table (True), or leave them out of the renderer's picture
-        (their colours' alpha 0; a visual change only: their collision shapes are as they
+    def show_ground(self, floor: bool = True, table: bool = True) -> None:
+        """Draw the floor and the table, or leave either out of the renderer's picture
+        (its colour's alpha 0; a visual change only: the collision shapes are as they
         were)."""
+        shown = (bool(floor), bool(table))
         if shown == self._ground_shown:
             return
-        for body, rgba in self._ground_rgba.items():
-            self.bc.changeVisualShape(body, -1, rgbaColor=rgba if shown else [*rgba[:3], 0.0])
+        for body, was, now in zip((self.floor, self.table), self._ground_shown, shown):
+            if was != now:
+                rgba = self._ground_rgba[body]
+                self.bc.changeVisualShape(body, -1, rgbaColor=rgba if now else [*rgba[:3], 0.0])
         self._ground_shown = shown
 
     # ---------------------------------------------------------------- motion
@@ -215,8 +223,9 @@ class TableScene:
         self.update(t_s)
 
     def update(self, t_s: float) -> None:
-        """Put the object where its motion has it at sim time ``t_s`` (every physics step
-        of a moving object: PyBullet is called directly with the client's id)."""
+        """Put the object where its motion has it at sim time ``t_s`` (before each look of a
+        kinematic scene, every physics step of a dynamic one: PyBullet is called directly
+        with the client's id)."""
         x, y = self.target.xy_cm(t_s)
         self._reset_pose(self.object, [x * M_PER_CM, y * M_PER_CM, self._half_h], self._quat)
 
@@ -233,6 +242,7 @@ class GraspScene(TableScene):
     turntable of the circular one.  Lifted, the puck leaves it."""
 
     needs_hand = True
+    kinematic = False  # the carrier is driven and the puck rides on it: every physics step
 
     def build_objects(self, bc, spec) -> None:
         g, obj = spec.gripper, spec.object

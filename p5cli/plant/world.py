@@ -117,13 +117,15 @@ class Plant:
         self._bc.setTimeStep(self.dt)
         self._bc.setGravity(0.0, 0.0, -float(phys.gravity_m_s2))
         self._steps = 0
+        self._synced_step = -1
         self._frames = 0
         self._frame_steps = self._whole_steps(1.0 / self.spec.camera.fps, "the video frame period 1/fps")
         self._sync_steps = self._whole_steps(1.0 / self.spec.camera.sync_hz, "the vertical sync period 1/sync_hz")
         self.scene = scene if scene is not None else TableScene()
         self._pixel_rays = None
-        #: frames rendered without the floor and table, with everything, and sent back to the full path
-        self.render_counts = {"short": 0, "full": 0, "back": 0}
+        #: frames drawn without the floor and table ("short"), without the floor ("table"), with
+        #: everything ("full"); "back": short frames drawn again by the table path
+        self.render_counts = {"short": 0, "table": 0, "full": 0, "back": 0}
         #: A list collects every snap's clean image (``frames_seen``); clean images in
         #: ``frames_given`` are used by the next snaps instead of rendering.  A run of the same
         #: seed and the same calls renders the same images (rendering changes no physics, and
@@ -235,7 +237,7 @@ class Plant:
         self.scene.place(target, self.now)
 
     def _advance(self, n_steps: int) -> None:
-        moving = self.scene.moving
+        moving = self.scene.moving and not self.scene.kinematic
         for _ in range(n_steps):
             self.drive.physics_step(self._steps)
             self._steps += 1
@@ -276,7 +278,15 @@ class Plant:
         self.drive.command(q)
 
     # ---------------------------------------------------------------- camera
+    def _sync_scene(self) -> None:
+        """A kinematic scene's object put where its motion has it now (once per sim
+        instant), before the camera or the laser looks."""
+        if self.scene.kinematic and self.scene.moving and self._synced_step != self._steps:
+            self.scene.update(self.now)
+            self._synced_step = self._steps
+
     def _place_laser_spot(self) -> None:
+        self._sync_scene()
         if not self.laser_on:
             self._bc.resetBasePositionAndOrientation(self.spot, [0, 0, -10], [0, 0, 0, 1])
             return
@@ -294,22 +304,25 @@ class Plant:
     def render_clean(self, full: bool = False) -> np.ndarray:
         """The noiseless grey image (float 0-255) PyBullet renders right now, zoomed size.
 
-        Where the table covers the whole view (``scene.covers_view``), the renderer is not
-        asked to draw the floor or the table (most of its fill): it leaves their pixels
+        Where the table covers the whole view (``scene.covers_view``), the floor under it
+        cannot be seen and is not drawn (the "table" path).  There, the renderer need not
+        draw the table either (most of its fill): the "short" path leaves its pixels
         empty, and they take the grey the renderer gives the table's top, which is one
         value (a flat face of one colour under a light straight down; measured once per
-        process from a full frame, and the short cut is not used if it is not one value).
-        A pixel where something was drawn at or beyond the table's plane (a face meeting
-        the table, whose pixel the drawing order decides, or a body hidden under it) sends
-        the frame back through the full path.  So the frame is the same pixel for pixel;
-        ``full=True`` draws everything (the reference the tests hold the short cut to)."""
+        process from a full frame, and the short path is not used if it is not one value).
+        Where the short frame shows a fragment at or beyond the table's plane (a face
+        meeting it, whose pixel only the renderer's drawing order decides, or a body hidden
+        under it), the table path draws the frame again (counted as "back").  So the frame
+        is the same pixel for pixel whichever path draws it; ``full=True`` draws everything
+        (the reference the tests hold the other paths to)."""
         self._place_laser_spot()
         w, h = self.intrinsics.zoom_size
+        K = self.intrinsics.K_zoom
         T_base_cam = self.camera_pose()
-        fast = not full and self.scene.covers_view(T_base_cam, self.intrinsics.K_zoom, (w, h))
-        fill = self._table_grey() if fast else None
+        covered = not full and self.scene.covers_view(T_base_cam, K, (w, h))
+        fill = self._table_grey() if covered else None
         if fill is not None:
-            self.scene.show_ground(False)
+            self.scene.show_ground(floor=False, table=False)
             img = self._render(T_base_cam, segmentation=True)
             mask = np.asarray(img[4]).reshape(h, w) >= 0
             drawn = np.flatnonzero(mask)
@@ -326,8 +339,9 @@ class Plant:
                 self.render_counts["short"] += 1
                 return grey
             self.render_counts["back"] += 1
-        self.render_counts["full"] += 1
-        self.scene.show_ground(True)
+        path = "table" if covered else "full"
+        self.render_counts[path] += 1
+        self.scene.show_ground(floor=not covered, table=True)
         return rgb_to_grey(self._rgba(self._render(T_base_cam, segmentation=False)))
 
     def _rgba(self, img) -> np.ndarray:
@@ -370,7 +384,7 @@ class Plant:
         cam = self.spec.camera
         key = (tuple(self.spec.table.rgb), cam.light_ambient, cam.light_diffuse, self.intrinsics.zoom_size)
         if key not in _TABLE_GREY:
-            self.scene.show_ground(True)
+            self.scene.show_ground()
             img = self._render(self.camera_pose(), segmentation=True)
             w, h = self.intrinsics.zoom_size
             table = rgb_to_grey(self._rgba(img))[np.asarray(img[4]).reshape(h, w) == self.scene.table]
@@ -386,6 +400,7 @@ class Plant:
         t_exp = self.now
         T05 = self.link5_pose()
         drop, burst, hide = self.faults.frame_faults() if self.faults.active else (False, False, False)
+        self._sync_scene()
         if self.frames_given:  # the same frame as a run of the same seed rendered before (see __init__)
             clean = self.frames_given.pop(0)
         elif hide:  # something passes over the target: it is not in this image (no physics step in between)
