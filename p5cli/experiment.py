@@ -106,6 +106,10 @@ class Experiment:
         return dataclasses.replace(settings, **self.quick) if self.quick else settings
 
     # ------------------------------------------------------------------ run
+    def check(self, ctx: Context) -> None:
+        """What the inputs must hold beyond their files (UsageError, before the output folder
+        is touched); default: nothing."""
+
     def tasks(self, ctx: Context) -> Sequence:
         raise NotImplementedError
 

@@ -300,10 +300,12 @@ def require_results(path: Path, command: str) -> Path:
 
 def check_inputs(exp, ctx) -> None:
     """FileNotFoundError, naming the command that makes it, unless every folder of another
-    experiment's results that ``exp`` reads (``ctx.inputs``) holds the files it needs."""
+    experiment's results that ``exp`` reads (``ctx.inputs``) holds the files it needs;
+    then the experiment's own check of what they hold (``exp.check``)."""
     for need in exp.inputs:
         for f in need.files:
             require_results(ctx.input(need.experiment) / f, need.experiment)
+    exp.check(ctx)
 
 
 def run_journaled(fn: Callable, tasks: Sequence, out: Path, run: RunOptions) -> list:

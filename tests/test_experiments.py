@@ -76,18 +76,38 @@ def test_repeatability_end_to_end(run, tmp_path, calibration_file):
 
 
 def test_timing_end_to_end(run, tmp_path, calibration_file):
-    out = tmp_path / "tim"
-    res = run("run", "timing", "--trials", 6, "--out", out, "--calibration", calibration_file)
+    """Timing reads the interception runs' looks and moves: run i is trial i // 12 of the
+    row motions[i % 3], horizons_s[(i // 3) % 4]; asking for more runs than they hold is a
+    usage error that names the allowed count."""
+    lin, circ, out = tmp_path / "lin", tmp_path / "circ", tmp_path / "tim"
+    for cmd, folder in (("intercept-linear", lin), ("intercept-circular", circ)):
+        res = run(cmd, "--trials", 1, "--horizon", 3, "--out", folder, "--calibration", calibration_file)
+        assert res.exit_code == 0, res.output
+    res = run("timing", "--trials", 4, "--out", tmp_path / "none", "--linear", lin, "--circular", circ,
+              "--settings", _timing_toml(tmp_path))
+    assert res.exit_code == 2 and "allowed: 1..3 runs" in res.output and not (tmp_path / "none").exists()
+    res = run("timing", "--out", tmp_path / "none", "--linear", lin, "--circular", circ)  # T = 5, 7, 9 missing
+    assert res.exit_code == 2 and "holds no trials of linear-x at T=5 s" in res.output
+    res = run("run", "timing", "--trials", 3, "--out", out, "--linear", lin, "--circular", circ,
+              "--settings", _timing_toml(tmp_path))
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
-    assert len(trials) == 6 and (trials.status == "ok").all()
-    assert set(trials.motion) == {"linear-x", "linear-y", "circular"}
+    assert list(trials.motion) == ["linear-x", "linear-y", "circular"] and (trials.status == "ok").all()
+    src = pd.concat([pd.read_csv(lin / "trials.csv"), pd.read_csv(circ / "trials.csv")]).set_index("seed")
+    assert np.allclose(trials.robot_move_time_s, src.loc[trials.seed, "move_s"])
+    assert np.allclose(trials.calculation_time_s, src.loc[trials.seed, "calc_wall_s"])
     assert (trials.calculation_time_s > 0).all() and (trials.calculation_time_s < 1).all()
     moved = trials[~trials.hold]
     assert ((moved.robot_move_time_s > 0.2) & (moved.robot_move_time_s < 3)).all()
     comp = pd.read_csv(out / "comparison.csv").set_index("quantity")
     assert comp.at["robot_move_time", "simulated"] == pytest.approx(moved.robot_move_time_s.mean())
     assert (out / "timing.png").exists()
+
+
+def _timing_toml(tmp_path):
+    path = tmp_path / "timing.toml"
+    path.write_text('runs = 3\nmotions = ["linear-x", "linear-y", "circular"]\nhorizons_s = [3.0]\n')
+    return path
 
 
 def test_workers_give_the_same_trials(run, tmp_path, calibration_file):
@@ -99,7 +119,7 @@ def test_workers_give_the_same_trials(run, tmp_path, calibration_file):
 
 
 def test_missing_calibration_names_the_command(run, tmp_path):
-    res = run("timing", "--trials", 1, "--out", tmp_path / "t", "--calibration", tmp_path / "none.json")
+    res = run("repeatability", "--trials", 1, "--out", tmp_path / "t", "--calibration", tmp_path / "none.json")
     assert res.exit_code == 1 and "p5 calibrate" in res.output and "Traceback" not in res.output
     assert not (tmp_path / "t" / "trials.csv").exists()
 

@@ -77,7 +77,7 @@ CASES = [
     (["timing", "--plant", "{d}/nan.toml"], 1, "finite"),
     (["grasp", "--plant", "{d}/baddt.toml", "--trials", "1", "--target", "static"], 1, "dt_s"),
     *[([e, "--calibration", "{d}/none.json"], 1, "not found") for e in ("repeatability", "intercept-linear", "servo")],
-    *[([e, "--calibration", "{d}/badcal.json"], 1, "corrupt") for e in ("timing", "intercept-circular", "laser-depth")],
+    *[([e, "--calibration", "{d}/badcal.json"], 1, "corrupt") for e in ("repeatability", "intercept-circular", "laser-depth")],
     (["intercept-linear", "--calibration", "{d}/wrongcal.json"], 1, "not a p5 calibration"),
     *[([e, "--trials", t], 2, "--trials") for e in ("static-imaging", "repeatability", "grasp") for t in ("0", "-3", "x")],
     *[(["intercept-linear", "--horizon", h], 2, "estimation time") for h in ("0", "-3", "abc", "", "1e9", "nan")],

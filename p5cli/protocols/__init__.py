@@ -12,7 +12,7 @@ from . import compare_estimators, grasp, intercept, kalman, laser_depth, repeata
 from . import static_imaging, timing
 
 EXPERIMENTS = {e.name: e for e in (
-    static_imaging.EXPERIMENT, repeatability.EXPERIMENT, timing.EXPERIMENT, intercept.LINEAR, intercept.CIRCULAR,
+    static_imaging.EXPERIMENT, repeatability.EXPERIMENT, intercept.LINEAR, intercept.CIRCULAR, timing.EXPERIMENT,
     kalman.EXPERIMENT, compare_estimators.EXPERIMENT, shape_bias.EXPERIMENT, laser_depth.EXPERIMENT,
     servo.EXPERIMENT, grasp.EXPERIMENT)}
 

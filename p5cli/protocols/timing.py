@@ -1,55 +1,81 @@
 """Timing (thesis ch. IV p. 72): the calculation's wall time and the robot moves' sim time.
 
-Run i is an interception trial up to the end of the move (``intercept.look_and_move``)
-with motion ``motions[i % 3]`` and horizon ``horizons_s[(i // 3) % 4]``: the calculation
-(three frames to joint angles: centres, estimate, calibration, IK) is timed with
-``time.perf_counter`` around the real code; the move's duration is the plant's sim time
-from command to the count tolerance.
+Every Table 4.2 trial is a look and a move of exactly the kind the thesis timed: three
+frames, the calculation (centres, estimate, calibration, IK) timed with
+``time.perf_counter`` around the real code, then the move, whose duration is the plant's
+sim time from command to the count tolerance.  The interception runs record both
+(``calc_wall_s``, ``move_s`` in their trials.csv), so this experiment reads them rather
+than simulating the same looks and moves again: run i is the trial number i // 12 of the
+row with motion ``motions[i % 3]`` and horizon ``horizons_s[(i // 3) % 4]`` (the
+interleaving a run of its own would use), from ``p5 intercept-linear`` and ``p5
+intercept-circular``.  The calculation times are the wall clock of the run that made
+those folders, on the machine and the worker count it had.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-from ..experiment import Context, Experiment, Outcome
-from ..plant import Plant
+from ..experiment import Context, Experiment, Input, Outcome
 from ..reference import thesis_value
-from ..seeding import derive_seed
-from ..settings import SettingsError, load_settings
-from .intercept import MOTIONS, LookSettings, LookTask, look_and_move, look_task
+from ..runner import UsageError
+from ..settings import SettingsError
+from .intercept import MOTIONS
 
 ROW = "1000 runs"  # the thesis's row name, whatever the run count (n is a column)
+#: Where each motion's trials are: the experiment that makes them, and the row's motion/axis.
+SOURCES = {"linear-x": ("intercept-linear", "linear", "x"), "linear-y": ("intercept-linear", "linear", "y"),
+           "circular": ("intercept-circular", "circular", None)}
+#: The trial's columns this experiment keeps, under its own names.
+COLUMNS = {"status": "status", "calc_wall_s": "calculation_time_s", "move_s": "robot_move_time_s",
+           "settled": "settled", "hold": "hold", "target_x_cm": "target_x_cm", "target_y_cm": "target_y_cm"}
 
 
 @dataclass(frozen=True)
 class TimingSettings:
-    """experiments/timing.toml; the trial's own settings are intercept.toml's (``look``)."""
+    """experiments/timing.toml."""
 
     runs: int
     motions: tuple[str, ...]
     horizons_s: tuple[float, ...]
-    look: LookSettings | None = None
 
     def __post_init__(self):
         if self.runs < 1:
             raise SettingsError(f"runs must be at least 1, not {self.runs}")
         if not self.motions or any(m not in MOTIONS for m in self.motions):
             raise SettingsError(f"motions must be some of {', '.join(MOTIONS)}")
+        if not self.horizons_s:
+            raise SettingsError("horizons_s must name at least one horizon")
 
 
-def timing_run(task: LookTask) -> dict:
-    with Plant(seed=task.seed, spec=task.spec) as plant:
-        rec = look_and_move(task, plant, np.random.default_rng([task.seed, 1]))
-        sim_s = plant.now
-    return {"run": task.trial, "seed": task.seed, "motion": task.motion, "horizon": task.horizon_s,
-            "status": rec["status"], "calculation_time_s": rec["calc_wall_s"], "robot_move_time_s": rec["move_s"],
-            "settled": rec["settled"], "hold": rec["hold"], "target_x_cm": rec["target_x_cm"],
-            "target_y_cm": rec["target_y_cm"], "sim_s": sim_s}
+def _rows_by_cell(ctx: Context) -> dict:
+    """The interception trials of each (motion, horizon), in trial order."""
+    s, cells, frames = ctx.settings, {}, {}
+    for motion in s.motions:
+        source, kind, axis = SOURCES[motion]
+        if source not in frames:
+            frames[source] = pd.read_csv(ctx.input(source) / "trials.csv")
+        t = frames[source]
+        t = t[t.motion == kind] if axis is None else t[(t.motion == kind) & (t.axis == axis)]
+        for h in s.horizons_s:
+            cells[motion, float(h)] = (source, t[t.horizon == h].sort_values("trial").to_dict("records"))
+    return cells
+
+
+def _plan(ctx: Context) -> list[tuple]:
+    """(run, motion, horizon, the k-th trial of that cell) for every run."""
+    s = ctx.settings
+    m, h = s.motions, s.horizons_s
+    return [(i, m[i % len(m)], float(h[(i // len(m)) % len(h)]), i // (len(m) * len(h))) for i in range(s.runs)]
+
+
+def timing_row(task: dict) -> dict:
+    """One run: the interception trial's timing, under this experiment's column names."""
+    return task
 
 
 def summarise_runs(trials: pd.DataFrame) -> pd.DataFrame:
@@ -72,33 +98,56 @@ def summarise_runs(trials: pd.DataFrame) -> pd.DataFrame:
 
 class Timing(Experiment):
     name = "timing"
-    title = "Timing (calculation: wall s on this machine; move: sim s)"
-    help = ("Timing: wall time of the calculation (three frames to joint angles) on this machine, sim time of the "
-            "robot moves.")
+    title = "Timing (calculation: wall s on the machine of the interception run; move: sim s)"
+    help = ("Timing: wall time of the calculation (three frames to joint angles) and sim time of the robot moves, "
+            "read from the Table 4.2 trials of `p5 intercept-linear` and `p5 intercept-circular` (each is a look "
+            "and a move of the kind the thesis timed).")
     settings_class = TimingSettings
     settings_name = "timing"
     table = "timing"
-    calibration = True
     count = "runs"
-    count_help = "Runs (default 1000, the thesis's)."
+    count_help = "Runs (default 1000, the thesis's); at most what the interception folders hold."
     quick = {"runs": 60}
     plots = ("timing.png",)
-    units = "calculation_time: wall s on this machine; robot_move_time: sim s"
+    inputs = (Input("--linear", "intercept-linear", ("trials.csv",), "Folder of a `p5 intercept-linear` run "
+                    "(the linear motions' looks and moves)."),
+              Input("--circular", "intercept-circular", ("trials.csv",), "Folder of a `p5 intercept-circular` run "
+                    "(the circular motion's looks and moves)."))
+    units = "calculation_time: wall s on the machine of the interception run; robot_move_time: sim s"
 
-    def default_settings(self, path=None):
-        return replace(super().default_settings(path), look=load_settings(LookSettings, "intercept"))
+    def check(self, ctx: Context) -> None:
+        cells = _rows_by_cell(ctx)
+        for _, motion, h, k in _plan(ctx):
+            source, rows = cells[motion, h]
+            if not rows:
+                raise UsageError(f"{ctx.input(source)} holds no trials of {motion} at T={h:g} s; timing reads every "
+                                 "motion at every horizon of its settings",
+                                 next(i.option for i in self.inputs if i.experiment == source))
+            if k >= len(rows):
+                n = ctx.settings.runs
+                fit = min(len(r) for _, r in cells.values()) * len(cells)
+                raise UsageError(f"{n} timing runs need {k + 1} trials of {motion} at T={h:g} s, but "
+                                 f"{ctx.input(source)} holds {len(rows)}; allowed: 1..{fit} runs with these "
+                                 "folders (or run the interception commands with more --trials)", "--trials")
 
     def tasks(self, ctx: Context):
-        s = ctx.settings
-        m, h = s.motions, s.horizons_s
-        return [look_task(ctx.spec, ctx.calibration, s.look, i, derive_seed(ctx.seed, "timing", i), m[i % len(m)],
-                          h[(i // len(m)) % len(h)]) for i in range(s.runs)]
+        cells = _rows_by_cell(ctx)
+        out = []
+        for i, motion, h, k in _plan(ctx):
+            source, rows = cells[motion, h]
+            r = rows[k]
+            out.append({"run": i, "seed": int(r["seed"]), "motion": motion, "horizon": h, "source": source,
+                        "source_row": r["row"], "source_trial": int(r["trial"]),
+                        **{new: r[old] for old, new in COLUMNS.items()}})
+        return out
 
-    trial = staticmethod(timing_run)
+    trial = staticmethod(timing_row)
 
     def summarise(self, ctx, records):
         trials = pd.DataFrame(records)
-        return Outcome(trials, summarise_runs(trials), float(trials.sim_s.sum()))
+        trials["settled"] = trials.settled.astype(bool)
+        trials["hold"] = trials.hold.astype(bool)
+        return Outcome(trials, summarise_runs(trials), 0.0)
 
     def plot(self, ctx, outcome, out: Path) -> None:
         from ..plots import pyplot, save
@@ -118,8 +167,9 @@ class Timing(Experiment):
     def why(self, folder: Path, root: Path) -> str:
         s = pd.read_csv(folder / "summary.csv").iloc[0]
         calc, move = thesis_value(self.table, ROW, "calculation_time"), thesis_value(self.table, ROW, "robot_move_time")
-        return (f"The calculation is this machine's Python ({s.calculation_time * 1e3:.1f} ms on average) against the "
-                f"PDP-11/60's Fortran ({calc:g} s); the interception runs advance the sim clock by the thesis's "
+        return (f"The calculation is this project's Python ({s.calculation_time * 1e3:.1f} ms on average, timed in "
+                f"the interception runs) against the PDP-11/60's Fortran ({calc:g} s); those runs advance the sim "
+                f"clock by the thesis's "
                 f"measured time instead, so the machine's speed never enters Table 4.2. The moves take "
                 f"{s.robot_move_time:.3g} s on average ({s.robot_move_time / move:.2g} times the thesis's {move:g} s; "
                 f"{int(s.moves_not_settled)} of {int(s.moves)} did not settle inside the move timeout), set by the "
