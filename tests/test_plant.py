@@ -205,3 +205,32 @@ def test_the_render_short_cut_gives_the_full_frame(spec, name):
     if name == "disk":
         assert counts["back"] >= 1 and counts["table"] == counts["back"]  # the disk's rim meets the table: the
         # short frame cannot decide those pixels, the table path draws them
+
+
+def test_the_carriers_walls_look_like_the_whole_box(spec, monkeypatch):
+    """The grasp carrier is drawn as its four side faces: seen from anywhere above, with
+    the puck away, its frames equal those of the whole box (the top face has the table's
+    grey), pixel for pixel."""
+    import pybullet as pb
+
+    from p5cli.plant import scene
+
+    def frames(walls: bool):
+        if not walls:
+            monkeypatch.setattr(scene, "_walls", lambda bc, half, rgba: bc.createVisualShape(
+                pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba))
+        out = []
+        with Plant(seed=0, spec=spec, scene=GraspScene()) as plant:
+            plant.place_object(Static(92.0, 2.0))
+            plant.step(0.2)
+            bc, puck = plant._bc, plant.scene.object
+            for x, y, z in [(92, 2, 60), (92, 2, 25), (100, 10, 20), (80, -8, 15), (86, 12, 12), (110, 0, 40)]:
+                plant.set_joints(working_joints(x, y, z))
+                bc.resetBasePositionAndOrientation(puck, [0, 0, -5], [0, 0, 0, 1])
+                out.append(((x, y, z), plant.render_clean(full=True)))
+        monkeypatch.undo()
+        return out
+
+    for (pose, box), (_, walls) in zip(frames(False), frames(True)):
+        diff = np.argwhere(box != walls)
+        assert len(diff) == 0, f"carrier at {pose}: pixels (row, col) {diff[:5].tolist()}"

@@ -84,6 +84,25 @@ def pose_matrix(pos, quat, scale: float = 1.0) -> np.ndarray:
     return T
 
 
+def _walls(bc, half, rgba) -> int:
+    """The visual shape of a box's four side faces, without its top and bottom: a box of
+    the table's colour standing on the table looks the same with or without its top face
+    (a flat face of that colour under a light straight down has the table top's grey
+    wherever it is), and the renderer's fill is mostly that face.  Each face has its own
+    vertices with the face's normal, as the renderer's own box has: the pixels are the
+    box's, the tests compare them."""
+    hx, hy, hz = half
+    lo = [[-hx, -hy, -hz], [hx, -hy, -hz], [hx, hy, -hz], [-hx, hy, -hz]]
+    hi = [[x, y, hz] for x, y, _ in lo]
+    vertices, normals, indices = [], [], []
+    for k, n in enumerate(([0, -1, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0])):
+        a, b, i = k, (k + 1) % 4, len(vertices)
+        vertices += [lo[a], lo[b], hi[b], hi[a]]
+        normals += [n] * 4
+        indices += [i, i + 1, i + 2, i, i + 2, i + 3]
+    return bc.createVisualShape(pb.GEOM_MESH, vertices=vertices, normals=normals, indices=indices, rgbaColor=rgba)
+
+
 def _box(bc, half, rgba, pos, quat=(0.0, 0.0, 0.0, 1.0), mass: float = 0.0) -> int:
     return bc.createMultiBody(mass, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
                               bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
@@ -252,7 +271,8 @@ class GraspScene(TableScene):
         half_c = [g.carrier_side_cm * M_PER_CM / 2] * 2 + [ct / 2]
         self._carrier_top = ct
         self._carrier_z = ct / 2 + 0.0005
-        self.carrier = _box(bc, half_c, [*spec.table.rgb, 1], [0, 0, self._carrier_z], mass=float(g.carrier_mass_kg))
+        self.carrier = bc.createMultiBody(float(g.carrier_mass_kg), bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half_c),
+                                          _walls(bc, half_c, [*spec.table.rgb, 1]), basePosition=[0, 0, self._carrier_z])
         bc.changeDynamics(self.carrier, -1, lateralFriction=float(g.object_friction))
         self._carrier_cid = bc.createConstraint(self.carrier, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
                                                 [0, 0, self._carrier_z])
