@@ -3,7 +3,8 @@
 The defaults ship inside the package (``p5cli/data/experiments/NAME.toml``; the
 checkout's ``experiments/`` holds the same files); ``--settings FILE`` passes another.
 A file must give every key the dataclass has no default for, no unknown key, and values
-of the declared kinds; the dataclass's ``__post_init__`` checks what depends on several
+of the declared kinds, each inside its admissible range where the file's ``[ranges]``
+table gives one; the dataclass's ``__post_init__`` checks what depends on several
 keys, so a setting changed later (``dataclasses.replace``, the CLI's flags, a sweep cell)
 is checked by the same code.
 """
@@ -44,6 +45,8 @@ def from_mapping(cls, data: dict[str, Any], source: str):
     """``cls(**data)`` with every value checked against the field's declared type."""
     if not isinstance(data, dict):
         raise SettingsError(f"{source}: expected a table of keys, not {data!r}")
+    data = dict(data)
+    ranges = data.pop("ranges", {})
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
@@ -55,10 +58,29 @@ def from_mapping(cls, data: dict[str, Any], source: str):
             kw[name] = coerce(hints[name], data[name], f"{source}: {name}")
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise SettingsError(f"{source}: missing key {name!r}")
+    check_ranges(ranges, kw, source)
     try:
         return cls(**kw)
     except SettingsError as exc:
         raise SettingsError(f"{source}: {exc}") from None
+
+
+def check_ranges(ranges: Any, values: dict[str, Any], source: str) -> None:
+    """A settings file's ``[ranges]`` table: KEY = [lower, upper], the admissible values of
+    an open number (from physics or the period's hardware, chosen before any table was
+    looked at); SettingsError when a value lies outside its range or a range is malformed."""
+    if not isinstance(ranges, dict):
+        raise SettingsError(f"{source}: [ranges] must be a table of KEY = [lower, upper]")
+    for key, rng in ranges.items():
+        if key not in values:
+            raise SettingsError(f"{source}: [ranges] names {key!r}, which is not a setting")
+        ok = (isinstance(rng, list) and len(rng) == 2 and all(isinstance(b, (int, float)) and not isinstance(b, bool)
+                                                               for b in rng) and rng[0] <= rng[1])
+        if not ok:
+            raise SettingsError(f"{source}: [ranges] {key} must be [lower, upper] with lower <= upper, not {rng!r}")
+        v = values[key]
+        if not rng[0] <= v <= rng[1]:
+            raise SettingsError(f"{source}: {key} = {v!r} is outside its admissible range [{rng[0]}, {rng[1]}]")
 
 
 def _kind(tp) -> str:

@@ -34,7 +34,7 @@ def nonzero_fraction(spec, axis: str, tracks: int, frames: int) -> tuple[float, 
             for k in range(frames):
                 if k:
                     p.step(0.25)  # the protocol's snap, wait, snap
-                c = crosshairs_centre(p.snap().binary)
+                c = crosshairs_centre(p.snap().binary, integer=True)  # the listing's INTEGER zoomed centres
                 cs.append(zoomed_to_centred(np.array(c)))
         cs = np.trunc(np.array(cs))
         d2.append(cs[2:] - 2 * cs[1:-1] + cs[:-2])

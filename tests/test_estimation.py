@@ -84,3 +84,47 @@ def test_catch_up_guard():
     assert catch_up_hold((91.9, 1.9), (90.0, 0.0))
     assert not catch_up_hold((92.1, 0.0), (90.0, 0.0))
     assert not catch_up_hold((90.0, -2.5), (90.0, 0.0))
+
+
+# ------------------------------------------------ the listing as it ran (worked by hand)
+from p5cli.estimation.thesis import catch_up, listing_estimate, listing_p  # noqa: E402
+
+
+def test_listing_integer_division_drops_the_y_correction():
+    """PBUF (100,50), (104,50), (110,51), dT 0.25 s, T 3 s.  x: VELX2 = 16, VELX3 = 24,
+    EAV(1) = (108 + 108)/2 = 108, ERRX3 = 2, (VELX2 + VELX3)/2 = 20, ESTX14 = ESTX24 = ESTX34
+    = 170; y: VELY2 = 0, VELY3 = 4, ERRY3 = 1, ESTY4 = 57.  E = sqrt(24^2 + 12^2) = 26.83 and
+    ANG = ATAN(FLOAT(1/2)) = ATAN(0) = 0: x gets all of E, y nothing (the text's equations
+    would add 24 and 12).  P = (2*196 - 256, 2*57 - 240)."""
+    branch, eav = listing_estimate([(100, 50), (104, 50), (110, 51)], 0.25, 3.0, change_px=2)
+    assert (branch, eav) == ("estimate", (196, 57))
+    assert listing_p(eav).tolist() == [136.0, -126.0]
+
+
+def test_listing_negative_xerr_flips_both_corrections():
+    """PBUF (100,50), (104,50), (106,53): ERRX3 = 106 - 108 = -2, ESTX4 = 142; ERRY3 = 3,
+    ESTY4 = 71.  E = 12 sqrt(13) = 43.27, ANG = ATAN(FLOAT(3/(-2))) = ATAN(-1): x gets
+    +30.59 and y -30.59, where the text's equations give -24 and +36."""
+    branch, eav = listing_estimate([(100, 50), (104, 50), (106, 53)], 0.25, 3.0, change_px=2)
+    assert (branch, eav) == ("estimate", (172, 40))
+    text = thesis_predict(np.array([[100, 50], [104, 50], [106, 53]], dtype=float), 0.25, 3.0, "text")
+    assert text.tolist() == pytest.approx([142 - 24, 71 + 36])
+
+
+def test_listing_change_test_sends_a_still_object_to_its_last_centre():
+    """DELTAX = DELTAY = 1 (image 3 minus image 1): below the threshold on both axes the
+    object is still and the estimate is image 3's centre; one axis moving is enough to
+    estimate (the moving rows' inactive axis never changes)."""
+    assert listing_estimate([(120, 60), (121, 60), (121, 61)], 0.25, 5.0, change_px=2) == ("still", (121, 61))
+    assert listing_estimate([(120, 60), (121, 60), (121, 61)], 0.25, 5.0, change_px=1)[0] == "estimate"
+    assert listing_estimate([(120, 60), (124, 60), (129, 60)], 0.25, 5.0, change_px=2)[0] == "estimate"
+    with pytest.raises(ValueError, match="INTEGER"):
+        listing_estimate([(120.5, 60), (121, 60), (121, 61)], 0.25, 5.0, change_px=2)
+
+
+def test_catch_up_keeps_prev_inside_the_box_and_moves_it_outside():
+    prev = (90.0, 0.0)
+    p, new_prev = catch_up((91.5, -1.9), prev)
+    assert p.tolist() == [90.0, 0.0] and new_prev.tolist() == [90.0, 0.0]
+    p, new_prev = catch_up((92.0, 0.5), prev)  # 2.0 cm in x is not "less than 2.0"
+    assert p.tolist() == [92.0, 0.5] and new_prev.tolist() == [92.0, 0.5]

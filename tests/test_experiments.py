@@ -47,15 +47,21 @@ def test_static_imaging_end_to_end(run, tmp_path):
     assert len(comp) == 63 and comp.simulated.notna().all()
     assert np.allclose(comp.ratio, comp.simulated / comp.thesis)
     trials = pd.read_csv(out / "trials.csv")
-    assert len(trials) == 10 * 6 * 4 and set(trials.method) == {"crosshairs", "turtle", "filtered-turtle", "moments"}
+    assert len(trials) == 10 * 6 * 5 and set(trials.method) == {"crosshairs", "crosshairs-half", "turtle",
+                                                                  "filtered-turtle", "moments"}
     assert (trials.status == "ok").all()
+    # Table 4.1's cross-hairs are the listing's INTEGER zoomed pixels; the half-pixel ones are another method
+    xh = trials[trials.method == "crosshairs"]
+    assert (xh.x == xh.x.round()).all() and (xh.y == xh.y.round()).all()
+    half = trials[trials.method == "crosshairs-half"]
+    assert (half.x != half.x.round()).any() or (half.y != half.y.round()).any()
     methods = pd.read_csv(out / "methods.csv")
-    assert set(methods.method) == set(trials.method) and len(methods) == 4 * 11
+    assert set(methods.method) == set(trials.method) and len(methods) == 5 * 11
     for name in ("acf.csv", "allan.csv", "acf.png", "allan.png"):
         assert (out / name).stat().st_size > 0
     acf = pd.read_csv(out / "acf.csv")
-    lag0 = acf[acf.lag == 0].acf.dropna()  # undefined (NaN) only where a short run never moved
-    assert len(lag0) >= 10 and np.allclose(lag0, 1.0)
+    lag0 = acf[acf.lag == 0].acf.dropna()  # undefined (NaN) where a short run never moved: INTEGER centres often do not
+    assert len(lag0) >= 4 and np.allclose(lag0, 1.0)
     man = json.loads((out / "manifest.json").read_text())
     assert man["counts_by_status"] == {"ok": 60} and man["seed"] == 3 and man["sim_seconds"] > 0
 

@@ -58,14 +58,18 @@ def test_images_are_a_field_sync_apart(reduced):
 def test_the_thesis_observations_that_the_plant_reproduces(reduced):
     lin = pd.read_csv(reduced / "lin" / "summary.csv").set_index("row")
     circ = pd.read_csv(reduced / "circ" / "summary.csv").set_index("row")
+    trials = pd.read_csv(reduced / "lin" / "trials.csv").query("status == 'ok'")
     for axis in ("x", "y"):
         other = "y" if axis == "x" else "x"
         active = lin.loc[[f"linear {axis} T=3", f"linear {axis} T=9"], f"mean_err_{axis}"]
-        inactive = lin.loc[[f"linear {axis} T=3", f"linear {axis} T=9"], f"mean_err_{other}"]
         # error grows with T
         assert active.iloc[1] > active.iloc[0]
-        # the inactive direction's error is below the active one's
-        assert inactive.sum() < active.sum()
+        # the inactive direction's error is below the active one's: on 8 trials per row the median |error|,
+        # since the listing's INTEGER centres make a row's errors a few values and a rare pixel flip in a
+        # burst (times T/dT) one far off, which decides an 8-trial mean (tests/test_tables.py checks the means)
+        rows = trials[trials.axis == axis].groupby("row")
+        assert (rows[f"err_{other}"].apply(lambda e: e.abs().median())
+                < rows[f"err_{axis}"].apply(lambda e: e.abs().median())).all()
     # circular motion: error grows with T and is worse than linear at T = 9 s
     c3, c9 = (math.hypot(circ.at[f"circular T={t}", "mean_err_x"], circ.at[f"circular T={t}", "mean_err_y"])
               for t in (3, 9))

@@ -90,17 +90,19 @@ def test_thesis_claims(quick_results):
 
 @pytest.mark.parametrize("name", ["intercept-linear", "intercept-circular"])
 def test_table_42_agrees_with_the_reference_run(quick_results, name):
+    """The quick run's Table 4.2 is the reference's on the same (first) trials: its trials
+    are the reference's (the identity test below), and the summary made from them is the
+    one the reference's trials give.  (A band from the quick run's statistical width does
+    not fit: the listing's INTEGER errors are a few values and a rare far one.)"""
     q = _read(quick_results, name, "summary.csv").set_index("row")
-    r = _read(REFERENCE, name, "summary.csv").set_index("row")
     rt = _read(REFERENCE, name, "trials.csv")
-    rt = rt[rt.status == "ok"]
     for row in q.index:
-        g = rt[rt.row == row]
+        g = rt[(rt.row == row) & (rt.trial < int(q.at[row, "trials"])) & (rt.status == "ok")]
+        assert int(q.at[row, "ok"]) == len(g), row
         for a in ("x", "y"):
             e = g[f"err_{a}"].abs()
-            n_q = int(q.at[row, "ok"])
-            assert abs(q.at[row, f"mean_err_{a}"] - r.at[row, f"mean_err_{a}"]) <= Z * _se_mean(e, n_q), (row, a)
-            assert abs(q.at[row, f"std_{a}"] - r.at[row, f"std_{a}"]) <= Z * _se_std(e, n_q), (row, a)
+            assert q.at[row, f"mean_err_{a}"] == pytest.approx(e.mean()), (row, a)
+            assert q.at[row, f"std_{a}"] == pytest.approx(e.std(ddof=1)), (row, a)
 
 
 def test_repeatability_and_timing_agree_with_the_reference_run(quick_results):

@@ -18,6 +18,12 @@ and likewise y.  ``variant="text"`` is these equations in floating point.
   ANG = ATAN(FLOAT(ERRY3 / ERRX3)) (integer division first, ATAN not ATAN2; pi/2 when
   ERRX3 = 0), added as E cos(ANG), E sin(ANG): for ERRX3 < 0 both corrections flip sign.
 
+``listing_estimate`` is the routine as it ran: INTEGER zoomed centres in, the change test
+between images 1 and 3 first, the estimate in zoomed pixels, converted to the P vector's
+full-frame centred pixels only after it (``listing_p``); ``catch_up`` is the MAIN
+program's mode for a still object.  ``thesis_predict`` applies the same arithmetic to
+whatever centres it is given (the predictors' common interface).
+
 The scan of these lines is poor; this is its most consistent reading (docs/experiments.md).
 """
 
@@ -98,6 +104,48 @@ def thesis_predict(obs, dt: float, horizon: float, variant: str = "listing") -> 
     if variant == "listing":
         return _listing(obs, dt, horizon)
     raise ValueError(f"unknown estimator variant {variant!r}; choose from {', '.join(VARIANTS)}")
+
+
+def listing_estimate(pbuf, dt: float, horizon: float, change_px: int) -> tuple[str, tuple[int, int]]:
+    """The listing's ESTIMATION routine as it ran, on PBUF: the three cross-hairs centres as
+    INTEGER zoomed pixels (x, y; top-left origin), ``dt`` the nominal TIME between images
+    and ``horizon`` TIME2, s.
+
+    First the change between images 1 and 3, DELTAX = PBUF(1,3) - PBUF(1,1) and likewise
+    DELTAY (the "TEST CHANGE" lines): when both |DELTAX| and |DELTAY| are below
+    ``change_px`` (the threshold is illegible in the scan) the object counts as still and
+    the routine returns ("still", image 3's centre): the arm is to go where the object was
+    last seen (the catch-up mode, ``catch_up``).  Otherwise ("estimate", (EAV(3), EAV(4))):
+    the estimate of position 4 in INTEGER zoomed pixels, by the arithmetic ``_listing``
+    describes.  Convert with ``listing_p``."""
+    p = [(int(x), int(y)) for x, y in pbuf]
+    if len(p) != 3 or any(x != float(a) or y != float(b) for (x, y), (a, b) in zip(p, pbuf)):
+        raise ValueError(f"pbuf must be three INTEGER (x, y) centres, got {pbuf!r}")
+    if not (dt > 0 and math.isfinite(dt)) or not (horizon >= 0 and math.isfinite(horizon)):
+        raise ValueError(f"dt must be positive and horizon non-negative seconds, got {dt}, {horizon}")
+    delta_x, delta_y = p[2][0] - p[0][0], p[2][1] - p[0][1]
+    if abs(delta_x) < change_px and abs(delta_y) < change_px:
+        return "still", p[2]
+    eav = _listing(np.array(p, dtype=float), dt, horizon)
+    return "estimate", (int(eav[0]), int(eav[1]))
+
+
+def listing_p(eav) -> np.ndarray:
+    """The P vector's camera coordinates from zoomed INTEGER pixels, after the estimate:
+    P(1) = FLOAT(EAV(3))*2 - 256, P(2) = FLOAT(EAV(4))*2 - 240 (full-frame px, centred)."""
+    return np.array([float(eav[0]) * 2 - 256, float(eav[1]) * 2 - 240])
+
+
+def catch_up(pcur_xy_cm, prev_xy_cm, box_cm: float = CATCH_UP_CM) -> tuple[np.ndarray, np.ndarray]:
+    """The listing's catch-up mode (MAIN, after a "still" estimate): PCUR, where the object
+    was last seen in base x, y (cm), against PREV, where the mode last sent the arm (home
+    at the program's start, carried from loop to loop).  Within ``box_cm`` of PREV in both
+    x and y the arm is sent to PREV again; otherwise PREV becomes PCUR and the arm goes
+    there.  Returns (the base x, y to move to, the new PREV)."""
+    pcur, prev = np.asarray(pcur_xy_cm, dtype=float), np.asarray(prev_xy_cm, dtype=float)
+    if abs(pcur[0] - prev[0]) < box_cm and abs(pcur[1] - prev[1]) < box_cm:
+        return prev.copy(), prev.copy()
+    return pcur.copy(), pcur.copy()
 
 
 def catch_up_hold(new_xy_cm, last_xy_cm, box_cm: float = CATCH_UP_CM) -> bool:

@@ -23,6 +23,7 @@ import pandas as pd
 
 from ..calibration import Calibration
 from ..estimation import catch_up_hold
+from ..estimation.thesis import catch_up, listing_estimate, listing_p
 from ..estimation.predictors import PREDICTORS, make_predictor
 from ..experiment import Context, Experiment, Outcome
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
@@ -57,10 +58,13 @@ class LookSettings:
     start_box_cm: float
     horizons_s: tuple[float, ...]
     trials: int
+    change_px: int                  # the listing's change test, INTEGER zoomed px (illegible in the scan; see the TOML)
     motions: tuple[str, ...] = ("linear-y", "linear-x")
 
     def __post_init__(self):
         check_estimator(self.estimator, self.images)
+        if self.change_px < 0:
+            raise SettingsError(f"change_px must be a whole number of pixels >= 0, not {self.change_px}")
         check_images(self.images)
         check_interval(self.interval_s)
         check_latency(self.latency_s)
@@ -129,6 +133,7 @@ class LookTask:
     sigma_px: float
     settle_s: float
     start_box_cm: float
+    change_px: int = 2
     row: str = ""
 
 
@@ -137,7 +142,7 @@ def look_task(spec: PlantSpec, cal: Calibration, look: LookSettings, trial: int,
     """The task of one trial with ``look``'s settings."""
     return LookTask(spec, cal, trial, seed, motion, float(horizon_s), int(look.images), float(look.interval_s),
                     look.latency_s, look.estimator, float(look.sigma_px), float(look.settle_s),
-                    float(look.start_box_cm), row)
+                    float(look.start_box_cm), int(look.change_px), row)
 
 
 def draw_motion(spec: PlantSpec, motion: str, rng: np.random.Generator, start_box_cm: float, t0_s: float):
@@ -152,33 +157,57 @@ def draw_motion(spec: PlantSpec, motion: str, rng: np.random.Generator, start_bo
     return thesis_linear(spec, motion[-1], start, direction, t0_s)
 
 
-def centre_px(frame):
-    """The disk's centre in full-frame centred px (the listing's camera coordinates), or None."""
-    c = crosshairs_centre(frame.binary)
-    return None if c is None else zoomed_to_centred(np.array(c))
+def centre_px(frame, integer: bool = False):
+    """The disk's cross-hairs centre in full-frame centred px (the listing's camera
+    coordinates), or None; ``integer``: from the INTEGER zoomed centre the listing had."""
+    c = crosshairs_centre(frame.binary, integer=integer)
+    return None if c is None else zoomed_to_centred(np.array(c, dtype=float))
+
+
+def listing_path(task: LookTask) -> bool:
+    """Whether the trial runs the listing as it ran (estimator "thesis"): INTEGER zoomed
+    centres end to end, the change test and the catch-up mode."""
+    return task.estimator == "thesis"
 
 
 def calculate(frames, cal: Calibration, T_base_link5, task: LookTask):
     """The images to joint angles (the timed part): centres, estimate, calibration, IK.
 
-    The thesis's estimator uses the nominal interval as its dT (as the PDP-11 did); the
-    other predictors use the frames' exposure times.  The prediction is for
-    ``horizon_s`` after the last image.  Returns (q, predicted px, base target, status)."""
-    obs = []
-    for f in frames:
-        c = centre_px(f)
-        if c is None:
-            return None, None, None, "lost"
-        obs.append(c)
-    t = np.array([f.t_s for f in frames]) - frames[-1].t_s
-    predictor = make_predictor(task.estimator, sigma_px=task.sigma_px, dt_s=task.interval_s)
-    pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
-    target = cal.pointer_target(pred, T_base_link5)
+    Estimator "thesis" is the listing as it ran (``estimation.thesis.listing_estimate``):
+    INTEGER zoomed centres, the change test, the estimate in zoomed px and only then the
+    P vector's full-frame px; a still object goes to the catch-up mode (``catch_up``),
+    whose PREV starts at home, the program's initial value.  The others work on the
+    fractional centres' full-frame px with the frames' exposure times.  The prediction is
+    for ``horizon_s`` after the last image.  Returns (q, predicted px, base target,
+    status, branch): branch "estimate", "catch-up" (the arm sent where the object was
+    last seen) or "catch-up hold" (that point within the box of PREV: the arm stays)."""
+    if listing_path(task):
+        pbuf = [crosshairs_centre(f.binary, integer=True) for f in frames]
+        if any(c is None for c in pbuf):
+            return None, None, None, "lost", ""
+        branch, eav = listing_estimate(pbuf, task.interval_s, task.horizon_s, task.change_px)
+        pred = listing_p(eav)
+        target = cal.pointer_target(pred, T_base_link5)
+        if branch == "still":
+            prev = T_base_link5[:2, 3]  # PREV: home, where the program starts
+            target, _prev = catch_up(target, prev)
+            branch = "catch-up hold" if np.array_equal(target, prev) else "catch-up"
+    else:
+        branch, obs = "estimate", []
+        for f in frames:
+            c = centre_px(f)
+            if c is None:
+                return None, None, None, "lost", ""
+            obs.append(c)
+        t = np.array([f.t_s for f in frames]) - frames[-1].t_s
+        predictor = make_predictor(task.estimator, sigma_px=task.sigma_px, dt_s=task.interval_s)
+        pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
+        target = cal.pointer_target(pred, T_base_link5)
     try:
         q = working_joints(*target)
     except UnreachableError:
-        return None, pred, target, "unreachable"
-    return q, pred, target, "ok"
+        return None, pred, target, "unreachable", branch
+    return q, pred, target, "ok", branch
 
 
 def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None) -> dict:
@@ -201,7 +230,7 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
-    q, pred, target, status = calculate(frames, cal, T05, task)
+    q, pred, target, status, branch = calculate(frames, cal, T05, task)
     calc_wall_s = time.perf_counter() - t_wall
     latency = calc_wall_s if task.latency_s == "measured" else float(task.latency_s)
     plant.step(latency)
@@ -217,10 +246,10 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
            "pred_x": pred[0] if pred is not None else math.nan, "pred_y": pred[1] if pred is not None else math.nan,
            "target_x_cm": target[0] if target is not None else math.nan,
            "target_y_cm": target[1] if target is not None else math.nan,
-           "hold": False, "move_s": math.nan, "settled": False}
+           "hold": False, "move_s": math.nan, "settled": False, "branch": branch}
     if status != "ok":
         return rec
-    if catch_up_hold(target, T05[:2, 3]):
+    if branch == "catch-up hold" or (not listing_path(task) and catch_up_hold(target, T05[:2, 3])):
         rec.update(hold=True, move_s=0.0, settled=True)
         return rec
     res = plant.move_to(q)
@@ -274,7 +303,7 @@ def _intercept(task: LookTask, look_frames: list | None = None) -> tuple[dict, l
         if rec["status"] == "ok":
             plant.step(max(0.0, rec["t3_s"] + task.horizon_s - plant.now))
             frame = plant.snap()
-            c = centre_px(frame)
+            c = centre_px(frame, integer=listing_path(task))
             if c is None:
                 rec["status"] = "lost"
             else:
@@ -557,8 +586,29 @@ class Intercept(Experiment):
     def headline(self, comparison):
         return comparison[comparison.quantity.str.startswith("mean_err")]
 
+    def report_body(self, folder: Path, root: Path) -> str:
+        return reading_line(folder) + super().report_body(folder, root)
+
     def why(self, folder: Path, root: Path) -> str:
         return intercept_why(folder)
+
+
+#: What each estimator's trials ran, for REPORT.md.
+READINGS = {"thesis": "the listing as it ran: INTEGER zoomed cross-hairs centres, the change test (change_px = "
+                      "{change_px}, illegible in the scan), the estimate's INTEGER arithmetic in zoomed px, then the "
+                      "P vector's full-frame px; a still object goes to the catch-up mode (PREV from home)",
+            "thesis-text": "the thesis's equations in floating point on the half-pixel cross-hairs centres, the "
+                           "catch-up guard against home"}
+
+
+def reading_line(folder: Path) -> str:
+    """One line naming the estimator and the reading of the listing that made the table."""
+    import json
+
+    s = json.loads((Path(folder) / "manifest.json").read_text()).get("settings", {})
+    est = s.get("estimator", "")
+    text = READINGS.get(est, "a predictor beyond the thesis on the half-pixel centres")
+    return f"_Estimator `{est}`: {text.format(change_px=s.get('change_px', '?'))}._\n\n"
 
 
 LINEAR = Intercept("intercept-linear", AXES["both"],

@@ -45,8 +45,8 @@ class StaticSettings:
             raise SettingsError(f"measurements must be at least 1, not {self.measurements}")
         if not 1 <= self.positions <= 5:
             raise SettingsError(f"positions must be 1 to 5 (Table 4.1's), not {self.positions}")
-        if any(m not in METHODS for m in self.methods) or "crosshairs" not in self.methods:
-            raise SettingsError(f"methods must include crosshairs and be some of {', '.join(METHODS)}")
+        if any(m not in STATIC_METHODS for m in self.methods) or "crosshairs" not in self.methods:
+            raise SettingsError(f"methods must include crosshairs and be some of {', '.join(STATIC_METHODS)}")
 
 
 @dataclass(frozen=True)
@@ -90,10 +90,16 @@ def object_xy_for_pixel(plant: Plant, px) -> tuple[float, float]:
     return float(p[0]), float(p[1])
 
 
+#: Table 4.1's centre methods: "crosshairs" is the listing's (INTEGER zoomed pixels, every
+#: midpoint and average truncated, as the program printed them: every mean in Table 4.1 is
+#: a multiple of 0.001 over 1000 samples); "crosshairs-half" keeps the half-pixel midpoints.
+STATIC_METHODS = ("crosshairs", "crosshairs-half", *(m for m in METHODS if m != "crosshairs"))
+
+
 def centre_of(binary, method: str):
     """The first object's centre by ``method`` (zoomed px), or None."""
-    if method == "crosshairs":
-        return crosshairs_centre(binary)
+    if method in ("crosshairs", "crosshairs-half"):
+        return crosshairs_centre(binary, integer=method == "crosshairs")
     found = centres(binary, method=method, first=True)
     return found[0] if found else None
 
