@@ -1,6 +1,6 @@
 """Diagnostic: how often the thesis estimator's second difference ERR = x3 - 2 x2 + x1 is
 non-zero on a moving disk seen from the held home pose, with the plant's held-pose
-disturbances on, all off, and one at a time.
+disturbances on, all off, one at a time, and with the other hold mode (controller.hold).
 
 The estimator multiplies ERR by T/dT (12 at T = 3 s, 36 at T = 9 s), so any ERR != 0 on
 the inactive axis puts tens of pixels of error there (docs/experiments.md, Table 4.2).
@@ -53,6 +53,8 @@ def main() -> None:
     cases = [("plant as plant.toml", spec), ("all held-pose disturbances off", spec.with_overrides({"disturbance": off}))]
     for k in DISTURBANCES:
         cases.append((f"only {k}", spec.with_overrides({"disturbance": {**off, k: spec.disturbance.get(k)}})))
+    other = "continuous" if spec.controller.hold == "deadband" else "deadband"
+    cases.append((f"controller.hold = {other}", spec.with_overrides({"controller": {"hold": other}})))
     print(f"{'case':<42} {'motion':<9} {'inactive ERR!=0':>16} {'active ERR!=0':>14}")
     for name, sp in cases:
         for axis in ("x", "y"):

@@ -234,3 +234,34 @@ def test_the_carriers_walls_look_like_the_whole_box(spec, monkeypatch):
     for (pose, box), (_, walls) in zip(frames(False), frames(True)):
         diff = np.argwhere(box != walls)
         assert len(diff) == 0, f"carrier at {pose}: pixels (row, col) {diff[:5].tolist()}"
+
+
+def test_a_continuous_hold_corrects_every_count_a_deadband_only_past_the_tolerance(spec):
+    """controller.hold: "deadband" leaves the CAMAC's command at zero until a joint has
+    crept out of the tolerance, then sends a correction; "continuous" acts on every count
+    of error, so its commands are small and never wait for the band's edge."""
+    def held(hold):
+        sp = spec.with_overrides({"controller": {"hold": hold}})
+        with Plant(seed=4, spec=sp) as plant:
+            plant.step(1.0)
+            v, err = [], []
+            for _ in range(4 * 120):  # 4 s of CAMAC ticks
+                plant.step(plant.drive.tick_s)
+                v.append(np.abs(plant.drive.v_cmd).max())
+                err.append(np.abs(plant.drive.target_counts - plant.drive.counts_of(plant.joints())).max())
+        return np.array(v), np.array(err)
+
+    v_dead, e_dead = held("deadband")
+    v_cont, e_cont = held("continuous")
+    assert (v_dead == 0).mean() > 0.5 and v_dead.max() > 0  # mostly idle, then a correction
+    assert (v_cont[e_cont > 0] > 0).all()                    # every count of error is acted on
+    assert v_cont.max() < v_dead.max() and e_cont.max() <= e_dead.max()
+
+
+def test_an_unknown_hold_mode_is_refused(spec, tmp_path):
+    from p5cli.plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec
+
+    bad = tmp_path / "p.toml"
+    bad.write_text(DEFAULT_PLANT_TOML.read_text().replace('hold = "deadband"', 'hold = "smooth"', 1))
+    with pytest.raises(SpecError, match="hold must be one of deadband, continuous"):
+        load_spec(bad)

@@ -11,8 +11,10 @@ Two loops, as on the real arm:
    so all joints arrive together (the ratio law of p. 60).  The min(1, E/E_ramp) slow-
    down zone is this project's addition (see ``plant.toml``).  A move is complete when
    E <= ``tolerance_counts``; inside the tolerance the CAMAC commands zero velocity.
-   While holding, a joint that creeps out of the tolerance is driven back until
-   E <= ``hold_tolerance_counts`` (a deadband with hysteresis).
+   While holding (``controller.hold``): "deadband", a joint that creeps out of the
+   tolerance is driven back until E <= ``hold_tolerance_counts`` (hysteresis: a
+   sawtooth); "continuous", the same law acts on every count of error, so the held pose
+   is a smooth proportional hold, v_i = (v_max / E_ramp) e_i inside the slow-down zone.
 2. The analogue drive, every physics step: a tachometer velocity loop with integral
    action, torque clipped at the motor's limit,
 
@@ -45,7 +47,7 @@ with quiet_fds():
     import pybullet as pb
 
 from ..kinematics import Q_ENCODER_ZERO_RAD, home_joints
-from .spec import PlantSpec, SpecError
+from .spec import PlantSpec, SpecError, check_hold
 
 
 @dataclass
@@ -97,6 +99,8 @@ class CamacDrive:
         self.cpr = float(c.counts_per_rad)
         self.tol = int(c.tolerance_counts)
         self.hold_tol = int(c.hold_tolerance_counts)
+        check_hold(c.hold, "the plant")
+        self.continuous_hold = c.hold == "continuous"
         self._correcting = False
         self.v_max = float(c.v_max_rad_s)
         self.ramp_counts = float(c.ramp_rad) * self.cpr
@@ -211,6 +215,8 @@ class CamacDrive:
         if not self.settled:  # a move in progress: complete once inside the tolerance
             drive = E > self.tol
             self.settled = not drive
+        elif self.continuous_hold:  # holding: the position loop acts on every count of error
+            drive = E > 0
         else:  # holding: correct when the hunting leaves the tolerance, back to within hold_tol
             if E > self.tol:
                 self._correcting = True

@@ -191,7 +191,17 @@ def load_spec(path: str | Path | None = None) -> PlantSpec:
     reference = data if path == DEFAULT_PLANT_TOML else read_toml(DEFAULT_PLANT_TOML, "plant")
     check_values(data, reference, str(path))
     check_geometry(data, str(path))
+    check_hold(data["controller"]["hold"], str(path))
     return PlantSpec(data, str(path))
+
+
+#: How a held joint is corrected (plant.toml [controller] hold; see p5cli.plant.arm).
+HOLD_MODES = ("deadband", "continuous")
+
+
+def check_hold(hold: Any, source: str) -> None:
+    if hold not in HOLD_MODES:
+        raise SpecError(f"{source}: [controller] hold must be one of {', '.join(HOLD_MODES)}, not {hold!r}")
 
 
 def table_extent_cm(centre_xy, size_xy, margin: float = 0.0) -> tuple[float, float, float, float]:
