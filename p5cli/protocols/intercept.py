@@ -133,7 +133,7 @@ class LookTask:
     sigma_px: float
     settle_s: float
     start_box_cm: float
-    change_px: int = 2
+    change_px: int
     row: str = ""
 
 
