@@ -265,3 +265,24 @@ def test_an_unknown_hold_mode_is_refused(spec, tmp_path):
     bad.write_text(DEFAULT_PLANT_TOML.read_text().replace('hold = "deadband"', 'hold = "smooth"', 1))
     with pytest.raises(SpecError, match="hold must be one of deadband, continuous"):
         load_spec(bad)
+
+
+def test_the_held_pose_wanders_only_when_asked_and_within_its_range(spec):
+    """disturbance.hold_wander_std_rad moves a held pose while its counts stand still
+    (its own random stream: at 0 nothing else changes); a value outside plant.toml's
+    [ranges] is refused."""
+    from p5cli.plant.spec import SpecError
+
+    def link5_after(sp, seconds):
+        with Plant(seed=2, spec=sp) as plant:
+            plant.step(seconds)
+            return plant.link5_pose()[:3, 3]
+
+    on = spec.with_overrides({"disturbance": {"hold_wander_std_rad": 0.002, "hold_wander_tau_s": 30.0},
+                              "controller": {"hold": "continuous"}})
+    off = spec.with_overrides({"controller": {"hold": "continuous"}})
+    moved = np.linalg.norm(link5_after(on, 20.0) - link5_after(on, 2.0))
+    still = np.linalg.norm(link5_after(off, 20.0) - link5_after(off, 2.0))
+    assert moved > 0.05 and moved > 5 * still  # cm: ~2 mrad at ~1 m wanders millimetres
+    with pytest.raises(SpecError, match=r"outside its admissible range \[0.0, 0.002\]"):
+        spec.with_overrides({"disturbance": {"hold_wander_std_rad": 0.01}})

@@ -25,6 +25,10 @@ Two loops, as on the real arm:
    zero the joint creeps at -b_i until its count error leaves the tolerance and the
    CAMAC pulls it back (servo hunting).
 
+Each encoder may wander slowly against its link (``disturbance.hold_wander_std_rad``, an
+Ornstein-Uhlenbeck process over minutes; off at 0): the CAMAC sees the link plus the
+wander, so a held pose moves while its counts stand still.
+
 The camera bracket hangs on two revolute joints driven as a spring-damper about a
 slowly drifting rest angle, shaken by broadband motor vibration:
 
@@ -83,7 +87,8 @@ class CamacDrive:
     """Joint drives + CAMAC coordinated-velocity loop + compliant camera mount."""
 
     def __init__(self, bc, robot: int, arm_idx: list[int], mount_idx: list[int], spec: PlantSpec,
-                 rng: np.random.Generator, dt_s: float, n_extra_dofs: int = 0, faults=None):
+                 rng: np.random.Generator, dt_s: float, n_extra_dofs: int = 0, faults=None,
+                 wander_rng: np.random.Generator | None = None):
         self.bc, self.robot = bc, robot
         self._extra = [0.0] * int(n_extra_dofs)  # further joints (the gripper's), driven elsewhere
         self.faults = faults  # an injected joint stall (p5cli.faults), or None
@@ -123,6 +128,12 @@ class CamacDrive:
         self.tach_bias = OU(rng, d.tach_bias_std_rad_s, d.tach_bias_tau_s, self.tick_s, 5)
         self.mount_rest = OU(rng, d.mount_drift_std_rad, d.mount_drift_tau_s, self.tick_s, 2)
         self.vib_std = float(d.vibration_accel_std_rad_s2)
+        # the encoders' slow wander against their links (off at std 0: then its stream is never drawn)
+        w_std = float(d.hold_wander_std_rad)
+        if w_std > 0 and wander_rng is None:
+            raise ValueError("a held-pose wander (disturbance.hold_wander_std_rad > 0) needs its seeded stream")
+        self.wander = OU(wander_rng, w_std, float(d.hold_wander_tau_s), self.tick_s, 5) if w_std > 0 else None
+        self._wander_rng = wander_rng
         self.rng = rng
         self._z, self._zi = [], 0  # the tick's standard normals, drawn from rng in blocks (see _normals)
         self._vibl = [0.0, 0.0]
@@ -210,6 +221,8 @@ class CamacDrive:
         """The CAMAC loop (p. 60) on the five encoder counts of ``q_arm`` (rad), then the
         tick's disturbances: tachometer biases, the mount's rest, its vibration."""
         cpr, zero = self.cpr, self._zero
+        if self.wander is not None:  # what the encoders read: the link plus their wander
+            q_arm = [q + w for q, w in zip(q_arm, self.wander.step(self._wander_rng.standard_normal(5).tolist()))]
         err = [int(t) - math.floor((q - z) * cpr) for t, q, z in zip(self.target_counts.tolist(), q_arm, zero)]
         E = max(abs(e) for e in err)
         if not self.settled:  # a move in progress: complete once inside the tolerance

@@ -111,6 +111,7 @@ class PlantSpec:
                     raise SpecError(f"{self.source}: [{section}] has no key {key!r} to override")
                 _check_value(value, data[section][key], f"override [{section}] {key}")
                 data[section][key] = value
+        check_ranges(data, read_toml(DEFAULT_PLANT_TOML, "plant").get("ranges", {}), f"override of {self.source}")
         return PlantSpec(data, self.source + " (overridden)")
 
 
@@ -128,7 +129,7 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
 
 
 #: Sections a plant file may leave out (read only by the experiments that need them).
-OPTIONAL_SECTIONS = ("gripper",)
+OPTIONAL_SECTIONS = ("gripper", "ranges")
 
 
 def _kind(v: Any) -> str:
@@ -192,7 +193,24 @@ def load_spec(path: str | Path | None = None) -> PlantSpec:
     check_values(data, reference, str(path))
     check_geometry(data, str(path))
     check_hold(data["controller"]["hold"], str(path))
+    check_ranges(data, reference.get("ranges", {}), str(path))
     return PlantSpec(data, str(path))
+
+
+def check_ranges(data: dict[str, Any], ranges: dict[str, Any], source: str) -> None:
+    """SpecError unless every key named in ``ranges`` (the project's plant.toml ``[ranges]``:
+    KEY = [lower, upper], the key of exactly one section; a plant file cannot widen them)
+    has its value in ``data`` inside the range."""
+    for key, rng in ranges.items():
+        homes = [sec for sec, keys in data.items() if sec != "ranges" and isinstance(keys, dict) and key in keys]
+        if len(homes) != 1:
+            raise SpecError(f"{source}: [ranges] {key} must name a key of exactly one section, not {len(homes)}")
+        if len(rng) != 2 or rng[0] > rng[1]:
+            raise SpecError(f"{source}: [ranges] {key} must be [lower, upper] with lower <= upper, not {rng!r}")
+        v = data[homes[0]][key]
+        if not rng[0] <= v <= rng[1]:
+            raise SpecError(f"{source}: [{homes[0]}] {key} = {v!r} is outside its admissible range "
+                            f"[{rng[0]}, {rng[1]}]")
 
 
 #: How a held joint is corrected (plant.toml [controller] hold; see p5cli.plant.arm).

@@ -107,7 +107,9 @@ class Plant:
     def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, scene=None):
         self.spec = spec if spec is not None else load_spec()
         self.seed = int(seed)
-        cam_ss, dist_ss = np.random.SeedSequence(self.seed).spawn(2)
+        # the camera's, the drive's and the held pose's wander's streams (a SeedSequence's first children
+        # do not depend on how many are spawned: a stream added later leaves the others' numbers alone)
+        cam_ss, dist_ss, wander_ss = np.random.SeedSequence(self.seed).spawn(3)
         self.intrinsics = Intrinsics.from_spec(self.spec)
         self.vidicon = Vidicon(self.spec, np.random.default_rng(cam_ss))
         self._bc = _take_client()
@@ -139,7 +141,8 @@ class Plant:
         n_fingers = len(self.gripper.idx) if self.gripper is not None else 0
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
                                 np.random.default_rng(dist_ss), self.dt, n_extra_dofs=n_fingers,
-                                faults=self.faults if self.faults.p.get("stall") else None)
+                                faults=self.faults if self.faults.p.get("stall") else None,
+                                wander_rng=np.random.default_rng(wander_ss))
         if self.gripper is not None:
             self.gripper.open()
         self.laser_on = True
