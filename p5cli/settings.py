@@ -19,7 +19,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .plant.spec import SpecError, read_toml
+from .plant.spec import SpecError, check_range, read_toml
 
 
 class SettingsError(SpecError):
@@ -74,13 +74,7 @@ def check_ranges(ranges: Any, values: dict[str, Any], source: str) -> None:
     for key, rng in ranges.items():
         if key not in values:
             raise SettingsError(f"{source}: [ranges] names {key!r}, which is not a setting")
-        ok = (isinstance(rng, list) and len(rng) == 2 and all(isinstance(b, (int, float)) and not isinstance(b, bool)
-                                                               for b in rng) and rng[0] <= rng[1])
-        if not ok:
-            raise SettingsError(f"{source}: [ranges] {key} must be [lower, upper] with lower <= upper, not {rng!r}")
-        v = values[key]
-        if not rng[0] <= v <= rng[1]:
-            raise SettingsError(f"{source}: {key} = {v!r} is outside its admissible range [{rng[0]}, {rng[1]}]")
+        check_range(f"{source}: {key}", values[key], rng, f"{source}: [ranges] {key}", SettingsError)
 
 
 def _kind(tp) -> str:

@@ -51,7 +51,7 @@ with quiet_fds():
     import pybullet as pb
 
 from ..kinematics import Q_ENCODER_ZERO_RAD, home_joints
-from .spec import PlantSpec, SpecError, check_hold
+from .spec import PlantSpec, SpecError
 
 
 @dataclass
@@ -104,8 +104,7 @@ class CamacDrive:
         self.cpr = float(c.counts_per_rad)
         self.tol = int(c.tolerance_counts)
         self.hold_tol = int(c.hold_tolerance_counts)
-        check_hold(c.hold, "the plant")
-        self.continuous_hold = c.hold == "continuous"
+        self.continuous_hold = c.hold == "continuous"  # the hold mode is checked with the plant (spec.check_plant)
         self._correcting = False
         self.v_max = float(c.v_max_rad_s)
         self.ramp_counts = float(c.ramp_rad) * self.cpr

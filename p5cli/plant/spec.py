@@ -10,6 +10,7 @@ missing key is an error that names the file and the key.
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import math
 import tomllib
@@ -111,7 +112,7 @@ class PlantSpec:
                     raise SpecError(f"{self.source}: [{section}] has no key {key!r} to override")
                 _check_value(value, data[section][key], f"override [{section}] {key}")
                 data[section][key] = value
-        check_ranges(data, read_toml(DEFAULT_PLANT_TOML, "plant").get("ranges", {}), f"override of {self.source}")
+        check_plant(data, reference_plant().get("ranges", {}), f"override of {self.source}")
         return PlantSpec(data, self.source + " (overridden)")
 
 
@@ -127,6 +128,9 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{what} file {path} is not valid TOML: {exc}") from None
 
+
+#: How a held joint is corrected (plant.toml [controller] hold; see p5cli.plant.arm).
+HOLD_MODES = ("deadband", "continuous")
 
 #: Sections a plant file may leave out (read only by the experiments that need them).
 OPTIONAL_SECTIONS = ("gripper", "ranges")
@@ -189,37 +193,45 @@ def load_spec(path: str | Path | None = None) -> PlantSpec:
     against the project's file: the same sections and keys with values of the same kinds."""
     path = Path(path) if path is not None else DEFAULT_PLANT_TOML
     data = read_toml(path, "plant")
-    reference = data if path == DEFAULT_PLANT_TOML else read_toml(DEFAULT_PLANT_TOML, "plant")
+    reference = data if path == DEFAULT_PLANT_TOML else reference_plant()
     check_values(data, reference, str(path))
     check_geometry(data, str(path))
-    check_hold(data["controller"]["hold"], str(path))
-    check_ranges(data, reference.get("ranges", {}), str(path))
+    check_plant(data, reference.get("ranges", {}), str(path))
     return PlantSpec(data, str(path))
 
 
-def check_ranges(data: dict[str, Any], ranges: dict[str, Any], source: str) -> None:
-    """SpecError unless every key named in ``ranges`` (the project's plant.toml ``[ranges]``:
-    KEY = [lower, upper], the key of exactly one section; a plant file cannot widen them)
-    has its value in ``data`` inside the range."""
+@functools.lru_cache(maxsize=1)
+def reference_plant() -> dict[str, Any]:
+    """The project's plant.toml as read once per process (read only: the reference every
+    plant file and override is checked against)."""
+    return read_toml(DEFAULT_PLANT_TOML, "plant")
+
+
+def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> None:
+    """The checks of a plant's values beyond their kinds, for a plant file and an override
+    alike: the hold mode is a known one, and every key ``ranges`` names (the project's
+    ``[ranges]``: KEY = [lower, upper], the key of exactly one section; a plant file cannot
+    widen them) lies inside its range."""
+    hold = data["controller"]["hold"]
+    if hold not in HOLD_MODES:
+        raise SpecError(f"{source}: [controller] hold must be one of {', '.join(HOLD_MODES)}, not {hold!r}")
     for key, rng in ranges.items():
         homes = [sec for sec, keys in data.items() if sec != "ranges" and isinstance(keys, dict) and key in keys]
         if len(homes) != 1:
             raise SpecError(f"{source}: [ranges] {key} must name a key of exactly one section, not {len(homes)}")
-        if len(rng) != 2 or rng[0] > rng[1]:
-            raise SpecError(f"{source}: [ranges] {key} must be [lower, upper] with lower <= upper, not {rng!r}")
-        v = data[homes[0]][key]
-        if not rng[0] <= v <= rng[1]:
-            raise SpecError(f"{source}: [{homes[0]}] {key} = {v!r} is outside its admissible range "
-                            f"[{rng[0]}, {rng[1]}]")
+        check_range(f"{source}: [{homes[0]}] {key}", data[homes[0]][key], rng, f"{source}: [ranges] {key}")
 
 
-#: How a held joint is corrected (plant.toml [controller] hold; see p5cli.plant.arm).
-HOLD_MODES = ("deadband", "continuous")
-
-
-def check_hold(hold: Any, source: str) -> None:
-    if hold not in HOLD_MODES:
-        raise SpecError(f"{source}: [controller] hold must be one of {', '.join(HOLD_MODES)}, not {hold!r}")
+def check_range(what: str, value: Any, rng: Any, where: str, error: type = SpecError) -> None:
+    """``error`` unless ``rng`` is [lower, upper] (numbers, lower <= upper; ``where`` names
+    it) and ``value`` (``what``) lies inside it: the one check of an admissible range, for
+    plant files and settings files."""
+    ok = (isinstance(rng, list) and len(rng) == 2
+          and all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in rng) and rng[0] <= rng[1])
+    if not ok:
+        raise error(f"{where} must be [lower, upper] with lower <= upper, not {rng!r}")
+    if not rng[0] <= value <= rng[1]:
+        raise error(f"{what} = {value!r} is outside its admissible range [{rng[0]}, {rng[1]}]")
 
 
 def table_extent_cm(centre_xy, size_xy, margin: float = 0.0) -> tuple[float, float, float, float]:
