@@ -19,7 +19,7 @@ test: setup
 	$(BIN)/pytest -q
 
 reproduce: setup
-	$(BIN)/p5 reproduce --out results --force
+	$(BIN)/p5 reproduce --out results --force --with-sensitivity
 
 bench: setup
 	$(BIN)/python benchmarks/bench_plant.py

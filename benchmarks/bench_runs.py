@@ -200,10 +200,24 @@ def full_reproduction() -> None:
     print(f"  {'total':<20} {total:7.1f} s ({total / 60:.1f} min; target 10 min)")
 
 
+def sensitivity_time() -> None:
+    """`p5 sensitivity` at experiments/sensitivity.toml's counts (its budget: 30 min on 2 cores)."""
+    from p5cli.sensitivity import load_sensitivity, run_sensitivity
+
+    cfg = load_sensitivity()
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        run_sensitivity(cfg, Path(d), RunOptions(workers=os.cpu_count() or 1))
+        total = time.perf_counter() - t0
+    print(f"p5 sensitivity, {cfg.points} points, {os.cpu_count()} workers: {total:.0f} s "
+          f"({total / 60:.1f} min; target 30 min on 2 cores)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description="p5 run benchmarks")
     ap.add_argument("--skip-full", action="store_true", help="leave out the full reproduction (minutes)")
     ap.add_argument("--skip-dask", action="store_true", help="leave out the Dask LocalCluster")
+    ap.add_argument("--sensitivity", action="store_true", help="also time `p5 sensitivity` (tens of minutes)")
     args = ap.parse_args()
     frame_costs()
     step_costs()
@@ -213,6 +227,8 @@ def main() -> None:
         profile_experiments(Path(d))
     if not args.skip_full:
         full_reproduction()
+    if args.sensitivity:
+        sensitivity_time()
 
 
 if __name__ == "__main__":

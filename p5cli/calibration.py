@@ -200,6 +200,10 @@ def _blob_centres(frame) -> list[np.ndarray]:
     return [zoomed_to_centred(np.array(c)) for c in centres(frame.binary, method="crosshairs")]
 
 
+#: Frames the calibration may snap per frame it needs (the laser's, each point's).
+LASER_TRIES = 4
+
+
 def measure_laser(spec, seed: int, frames: int = 5) -> tuple[np.ndarray, float]:
     """The laser spot's pixel (full-frame centred) at home with no object in view, and the sim s used."""
     from .plant import Plant, Static
@@ -207,13 +211,16 @@ def measure_laser(spec, seed: int, frames: int = 5) -> tuple[np.ndarray, float]:
     with Plant(seed=derive_seed(seed, "calibration-laser"), spec=spec) as plant:
         plant.place_object(Static(-500.0, 0.0))  # off the table: only the spot is in view
         plant.step(1.0)
-        found = []
-        for _ in range(frames):
+        found, counts = [], []
+        for _ in range(LASER_TRIES * frames):  # a frame whose noise hides the spot or adds a blob is snapped again
             blobs = _blob_centres(plant.snap())
-            if len(blobs) != 1:
-                raise CalibrationError(f"expected only the laser spot at home, found {len(blobs)} objects")
-            found.append(blobs[0])
-        return np.mean(found, axis=0), plant.now
+            counts.append(len(blobs))
+            if len(blobs) == 1:
+                found.append(blobs[0])
+                if len(found) == frames:
+                    return np.mean(found, axis=0), plant.now
+        raise CalibrationError(f"expected only the laser spot at home in {frames} of {len(counts)} frames, found "
+                               f"it alone in {len(found)} (objects per frame: {sorted(set(counts))})")
 
 
 def measure_point(spec, seed: int, index: int, object_xy, laser_xy, settle_s: float) -> dict:
@@ -226,10 +233,15 @@ def measure_point(spec, seed: int, index: int, object_xy, laser_xy, settle_s: fl
         q = working_joints(object_xy[0] + off[0], object_xy[1] + off[1])
         res = plant.move_to(q)
         plant.step(settle_s)
-        frame = plant.snap()
-        blobs = _blob_centres(frame)
-        if len(blobs) != 2:
-            raise CalibrationError(f"point {index + 1}: expected the laser spot and the disk, found {len(blobs)} objects")
+        counts = []
+        for _ in range(LASER_TRIES):  # a frame whose noise hides a blob or adds one is snapped again
+            blobs = _blob_centres(plant.snap())
+            counts.append(len(blobs))
+            if len(blobs) == 2:
+                break
+        else:
+            raise CalibrationError(f"point {index + 1}: expected the laser spot and the disk, found "
+                                   f"{', '.join(map(str, counts))} objects in {len(counts)} frames")
         # tell the laser from the disk by the laser's known pixel
         d = [np.linalg.norm(b - laser_xy) for b in blobs]
         disk = blobs[int(np.argmax(d))]

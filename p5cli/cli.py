@@ -174,6 +174,25 @@ def _scheduler_option(ctx, param, value):
     return value
 
 
+def _many_runs_options(what: str, kept: str):
+    """--workers, --scheduler, --force and --resume of a command that runs many experiments
+    (``what``: what a worker count is per; ``kept``: what --resume keeps)."""
+    opts = [
+        click.option("--workers", default=os.cpu_count() or 1, show_default="this machine's CPU count",
+                     type=click.IntRange(1, 256), help=f"Processes per {what} (the numbers do not depend on it)."),
+        click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
+                     help="Run the trials on this Dask cluster instead."),
+        click.option("--force", is_flag=True, help="Replace the results already in --out."),
+        click.option("--resume", is_flag=True, help=f"Keep {kept} in --out and continue the interrupted one."),
+    ]
+
+    def apply(f):
+        for opt in reversed(opts):
+            f = opt(f)
+        return f
+    return apply
+
+
 def _input_dest(need) -> str:
     return "input_" + need.experiment.replace("-", "_")
 
@@ -322,11 +341,39 @@ def sweep(spec_file, out, workers, scheduler, force, resume, faults):
     click.echo(f"wrote {out_dir}/sweep.csv ({n} cells, {len(combined)} rows)")
 
 
+@cli.command()
+@click.option("--settings", "settings_file", type=click.Path(dir_okay=False), default=None,
+              help="The design's file (default experiments/sensitivity.toml: factors, ranges, counts).")
+@click.option("--out", default=str(Path("results") / "sensitivity"), show_default=True,
+              type=click.Path(file_okay=False), help="Folder for effects.csv, points.csv, values.csv, effects.png.")
+@_many_runs_options("point's experiment", "finished points")
+def sensitivity(settings_file, out, workers, scheduler, force, resume):
+    """What moves what: Morris elementary effects (SALib) of every open parameter (the
+    plant's unknowns, the illegible change threshold, the loosely stated target speeds)
+    over its admissible range on every thesis statistic (Table 4.1 sigmas, repeatability,
+    move time, Table 4.2), with common random numbers across points."""
+    from .sensitivity import load_sensitivity, run_sensitivity
+
+    cfg = load_sensitivity(settings_file)
+    out_dir = output_folder(out, force, resume)
+    t0 = time.perf_counter()
+
+    def done(i, total):
+        click.echo(f"point {i + 1}/{total} [{time.perf_counter() - t0:.0f} s]")
+
+    effects = run_sensitivity(cfg, out_dir, RunOptions(workers, scheduler, resume), on_point=done)
+    click.echo(f"wrote {out_dir}/effects.csv ({effects.statistic.nunique()} statistics x "
+               f"{effects.parameter.nunique()} parameters, {cfg.points} points) [{time.perf_counter() - t0:.0f} s]")
+
+
 def _quick_help() -> str:
     from .reproduce import quick_counts
 
+    def value(v) -> str:
+        return ",".join(f"{x:g}" for x in v) if isinstance(v, (tuple, list)) else f"{v:g}"
+
     return "Reduced counts instead of the thesis's: " + "; ".join(
-        f"{n} " + ", ".join(f"{k}={v:g}" for k, v in q.items()) for n, q in quick_counts().items()) + "."
+        f"{n} " + ", ".join(f"{k}={value(v)}" for k, v in q.items()) for n, q in quick_counts().items()) + "."
 
 
 @cli.command()
@@ -334,14 +381,12 @@ def _quick_help() -> str:
               help="Folder for every experiment's results (one subfolder each) and REPORT.md.")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
 @click.option("--quick", is_flag=True, help=_quick_help())
-@click.option("--workers", default=os.cpu_count() or 1, show_default="this machine's CPU count",
-              type=click.IntRange(1, 256), help="Processes per experiment (the numbers do not depend on it).")
-@click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
-              help="Run the trials on this Dask cluster instead.")
-@click.option("--force", is_flag=True, help="Replace the results already in --out.")
-@click.option("--resume", is_flag=True, help="Keep finished experiments in --out and continue the interrupted one.")
+@_many_runs_options("experiment", "finished experiments")
 @click.option("--faults", callback=_faults_option, metavar="KIND=P,...", help=_FAULTS_HELP)
-def reproduce(out, seed, quick, workers, scheduler, force, resume, faults):
+@click.option("--with-sensitivity", is_flag=True,
+              help="Also run `p5 sensitivity` into OUT/sensitivity before REPORT.md (costly: see "
+                   "experiments/sensitivity.toml).")
+def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity):
     """Run every experiment: snapshot, calibration, then each experiment of the registry
     (Table 4.1, repeatability, timing, Table 4.2 linear and circular, the Kalman figures,
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
@@ -358,7 +403,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults):
             _echo_comparison(EXPERIMENTS[name].headline(comp))
 
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
-                           progress=_progress, on_step=step, faults=faults)
+                           progress=_progress, on_step=step, faults=faults, sensitivity=with_sensitivity)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
 
 

@@ -71,6 +71,7 @@ def write_report(root: Path) -> Path:
             continue
         runs.append((name, read_manifest(d)))
         parts += section(exp, d, root)
+    parts += sensitivity_section(root)
     if runs:
         man0 = runs[0][1]
         total_sim = sum(m["sim_seconds"] for _, m in runs)
@@ -89,6 +90,52 @@ def write_report(root: Path) -> Path:
     path = root / "REPORT.md"
     write_text_atomic(path, "\n".join(parts))
     return path
+
+
+#: REPORT.md's groups of thesis statistics for the sensitivity summary: label, experiment,
+#: which (row, quantity) of it.
+SENSITIVITY_GROUPS = (
+    ("Table 4.1 average sigmas", "static-imaging", lambda row, q: True),
+    ("repeatability sigmas", "repeatability", lambda row, q: q in ("std_x", "std_y")),
+    ("robot move time", "timing", lambda row, q: q == "robot_move_time"),
+    ("Table 4.2 linear, active axis mean |error|", "intercept-linear",
+     lambda row, q: (row.startswith("linear x") and q == "mean_err_x") or (row.startswith("linear y") and q == "mean_err_y")),
+    ("Table 4.2 linear, inactive axis mean |error|", "intercept-linear",
+     lambda row, q: (row.startswith("linear x") and q == "mean_err_y") or (row.startswith("linear y") and q == "mean_err_x")),
+    ("Table 4.2 linear, standard deviations", "intercept-linear", lambda row, q: q.startswith("std")),
+    ("Table 4.2 circular, mean |error|", "intercept-circular", lambda row, q: q.startswith("mean_err")),
+)
+
+
+def sensitivity_section(root: Path) -> list[str]:
+    """REPORT.md's "what moves what" section from ``root/sensitivity`` (none without it):
+    per group of statistics the three parameters of largest mean mu*, and the heat map."""
+    from .sensitivity import top_effects
+
+    d = Path(root) / "sensitivity"
+    if not (d / "effects.csv").exists():
+        return []
+    effects = pd.read_csv(d / "effects.csv")
+    man = read_manifest(d)
+    lines = ["## What moves what: `p5 sensitivity`\n",
+             f"Morris elementary effects (SALib) of {effects.parameter.nunique()} open parameters over their "
+             f"admissible ranges on {effects.statistic.nunique()} thesis statistics: {man['points']} points "
+             f"({man['trajectories']} trajectories, {man['levels']} levels), each calibrated and run at "
+             f"{', '.join(f'{k} {v}' for k, v in man['counts'].items() if k != 'static_runs')} with the same seed "
+             f"(common random numbers); wall {man['wall_s'] / 60:.1f} min. mu* is the mean absolute change of "
+             "the statistic (its unit) per step of a factor across its range; sigma, its spread (nonlinearity "
+             "or interaction). Per group, the three parameters of largest mean mu*:\n",
+             "| statistics | largest | second | third |", "|---|---|---|---|"]
+    for label, exp, select in SENSITIVITY_GROUPS:
+        stats = [st for st in effects.statistic.unique()
+                 if st.split(" | ")[0] == exp and select(*st.split(" | ")[1:])]
+        if not stats:
+            continue
+        top = top_effects(effects, stats, 3)
+        cells = [f"{r.parameter.split('.', 1)[1]} ({r.mu_star:.2g}, sigma {r.sigma:.2g})" for r in top.itertuples()]
+        lines.append(f"| {label} | " + " | ".join(cells + [""] * (3 - len(cells))) + " |")
+    lines.append("\n![effects.png](sensitivity/effects.png)\n")
+    return ["\n".join(lines) + "\n"]
 
 
 def headline(root: Path) -> str:
@@ -121,7 +168,11 @@ def run_time(root: Path) -> str:
     total = sum(walls.values())
     grasp = walls.get("grasp", 0.0)
     workers = read_manifest(root / "static-imaging").get("workers", "")
-    return (f"`make reproduce` runs all of them at the thesis's counts: the committed run took "
+    sens = (root / "sensitivity" / "manifest.json")
+    sens_s = read_manifest(root / "sensitivity")["wall_s"] if sens.exists() else None
+    extra = (f" `p5 sensitivity` (`--with-sensitivity`, part of `make reproduce`) took {sens_s / 60:.1f} more."
+             if sens_s is not None else "")
+    return (f"`make reproduce` runs all of them at the thesis's counts: the committed run's experiments took "
             f"{total / 60:.1f} minutes of wall time on {workers} workers ({(total - grasp) / 60:.1f} for the "
             f"thesis's experiments and the other extensions, {grasp / 60:.1f} for the 300 grasps; the sum of "
-            f"its manifests' wall seconds).\n")
+            f"its manifests' wall seconds).{extra}\n")

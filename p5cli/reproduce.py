@@ -51,11 +51,13 @@ def quick_counts() -> dict:
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
-                  progress=None, on_step=None, faults: dict | None = None) -> Path:
+                  progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
-    ``on_step(name, seconds, comparison)`` after each."""
+    ``on_step(name, seconds, comparison)`` after each; ``sensitivity``: also ``p5
+    sensitivity`` (experiments/sensitivity.toml, never reduced: its counts are its own)
+    into ``root/sensitivity`` (kept on resume when finished)."""
     from dataclasses import replace
 
     from .calibration import ensure_calibration
@@ -89,6 +91,15 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
                           {i.experiment: root / i.experiment for i in exp.inputs})
             _, comp = run_experiment(exp, d, ctx, replace(run, progress=progress(name) if progress else None))
         done(name, time.perf_counter() - t, comp)
+    if sensitivity:
+        from .sensitivity import load_sensitivity, run_sensitivity
+
+        t = time.perf_counter()
+        d = root / "sensitivity"
+        if not (run.resume and (d / "manifest.json").exists()):
+            d.mkdir(parents=True, exist_ok=True)
+            run_sensitivity(load_sensitivity(), d, replace(run, progress=None))
+        done("sensitivity", time.perf_counter() - t, None)
     from .report import write_report
 
     return write_report(root)

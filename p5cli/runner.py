@@ -317,12 +317,13 @@ def run_journaled(fn: Callable, tasks: Sequence, out: Path, run: RunOptions) -> 
         return run_tasks(fn, tasks, run.workers, bar.update if bar is not None else None, journal, run.scheduler)
 
 
-def run_experiment(exp, out: Path, ctx, run: RunOptions = RunOptions(), label: str | None = None):
+def run_experiment(exp, out: Path, ctx, run: RunOptions = RunOptions(), label: str | None = None,
+                   plots: bool = True):
     """One experiment into ``out`` (which the caller has checked): its tasks, trials (via
-    the journal), summary, further tables, plots and the four files of the output
-    contract.  Nothing is written until every trial has finished.  ``label`` replaces the
-    experiment's name in the manifest and comparison (a sweep's cells).  Returns the
-    summary and comparison frames."""
+    the journal), summary, further tables, plots (unless not ``plots``: a sensitivity
+    point's) and the four files of the output contract.  Nothing is written until every
+    trial has finished.  ``label`` replaces the experiment's name in the manifest and
+    comparison (a sweep's cells).  Returns the summary and comparison frames."""
     from .output import comparison, manifest, status_counts, write_csv, write_json_atomic
     from .settings import plain
 
@@ -333,7 +334,8 @@ def run_experiment(exp, out: Path, ctx, run: RunOptions = RunOptions(), label: s
     res = exp.summarise(ctx, records)
     for fname, df in res.files.items():
         write_csv(out / fname, df)
-    exp.plot(ctx, res, out)
+    if plots:
+        exp.plot(ctx, res, out)
     extra = {"calibration": ctx.calibration.source} if ctx.calibration is not None else {}
     man = manifest(name, ctx.seed, ctx.spec.as_dict(), res.counts or status_counts(res.trials), res.sim_s,
                    time.perf_counter() - t_wall, settings=plain(ctx.settings), **run.info(), **extra,

@@ -101,7 +101,7 @@ def test_bad_intercept_options(tmp_path, args, needle):
 
 def test_kalman_figures(tmp_path, reduced):
     static = tmp_path / "si"
-    assert _run("static-imaging", "--trials", 5, "--out", static).exit_code == 0
+    assert _run("static-imaging", "--trials", 5, "--out", static, "--held-series", "0,0").exit_code == 0
     out = tmp_path / "kal"
     res = _run("kalman", "--linear", reduced / "lin", "--static", static, "--out", out)
     assert res.exit_code == 0, res.output
@@ -144,7 +144,7 @@ def test_thesis_estimator_refuses_other_image_counts(tmp_path):
 
 def test_compare_estimators(tmp_path, reduced, calibration_file):
     static = tmp_path / "si"
-    assert _run("static-imaging", "--trials", 8, "--out", static).exit_code == 0
+    assert _run("static-imaging", "--trials", 8, "--out", static, "--held-series", "0,0").exit_code == 0
     out = tmp_path / "cmp"
     res = _run("run", "compare-estimators", "--trials", 1, "--out", out, "--static", static,
                "--calibration", calibration_file, "--workers", 2)

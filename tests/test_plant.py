@@ -22,18 +22,23 @@ def test_link5_pose_matches_fk(plant):
     for _ in range(25):
         q = lo + (hi - lo) * rng.random(5)
         plant.set_joints(q)
-        assert np.allclose(plant.joints(), q, atol=1e-12)
-        assert np.allclose(plant.link5_pose(), fk(q), atol=1e-4)
+        assert np.allclose(plant.drive.encoder_positions(), q, atol=1e-12)  # the encoders read q
+        assert np.allclose(plant.link5_pose(), fk(plant.joints()), atol=1e-4)  # the links where the gears hold them
+        assert np.abs(plant.joints() - q).max() < 0.01
 
 
 def test_move_settles_within_tolerance(plant):
     q1 = working_joints(110.0, -15.0)
     res = plant.move_to(q1)
     assert res.settled and 0.2 < res.duration_s < plant.spec.controller.move_timeout_s
-    err = plant.drive.target_counts - plant.drive.counts_of(plant.joints())
-    assert np.max(np.abs(err)) <= plant.spec.controller.tolerance_counts
-    # the arm really moved: link 5 is over the target within ~1 mm
-    assert np.allclose(plant.link5_pose()[:2, 3], [110.0, -15.0], atol=0.15)
+    # settled is decided at a CAMAC tick; the end-of-move overshoot still runs a few steps later
+    err = plant.drive.target_counts - plant.drive.counts_of(plant.drive.encoder_positions())
+    assert np.max(np.abs(err)) <= 2 * plant.spec.controller.tolerance_counts
+    plant.step(1.0)  # the continuous hold then pulls every encoder onto its target count (within the bias's offset)
+    err = plant.drive.target_counts - plant.drive.counts_of(plant.drive.encoder_positions())
+    assert np.max(np.abs(err)) <= 3
+    # the arm really moved: link 5 is over the target within the gears' sag under gravity (~2 mm here)
+    assert np.allclose(plant.link5_pose()[:2, 3], [110.0, -15.0], atol=0.3)
 
 
 def _arrivals(trace, q0, q1, share=0.9):
@@ -74,7 +79,7 @@ def _mount_rate_peak(plant, seconds):
 
 
 QUIET = {"disturbance": {"tach_bias_std_rad_s": 0.0, "mount_drift_std_rad": 0.0,
-                         "vibration_accel_std_rad_s2": 0.0}}
+                         "vibration_accel_std_rad_s2": 0.0, "hold_wander_std_rad": 0.0}}
 
 
 def test_move_rings_the_mount(spec):
@@ -90,13 +95,14 @@ def test_move_rings_the_mount(spec):
     plant.close()
 
 
-def test_held_pose_hunts_slowly(plant):
-    # with the tachometer offset, a held joint creeps across the tolerance band and is
-    # pulled back: the encoder error wanders, but never far outside the band
+def test_held_pose_hunts_slowly(spec):
+    # hold = "deadband": with the tachometer offset, a held joint creeps across the tolerance
+    # band and is pulled back: the encoder error wanders, but never far outside the band
     errs = []
-    for _ in range(240):
-        plant.step(0.025)
-        errs.append(plant.drive.target_counts - plant.drive.counts_of(plant.joints()))
+    with Plant(seed=0, spec=spec.with_overrides({"controller": {"hold": "deadband"}})) as plant:
+        for _ in range(240):
+            plant.step(0.025)
+            errs.append(plant.drive.target_counts - plant.drive.counts_of(plant.drive.encoder_positions()))
     errs = np.array(errs)
     tol = plant.spec.controller.tolerance_counts
     assert np.ptp(errs, axis=0).max() >= tol // 2
@@ -248,7 +254,7 @@ def test_a_continuous_hold_corrects_every_count_a_deadband_only_past_the_toleran
             for _ in range(4 * 120):  # 4 s of CAMAC ticks
                 plant.step(plant.drive.tick_s)
                 v.append(np.abs(plant.drive.v_cmd).max())
-                err.append(np.abs(plant.drive.target_counts - plant.drive.counts_of(plant.joints())).max())
+                err.append(np.abs(plant.drive.target_counts - plant.drive.counts_of(plant.drive.encoder_positions())).max())
         return np.array(v), np.array(err)
 
     v_dead, e_dead = held("deadband")
@@ -262,7 +268,7 @@ def test_an_unknown_hold_mode_is_refused(spec, tmp_path):
     from p5cli.plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec
 
     bad = tmp_path / "p.toml"
-    bad.write_text(DEFAULT_PLANT_TOML.read_text().replace('hold = "deadband"', 'hold = "smooth"', 1))
+    bad.write_text(DEFAULT_PLANT_TOML.read_text().replace('hold = "continuous"', 'hold = "smooth"', 1))
     with pytest.raises(SpecError, match="hold must be one of deadband, continuous"):
         load_spec(bad)
 
@@ -286,3 +292,56 @@ def test_the_held_pose_wanders_only_when_asked_and_within_its_range(spec):
     assert moved > 0.05 and moved > 5 * still  # cm: ~2 mrad at ~1 m wanders millimetres
     with pytest.raises(SpecError, match=r"outside its admissible range \[0.0, 0.002\]"):
         spec.with_overrides({"disturbance": {"hold_wander_std_rad": 0.01}})
+
+
+# ------------------------------------------------------------------ the gears' play
+def _play(plant) -> np.ndarray:
+    """Each link's angle minus its rotor's (the gear's play and wind-up), rad."""
+    return plant.joints() - plant.drive.motor_positions()
+
+
+def test_gears_hold_each_link_where_its_load_puts_it(spec):
+    """With gears the encoders are on the rotors: at rest a loaded link sits past the dead
+    band on its loaded side plus the teeth's wind-up tau / k, and the physics keeps it there
+    (the teleport's static solution is PyBullet's equilibrium); the waist, which gravity
+    does not load, sits inside its dead band."""
+    with Plant(seed=3, spec=spec.with_overrides({"disturbance": {"hold_wander_std_rad": 0.0}})) as plant:
+        d = plant.drive
+        assert d.geared and len(d.rotor_idx) == 5
+        start = _play(plant)
+        h = np.array(d._gear_h)
+        assert abs(start[0]) <= h[0]                         # the waist: no load, inside the band
+        assert (np.abs(start[1:3]) > h[1:3] + 1e-4).all()    # shoulder and elbow: past it, wound up by their load
+        plant.step(1.0)
+        after = _play(plant)
+        assert np.allclose(after[1:3], start[1:3], rtol=0.05)  # PyBullet agrees with the static solution
+        assert np.abs(plant.link5_pose()[:3, 3] - plant.spec.geometry.home_xyz_cm).max() > 0.1  # the arm sags
+
+
+def test_backlash_leaves_the_waist_where_the_gears_let_it(spec):
+    """A waist move ends with its encoder on target but its link somewhere in the dead band:
+    the link stops at a different place for another backlash, and a rigid arm has no play."""
+    quiet = {"disturbance": {"hold_wander_std_rad": 0.0}}
+    ends = {}
+    for b in (0.0005, 0.003):
+        sp = spec.with_overrides({**quiet, "play": {"backlash_rad": [b, 0.001, 0.001, 0.001, 0.001]}})
+        with Plant(seed=3, spec=sp) as plant:
+            q = plant.drive.encoder_positions()
+            q[0] += 0.05
+            assert plant.move_to(q).settled
+            plant.step(0.5)
+            ends[b] = _play(plant)[0]
+            assert abs(ends[b]) <= b / 2 + 2e-4  # within the band, give or take the wind-up
+    assert abs(ends[0.003] - ends[0.0005]) > 2e-4
+    with Plant(seed=3, spec=spec.with_overrides({**quiet, "play": {"model": "rigid"}})) as plant:
+        assert not plant.drive.geared
+        assert np.array_equal(plant.drive.motor_positions(), plant.joints())
+
+
+def test_the_gears_numbers_are_checked(spec, tmp_path):
+    from p5cli.plant.spec import SpecError
+
+    with pytest.raises(SpecError, match=r"backlash_rad\[2\] = 0.01 is outside its admissible range"):
+        spec.with_overrides({"play": {"backlash_rad": [0.001, 0.001, 0.01, 0.001, 0.001]}})
+    with pytest.raises(SpecError, match="play. model must be one of gear, rigid"):
+        spec.with_overrides({"play": {"model": "elastic"}})

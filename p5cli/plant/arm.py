@@ -11,23 +11,34 @@ Two loops, as on the real arm:
    so all joints arrive together (the ratio law of p. 60).  The min(1, E/E_ramp) slow-
    down zone is this project's addition (see ``plant.toml``).  A move is complete when
    E <= ``tolerance_counts``; inside the tolerance the CAMAC commands zero velocity.
-   While holding (``controller.hold``): "deadband", a joint that creeps out of the
-   tolerance is driven back until E <= ``hold_tolerance_counts`` (hysteresis: a
-   sawtooth); "continuous", the same law acts on every count of error, so the held pose
-   is a smooth proportional hold, v_i = (v_max / E_ramp) e_i inside the slow-down zone.
+   While holding (``controller.hold``): "continuous" (the default), the same law acts on
+   every count of error, so the held pose is a smooth proportional hold, v_i = (v_max /
+   E_ramp) e_i inside the slow-down zone; "deadband" (an option), a joint that creeps out
+   of the tolerance is driven back until E <= ``hold_tolerance_counts`` (hysteresis: a
+   sawtooth).
 2. The analogue drive, every physics step: a tachometer velocity loop with integral
    action, torque clipped at the motor's limit,
 
        tau_i = Kp_i (v_i - (qdot_i + b_i)) + Ki_i * integral(...)
 
    with gains set from each joint's inertia at home so every joint has the same
-   bandwidth.  b_i is the tachometer's slowly wandering offset: when the CAMAC commands
-   zero the joint creeps at -b_i until its count error leaves the tolerance and the
-   CAMAC pulls it back (servo hunting).
+   bandwidth (with gears the rotor's inertia included).  b_i is the tachometer's slowly
+   wandering offset, which the hold answers with a small count offset.
+
+With gears (plant.toml [play] model = "gear") the encoders and tachometers are on the
+motors: each joint's rotor is a disk on an axle of its own in the URDF's base (``urdf``),
+driven by the drive's torque and coupled to its link by the gear's torque,
+
+    tau_gear = -k (delta -+ h) - c delta_dot   outside the dead band |delta| <= h, else 0
+
+with delta the link's angle minus the rotor's and h half the backlash; the link gets
+tau_gear and the rotor -tau_gear (PyBullet integrates both).  So a move ends where the
+encoders say and the link where the gears let it.  Without gears ("rigid") the encoders
+are on the links.
 
 Each encoder may wander slowly against its link (``disturbance.hold_wander_std_rad``, an
-Ornstein-Uhlenbeck process over minutes; off at 0): the CAMAC sees the link plus the
-wander, so a held pose moves while its counts stand still.
+Ornstein-Uhlenbeck process over minutes; off at 0): the CAMAC sees its drive's side plus
+the wander, so a held pose moves while its counts stand still.
 
 The camera bracket hangs on two revolute joints driven as a spring-damper about a
 slowly drifting rest angle, shaken by broadband motor vibration:
@@ -88,12 +99,16 @@ class CamacDrive:
 
     def __init__(self, bc, robot: int, arm_idx: list[int], mount_idx: list[int], spec: PlantSpec,
                  rng: np.random.Generator, dt_s: float, n_extra_dofs: int = 0, faults=None,
-                 wander_rng: np.random.Generator | None = None):
+                 wander_rng: np.random.Generator | None = None, rotor_idx: list[int] | None = None):
         self.bc, self.robot = bc, robot
-        self._extra = [0.0] * int(n_extra_dofs)  # further joints (the gripper's), driven elsewhere
         self.faults = faults  # an injected joint stall (p5cli.faults), or None
         self.arm_idx, self.mount_idx = list(arm_idx), list(mount_idx)
-        self.all_idx = self.arm_idx + self.mount_idx
+        # with gears (rotor_idx: the motors' rotors, in the base) the encoders and drives are on the rotors
+        self.geared = rotor_idx is not None
+        self.rotor_idx = list(rotor_idx) if self.geared else []
+        self.all_idx = self.arm_idx + self.mount_idx + self.rotor_idx  # read and driven in one call each
+        self._movable = [j for j in range(bc.getNumJoints(robot)) if bc.getJointInfo(robot, j)[2] != pb.JOINT_FIXED]
+        # further joints (the gripper's, after the mount's: n_extra_dofs of them) are driven elsewhere
         self.dt = dt_s
         c, d, m = spec.controller, spec.disturbance, spec.mount
         tick = c.tick_s / dt_s
@@ -111,16 +126,17 @@ class CamacDrive:
         self.tau_max = np.asarray(c.torque_limit_Nm, dtype=float)
         # switch off PyBullet's default velocity motors: torques are ours
         bc.setJointMotorControlArray(robot, self.all_idx, pb.VELOCITY_CONTROL, forces=[0.0] * len(self.all_idx))
-        # gains from the joint-space inertia at home (mass-matrix diagonal)
-        q_home = list(home_joints()) + [0.0, 0.0] + self._extra
-        M = np.array(bc.calculateMassMatrix(robot, q_home))
-        inertia = np.diag(M)
+        # gains from the joint-space inertia at home (mass-matrix diagonal, plus the rotors' with gears)
+        inertia = self._inertia_at(dict(zip(self.arm_idx, home_joints())))
+        j_drive = np.array([inertia[j] for j in self.arm_idx])
+        if self.geared:
+            j_drive = j_drive + self._set_gears(spec.play, j_drive, inertia)
         w_v = 2 * math.pi * float(c.velocity_loop_hz)
         w_i = 2 * math.pi * float(c.velocity_integral_hz)
-        self.kp = inertia[:5] * w_v
+        self.kp = j_drive * w_v
         self.ki = self.kp * w_i
         w_m = 2 * math.pi * float(m.natural_hz)
-        self.mount_inertia = inertia[5:7]
+        self.mount_inertia = np.array([inertia[j] for j in self.mount_idx])
         self.k_mount = self.mount_inertia * w_m * w_m
         self.c_mount = 2 * float(m.damping_ratio) * w_m * self.mount_inertia
         # disturbances, updated every CAMAC tick
@@ -151,6 +167,50 @@ class CamacDrive:
         self._get_states = functools.partial(pb.getJointStates, physicsClientId=cid)
         self._set_torques = functools.partial(pb.setJointMotorControlArray, physicsClientId=cid)
         self._step_simulation = functools.partial(pb.stepSimulation, physicsClientId=cid)
+
+    # ------------------------------------------------------------- the gears
+    def _full(self, values: dict[int, float]) -> list[float]:
+        """A value for every movable joint, in PyBullet's order (0 where ``values`` has none)."""
+        return [float(values.get(j, 0.0)) for j in self._movable]
+
+    def _inertia_at(self, q: dict[int, float]) -> dict[int, float]:
+        """Joint index -> the mass matrix's diagonal at ``q`` (kg m^2)."""
+        M = self.bc.calculateMassMatrix(self.robot, self._full(q))
+        return {j: float(M[k][k]) for k, j in enumerate(self._movable)}
+
+    def _set_gears(self, play, j_link: np.ndarray, inertia: dict[int, float]) -> np.ndarray:
+        """The gears that couple each rotor to its link (plant.toml [play]): the stiffness
+        puts the link's locked-rotor mode at ``gear_hz`` on the two inertias in series,
+        k = J (2 pi f)^2 with J = J_r J_L / (J_r + J_L) (J_L: ``j_link``, the links' at home;
+        J_r: the rotors', the mass matrix's diagonal at their axles in ``inertia``), and
+        c = 2 zeta sqrt(k J).  Returns the rotors' inertias, kg m^2."""
+        j_rotor = np.array([inertia[j] for j in self.rotor_idx])
+        self.rotor_inertia = j_rotor
+        J = j_rotor * j_link / (j_rotor + j_link)
+        k = J * (2 * math.pi * np.asarray(play.gear_hz, dtype=float)) ** 2
+        self._gear_k = k.tolist()
+        self._gear_c = (2 * float(play.contact_damping_ratio) * np.sqrt(k * J)).tolist()
+        self._gear_h = [0.5 * float(b) for b in play.backlash_rad]  # half the dead band each side
+        return j_rotor
+
+    def gear_torque(self, delta: float, delta_dot: float, i: int) -> float:
+        """The torque the gear of joint ``i`` puts on its link at a play angle ``delta`` (link
+        minus rotor, rad; ``delta_dot`` its rate): none inside the dead band, a spring-damper
+        once the teeth touch.  The rotor gets the opposite."""
+        h = self._gear_h[i]
+        if delta > h:
+            return -self._gear_k[i] * (delta - h) - self._gear_c[i] * delta_dot
+        if delta < -h:
+            return -self._gear_k[i] * (delta + h) - self._gear_c[i] * delta_dot
+        return 0.0
+
+    def _gear_deflection(self, tau_link: float, i: int) -> float:
+        """The play angle (link minus rotor, rad) at which the gear of joint ``i`` holds its link against ``tau_link``
+        (the torque the link needs, Nm): past the dead band on the side it pushes, plus the
+        teeth's elastic wind-up; in the middle of the band when the link needs none."""
+        if abs(tau_link) < 1e-9:
+            return 0.0
+        return -math.copysign(self._gear_h[i], tau_link) - tau_link / self._gear_k[i]
 
     #: Ticks' worth of normals drawn at once (9 per tick: 5 tachometer biases, 2 mount rests,
     #: 2 vibrations).  A Generator's ``standard_normal(n)`` gives the same numbers as n
@@ -189,7 +249,19 @@ class CamacDrive:
         """Encoder counts of joint angles (zero at Table 3.1's home; counters truncate)."""
         return np.floor((np.asarray(q, dtype=float) - Q_ENCODER_ZERO_RAD) * self.cpr).astype(np.int64)
 
+    def motor_positions(self) -> np.ndarray:
+        """The five motors' angles, rad: what the encoders measure (with gears the rotors',
+        without the links')."""
+        idx = self.rotor_idx if self.geared else self.arm_idx
+        return np.array([s[0] for s in self.bc.getJointStates(self.robot, idx)])
+
+    def encoder_positions(self) -> np.ndarray:
+        """What the five encoders read, rad: the motors' angles plus each encoder's wander."""
+        q = self.motor_positions()
+        return q if self.wander is None else q + np.array(self.wander.x)
+
     def arm_positions(self) -> np.ndarray:
+        """The five links' angles, rad (PyBullet's state of the arm's joints)."""
         return np.array([s[0] for s in self.bc.getJointStates(self.robot, self.arm_idx)])
 
     # ------------------------------------------------------------ commands
@@ -199,21 +271,38 @@ class CamacDrive:
         self.settled = False
 
     def teleport(self, q) -> None:
-        """Put the arm at rest at ``q`` with the drives already holding it there."""
-        q = np.asarray(q, dtype=float)
-        for j, v in zip(self.arm_idx, q):
-            self.bc.resetJointState(self.robot, j, float(v), 0.0)
-        for j, v in zip(self.mount_idx, self.mount_rest.x):
-            self.bc.resetJointState(self.robot, j, float(v), 0.0)
-        self.target_counts = self.counts_of(q)
+        """Put the arm at rest with its encoders reading ``q`` and the drives already holding
+        it there, as a move to ``q`` would leave it (a wandering encoder reads its drive's side
+        plus its wander): with gears, each link where its gear holds
+        it against gravity (past the dead band on the loaded side, plus the teeth's elastic
+        wind-up), a link that needs no torque in the middle of its dead band."""
+        q_enc = [float(v) for v in np.asarray(q, dtype=float).reshape(5)]
+        # what reads q is the drive's side plus its encoder's wander: the drive's side is at q minus the wander
+        q = q_enc if self.wander is None else [v - w for v, w in zip(q_enc, self.wander.x)]
+        rest = [float(v) for v in self.mount_rest.x]
+        pose = dict(zip(self.arm_idx, q)) | dict(zip(self.mount_idx, rest))
+        if self.geared:
+            for _ in range(2):  # the links' load at the links' own pose (it moves them by mrad: twice is exact)
+                tau = self._gravity_torques(pose)
+                for i, (j, qi) in enumerate(zip(self.arm_idx, q)):
+                    pose[j] = qi + self._gear_deflection(tau[j], i)
+            pose.update(zip(self.rotor_idx, q))
+        for j in self.all_idx:
+            self.bc.resetJointState(self.robot, j, pose[j], 0.0)
+        self.target_counts = self.counts_of(q_enc)
         self._v = [0.0] * 5
         # preload the integrators with the gravity torque so the hold starts balanced
-        full = list(q) + [float(v) for v in self.mount_rest.x] + self._extra
-        zeros = [0.0] * len(full)
-        tau_g = np.array(self.bc.calculateInverseDynamics(self.robot, full, zeros, zeros))
-        self.integral = tau_g[:5] / self.ki
+        tau = self._gravity_torques(pose)
+        self.integral = np.array([tau[j] for j in self.arm_idx]) / self.ki
         self.settled = True
         self._correcting = False
+
+    def _gravity_torques(self, pose: dict[int, float]) -> dict[int, float]:
+        """Joint index -> the torque that holds ``pose`` at rest (PyBullet's inverse dynamics), Nm."""
+        full = self._full(pose)
+        zeros = [0.0] * len(full)
+        tau = self.bc.calculateInverseDynamics(self.robot, full, zeros, zeros)
+        return {j: float(t) for j, t in zip(self._movable, tau)}
 
     # ---------------------------------------------------------------- loops
     def _camac_tick(self, q_arm) -> None:
@@ -253,15 +342,22 @@ class CamacDrive:
         torque kp ev + ki integral saturates; the torque is clipped at the motor's limit.
         The mount: tau_m = -k (q_m - q_rest) - c qdot_m + I_m a_vib."""
         states = self._get_states(self.robot, self.all_idx)
+        drives = states[7:] if self.geared else states[:5]  # the encoders and tachometers: rotors or links
+        if self.geared:  # each gear's torque on its link (gear_torque, written out)
+            tau_gear = []
+            for link, rot, h, k, c in zip(states, drives, self._gear_h, self._gear_k, self._gear_c):
+                d = link[0] - rot[0]
+                tau_gear.append(-k * (d - h) - c * (link[1] - rot[1]) if d > h else
+                                -k * (d + h) - c * (link[1] - rot[1]) if d < -h else 0.0)
         if step_index % self.tick_steps == 0:
-            self._camac_tick([s[0] for s in states[:5]])
+            self._camac_tick([s[0] for s in drives])
             if self.faults is not None:
                 j = self.faults.stalled_joint(step_index, self.dt)
                 if j is not None:
                     self._v[j] = 0.0  # the stalled joint's drive ignores the CAMAC
         dt, integral = self.dt, self._integral
         forces = []
-        for i, st, v, tb, kp, ki, lim in zip(range(5), states, self._v, self.tach_bias.x, self._kp, self._ki,
+        for i, st, v, tb, kp, ki, lim in zip(range(5), drives, self._v, self.tach_bias.x, self._kp, self._ki,
                                              self._tau_max):
             ev = v - (st[1] + tb)
             integ = integral[i] + ev * dt
@@ -269,7 +365,9 @@ class CamacDrive:
             if not abs(tau) > lim:  # integrate only when not saturated
                 integral[i] = integ
             forces.append(min(max(tau, -lim), lim))
-        for st, rest, k, c, im, a in zip(states[5:], self.mount_rest.x, self._k_m, self._c_m, self._i_m, self._vibl):
+        for st, rest, k, c, im, a in zip(states[5:7], self.mount_rest.x, self._k_m, self._c_m, self._i_m, self._vibl):
             forces.append(-k * (st[0] - rest) - c * st[1] + im * a)  # the compliant mount
+        if self.geared:  # each gear turns its link and holds its rotor back: the motor drives the rotor
+            forces = tau_gear + forces[5:] + [f - t for f, t in zip(forces[:5], tau_gear)]
         self._set_torques(self.robot, self.all_idx, pb.TORQUE_CONTROL, forces=forces)
         self._step_simulation()

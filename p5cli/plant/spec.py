@@ -23,7 +23,7 @@ DEFAULT_PLANT_TOML = Path(str(resources.files("p5cli.data").joinpath("plant.toml
 
 _REQUIRED_SECTIONS = (
     "physics", "geometry", "arm", "controller", "disturbance", "mount", "camera",
-    "laser", "object", "table", "targets",
+    "laser", "object", "table", "targets", "play",
 )
 
 
@@ -131,6 +131,8 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
 
 #: How a held joint is corrected (plant.toml [controller] hold; see p5cli.plant.arm).
 HOLD_MODES = ("deadband", "continuous")
+#: How the gears sit between motors and links (plant.toml [play] model; see p5cli.plant.arm).
+PLAY_MODELS = ("gear", "rigid")
 
 #: Sections a plant file may leave out (read only by the experiments that need them).
 OPTIONAL_SECTIONS = ("gripper", "ranges")
@@ -209,12 +211,15 @@ def reference_plant() -> dict[str, Any]:
 
 def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> None:
     """The checks of a plant's values beyond their kinds, for a plant file and an override
-    alike: the hold mode is a known one, and every key ``ranges`` names (the project's
+    alike: the hold mode and the gears' model are known ones, and every key ``ranges`` names (the project's
     ``[ranges]``: KEY = [lower, upper], the key of exactly one section; a plant file cannot
     widen them) lies inside its range."""
     hold = data["controller"]["hold"]
     if hold not in HOLD_MODES:
         raise SpecError(f"{source}: [controller] hold must be one of {', '.join(HOLD_MODES)}, not {hold!r}")
+    model = data["play"]["model"]
+    if model not in PLAY_MODELS:
+        raise SpecError(f"{source}: [play] model must be one of {', '.join(PLAY_MODELS)}, not {model!r}")
     for key, rng in ranges.items():
         homes = [sec for sec, keys in data.items() if sec != "ranges" and isinstance(keys, dict) and key in keys]
         if len(homes) != 1:
@@ -224,12 +229,16 @@ def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> No
 
 def check_range(what: str, value: Any, rng: Any, where: str, error: type = SpecError) -> None:
     """``error`` unless ``rng`` is [lower, upper] (numbers, lower <= upper; ``where`` names
-    it) and ``value`` (``what``) lies inside it: the one check of an admissible range, for
-    plant files and settings files."""
+    it) and ``value`` (``what``; a list: each of its numbers) lies inside it: the one check
+    of an admissible range, for plant files and settings files."""
     ok = (isinstance(rng, list) and len(rng) == 2
           and all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in rng) and rng[0] <= rng[1])
     if not ok:
         raise error(f"{where} must be [lower, upper] with lower <= upper, not {rng!r}")
+    if isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            check_range(f"{what}[{i}]", v, rng, where, error)
+        return
     if not rng[0] <= value <= rng[1]:
         raise error(f"{what} = {value!r} is outside its admissible range [{rng[0]}, {rng[1]}]")
 

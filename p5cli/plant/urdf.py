@@ -11,6 +11,13 @@ and URDF link i's frame is DH frame i-1 turned by th_i.  A fixed joint with orig
 thesis's T05.  Two small revolute joints (``mount_x``, ``mount_y``) carry the camera-plus-
 laser bracket; the plant drives them as a spring-damper (the compliant mount).
 
+With gears (``[play] model = "gear"``) five more revolute joints, ``rotor1`` ... ``rotor5``,
+each a disk on a vertical axle fixed in the base, below the floor and without collision or
+visual shapes: the motors' rotors as the gears see them.  The base never moves, so only
+each disk's inertia about its own axle acts; the plant couples rotor i to joint i through
+the gear (``p5cli.plant.arm``).  A rotor's inertia through its gear, J_rotor N^2, is large
+about its axle only, which no solid on an arm link could represent: hence the base.
+
 Masses and inertias: uniform solid cylinders of the DH lengths and the radii in
 ``experiments/plant.toml`` ([arm]); see the reasons there.  Lengths in the URDF are in
 metres (PyBullet's unit); the thesis's centimetres are converted here and nowhere else
@@ -33,6 +40,9 @@ MOUNT_JOINTS = ("mount_x", "mount_y")
 #: The two-finger gripper's prismatic joints (only in ``p5_urdf(..., gripper=True)``).
 FINGER_JOINTS = ("finger_left", "finger_right")
 FINGER_LINKS = ("finger_left_link", "finger_right_link")
+#: With gears (plant.toml [play] model = "gear"): the five motors' rotors, each on its own
+#: axle in the base (see ``p5_urdf``).
+ROTOR_JOINTS = ("rotor1", "rotor2", "rotor3", "rotor4", "rotor5")
 LINK5_NAME = "link5"
 BRACKET_NAME = "bracket"
 
@@ -73,8 +83,9 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz, rpy, axis=(0, 0, 
          f"    {_origin(xyz, rpy)}"]
     if kind != "fixed":
         s.append(f'    <axis xyz="{" ".join(_f(v) for v in axis)}"/>')
-        lo, hi = limit if limit else (-math.pi, math.pi)
-        s.append(f'    <limit lower="{_f(lo)}" upper="{_f(hi)}" effort="1000" velocity="10"/>')
+        if kind != "continuous":  # a continuous joint has no travel limits (and no limit constraint)
+            lo, hi = limit if limit else (-math.pi, math.pi)
+            s.append(f'    <limit lower="{_f(lo)}" upper="{_f(hi)}" effort="1000" velocity="10"/>')
         s.append(f'    <dynamics damping="{_f(damping)}" friction="0"/>')
     s.append("  </joint>")
     return "\n".join(s)
@@ -100,9 +111,21 @@ def _gripper(spec: PlantSpec) -> list[str]:
     return out
 
 
-def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False) -> str:
+def _rotors(inertia) -> list[str]:
+    """The five rotors (disks on vertical axles in the base, 1 m below the floor's reach)."""
+    out = []
+    for i, (name, J) in enumerate(zip(ROTOR_JOINTS, inertia)):
+        link = f"{name}_disk"
+        out.append(_link(link, 1.0, (0.6 * J, 0.6 * J, J)))  # a thick disk (a thin one, J/2, sits on the
+                                                               # inertia triangle inequality's edge)
+        out.append(_joint(name, "continuous", "base_link", link, (0.0, 0.3 * i, -3.0), (0, 0, 0)))
+    return out
+
+
+def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False, rotor_inertia=None) -> str:
     """The URDF text of the P-5 with its camera bracket, for ``spec``'s masses; with
-    ``gripper`` also the two-finger hand of ``spec.gripper`` on link 5 (the grasp world)."""
+    ``gripper`` also the two-finger hand of ``spec.gripper`` on link 5 (the grasp world);
+    with ``rotor_inertia`` (five, kg m^2: the geared plant's) also the motors' rotors."""
     arm, mount = spec.arm, spec.mount
     masses = arm.link_mass_kg
     radii = [r * M_PER_CM for r in arm.link_radius_cm]
@@ -150,14 +173,17 @@ def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False) -> str:
                      colour="0.2 0.2 0.25 1", collision=False))
     out.append(_joint("mount_y", "revolute", "mount_gimbal", BRACKET_NAME, (0, 0, 0), (0, 0, 0),
                       axis=(0, 1, 0), limit=(-0.2, 0.2)))
-    if gripper:  # after the mount, so the fingers are the last two degrees of freedom
+    if gripper:  # after the mount
         out.extend(_gripper(spec))
+    if rotor_inertia is not None:  # last: every other joint keeps its index
+        out.extend(_rotors(rotor_inertia))
     out.append("</robot>")
     return "\n".join(out) + "\n"
 
 
-def write_p5_urdf(spec: PlantSpec, path: str | Path, d5_cm: float = 0.0, gripper: bool = False) -> Path:
-    """Write ``p5_urdf(spec, d5_cm, gripper)`` to ``path`` and return it."""
+def write_p5_urdf(spec: PlantSpec, path: str | Path, d5_cm: float = 0.0, gripper: bool = False,
+                  rotor_inertia=None) -> Path:
+    """Write ``p5_urdf(spec, d5_cm, gripper, rotor_inertia)`` to ``path`` and return it."""
     path = Path(path)
-    path.write_text(p5_urdf(spec, d5_cm, gripper))
+    path.write_text(p5_urdf(spec, d5_cm, gripper, rotor_inertia))
     return path

@@ -12,6 +12,7 @@ class's API.  The table top is the plane z = 0 (the thesis places objects at z =
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import tempfile
@@ -33,7 +34,7 @@ from .spec import PlantSpec, SpecError, load_spec
 from .gripper import Gripper
 from .scene import TableScene, pose_matrix
 from .targets import Static
-from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, write_p5_urdf
+from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, ROTOR_JOINTS, write_p5_urdf
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0
@@ -56,6 +57,39 @@ def _give_client(bc: BulletClient) -> None:
         bc.resetSimulation()
         _FREE_CLIENTS.append(bc)
     else:
+        bc.disconnect()
+
+
+def _load_p5(bc: BulletClient, spec: PlantSpec, d5_cm: float, gripper: bool, rotor_inertia=None) -> int:
+    """The P-5's URDF (``urdf.p5_urdf``) loaded into ``bc``; its body id."""
+    fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
+    os.close(fd)
+    try:
+        write_p5_urdf(spec, path, d5_cm, gripper, rotor_inertia)
+        return bc.loadURDF(path, [0, 0, 0], useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE)
+    finally:
+        os.unlink(path)
+
+
+@functools.lru_cache(maxsize=64)
+def rotor_inertias(spec: PlantSpec, d5_cm: float, gripper: bool) -> tuple[float, ...]:
+    """Each motor's rotor inertia through its gear, kg m^2: ``[play] rotor_inertia_ratio``
+    times its link's inertia at home (the mass matrix's diagonal at that joint: the link and
+    all it carries, the bracket and the hand included).  Computed once per plant, in a
+    client of its own, on the arm without rotors (they sit in the base and change no link's)."""
+    with quiet_fds():
+        bc = BulletClient(connection_mode=pb.DIRECT)
+    try:
+        robot = _load_p5(bc, spec, d5_cm, gripper)
+        movable = [j for j in range(bc.getNumJoints(robot)) if bc.getJointInfo(robot, j)[2] != pb.JOINT_FIXED]
+        names = [bc.getJointInfo(robot, j)[1].decode() for j in movable]
+        q = [0.0] * len(movable)
+        for name, v in zip(ARM_JOINTS, home_joints()):
+            q[names.index(name)] = float(v)
+        M = bc.calculateMassMatrix(robot, q)
+        return tuple(float(r) * float(M[names.index(n)][names.index(n)])
+                     for n, r in zip(ARM_JOINTS, spec.play.rotor_inertia_ratio))
+    finally:
         bc.disconnect()
 
 
@@ -141,6 +175,7 @@ class Plant:
         n_fingers = len(self.gripper.idx) if self.gripper is not None else 0
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
                                 np.random.default_rng(dist_ss), self.dt, n_extra_dofs=n_fingers,
+                                rotor_idx=self._rotor_idx,
                                 faults=self.faults if self.faults.p.get("stall") else None,
                                 wander_rng=np.random.default_rng(wander_ss))
         if self.gripper is not None:
@@ -161,17 +196,13 @@ class Plant:
         always in this order (PyBullet's body order is part of what makes frames repeat)."""
         bc, spec, scene = self._bc, self.spec, self.scene
         scene.build_ground(bc, spec)
-        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
-        os.close(fd)
-        try:
-            write_p5_urdf(spec, path, d5_cm, scene.needs_hand)
-            self.robot = bc.loadURDF(path, [0, 0, 0], useFixedBase=True,
-                                     flags=pb.URDF_USE_INERTIA_FROM_FILE)
-        finally:
-            os.unlink(path)
+        geared = spec.play.model == "gear"
+        rotors = rotor_inertias(spec, float(d5_cm), scene.needs_hand) if geared else None
+        self.robot = _load_p5(bc, spec, d5_cm, scene.needs_hand, rotors)
         names = {bc.getJointInfo(self.robot, j)[1].decode(): j for j in range(bc.getNumJoints(self.robot))}
         self._arm_idx = [names[n] for n in ARM_JOINTS]
         self._mount_idx = [names[n] for n in MOUNT_JOINTS]
+        self._rotor_idx = [names[n] for n in ROTOR_JOINTS] if geared else None
         links = {bc.getJointInfo(self.robot, j)[12].decode(): j for j in range(bc.getNumJoints(self.robot))}
         self._link5_idx = links[LINK5_NAME]
         self._bracket_idx = links[BRACKET_NAME]

@@ -43,7 +43,10 @@ class CompareSettings:
 
 def short_term_sigma_px(allan: pd.DataFrame, tau_s: float, zoom: int) -> float:
     """The static run's Allan deviation at averaging time ``tau_s`` (log-log interpolation,
-    mean over runs and axes), in full-frame px: the frame-to-frame part of the scatter."""
+    mean over Table 4.1's runs and axes: the cross-hairs centres, as the estimator sees
+    them), in full-frame px: the frame-to-frame part of the scatter."""
+    if "series" in allan.columns:
+        allan = allan[allan.series == "table"]
     a = allan.groupby("tau_s").allan_dev_px.mean()
     tau = float(np.clip(tau_s, a.index.min(), a.index.max()))
     return float(zoom * np.exp(np.interp(np.log(tau), np.log(a.index.to_numpy()), np.log(a.to_numpy()))))

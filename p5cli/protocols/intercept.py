@@ -433,10 +433,16 @@ def _span(values) -> str:
     return f"{lo:.2g}" if f"{lo:.2g}" == f"{hi:.2g}" else f"{lo:.2g}-{hi:.2g}"
 
 
-def intercept_why(folder: Path) -> str:
+def intercept_why(folder: Path, root: Path | None = None) -> str:
     """Table 4.2's differences in words, from the run's comparison and trials: the ratio
     to the thesis on each axis, the inactive axis against the active one (the thesis's
-    own observation), the signed lead along the motion, and the circle's size."""
+    own observation), the signed lead along the motion, and the circle's size; then what
+    moves them most, from ``root/sensitivity`` when that holds a sensitivity run of the
+    same plant."""
+    from ..sensitivity import effects_sentence
+
+    root = Path(folder).parent if root is None else Path(root)
+    name = Path(folder).name
     comp = pd.read_csv(folder / "comparison.csv").set_index(["row", "quantity"])
     trials = pd.read_csv(folder / "trials.csv")
     ok = trials[trials.status == "ok"]
@@ -457,7 +463,9 @@ def intercept_why(folder: Path) -> str:
             f"{_span(abs(lead))} px along the motion (the signed error). The inactive axis is "
             f"{_span([i.simulated / a.simulated for i, a in zip(ina, act)])} of the active one (thesis: "
             f"{_span([i.thesis / a.thesis for i, a in zip(ina, act)])}), {_span([i.ratio for i in ina])} times the "
-            f"thesis's; the standard deviations are {_span(std)} times the thesis's.")
+            f"thesis's; the standard deviations are {_span(std)} times the thesis's. " + effects_sentence(
+                root, folder, name, lambda row, q, a=axis, o=other: row.startswith(f"linear {a} ")
+                and q == f"mean_err_{o}", f"the inactive {other} error of the linear {axis} rows"))
     rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if r.startswith("circular")]
     if rows:
         mag = [math.hypot(comp.loc[(r, "mean_err_x")].simulated, comp.loc[(r, "mean_err_y")].simulated) for r in rows]
@@ -465,8 +473,9 @@ def intercept_why(folder: Path) -> str:
         parts.append(f"Circular: the mean error's magnitude is {_span([m / t for m, t in zip(mag, th)])} times the "
                      f"thesis's over {rows[0].split()[-1]} to {rows[-1].split()[-1]} ({mag[0]:.0f} px against "
                      f"{th[0]:.0f} at the shortest T); a linear predictor on the circle misses by the circle's "
-                     f"curvature over the look and the horizon.")
-    parts.append("Which plant parameter moves which of these numbers is not measured by this run.")
+                     f"curvature over the look and the horizon. " + effects_sentence(
+                         root, folder, name, lambda row, q: row.startswith("circular") and q.startswith("mean_err"),
+                         "the circular rows' mean |error|"))
     return " ".join(parts)
 
 
@@ -590,7 +599,7 @@ class Intercept(Experiment):
         return reading_line(folder) + super().report_body(folder, root)
 
     def why(self, folder: Path, root: Path) -> str:
-        return intercept_why(folder)
+        return intercept_why(folder, root)
 
 
 #: What each estimator's trials ran, for REPORT.md.

@@ -85,7 +85,11 @@ def depth_run(task: DepthTask) -> dict:
         map_x, map_h = [], []
         x = s.x_start_cm
         while x <= s.x_end_cm + 1e-9:
+            # the mapped height under the camera, and never below a reading within one step of it: a spot
+            # that straddles an edge reads between the two levels, so the arm climbs on the higher one early
             h_cmd = float(np.interp(x, map_x, map_h)) if map_x else 0.0
+            near = [h for mx, h in zip(map_x, map_h) if abs(mx - x) <= s.step_cm]
+            h_cmd = max([h_cmd, *near])
             z_cmd = s.standoff_cm + h_cmd
             res = plant.move_to(working_joints(x, 0.0, z_cmd))
             plant.step(s.settle_s)

@@ -12,10 +12,11 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import click
 import numpy as np
 import pandas as pd
 
-from ..experiment import Context, Experiment, Outcome
+from ..experiment import Context, Experiment, Outcome, replace
 from ..plant import Plant, PlantSpec, Static
 from ..reference import thesis_tables
 from ..seeding import derive_seed
@@ -39,6 +40,7 @@ class StaticSettings:
     laser_on: bool
     methods: tuple[str, ...]
     acf_max_lag: int
+    held_series_s: tuple[float, float]
 
     def __post_init__(self):
         if self.measurements < 1:
@@ -47,6 +49,9 @@ class StaticSettings:
             raise SettingsError(f"positions must be 1 to 5 (Table 4.1's), not {self.positions}")
         if any(m not in STATIC_METHODS for m in self.methods) or "crosshairs" not in self.methods:
             raise SettingsError(f"methods must include crosshairs and be some of {', '.join(STATIC_METHODS)}")
+        if len(self.held_series_s) != 2 or not all(0 <= v < math.inf for v in self.held_series_s):
+            raise SettingsError(f"held_series_s must be two lengths >= 0 s (back to back, one snap a second), "
+                                f"not {list(self.held_series_s)}")
 
 
 @dataclass(frozen=True)
@@ -64,6 +69,14 @@ class StaticTask:
     settle_s: float
     laser_on: bool
     methods: tuple[str, ...]
+    held: bool = False  # a held-pose series (HELD_SERIES) rather than a Table 4.1 run
+
+
+#: The held-pose series' names (rows of allan.csv's series "held", never of Table 4.1) and
+#: the interval between their snaps, s (0: back to back).
+HELD_SERIES = {"held-fast": 0.0, "held-slow": 1.0}
+#: Their centre method: the area centroid, sub-pixel, so the pixel grid hides no slow motion.
+HELD_METHOD = "moments"
 
 
 def row_names(positions: int, runs) -> list[str]:
@@ -113,6 +126,10 @@ def static_run(task: StaticTask) -> dict:
         plant.step(task.settle_s)  # the drives settle (and the mount sags) before the disk is placed
         xy = object_xy_for_pixel(plant, task.target_px)
         plant.place_object(Static(*xy))
+        if task.held:  # the still disk straight under the camera, sampled for its time structure
+            return {"held": [{"series": task.row, "t_s": m["t_s"], "x": m["x"], "y": m["y"]}
+                             for m in measure_still(plant, task.measurements, task.interval_s, task.methods)],
+                    "sim_s": plant.now}
         for m in measure_still(plant, task.measurements, task.interval_s, task.methods):
             rows.append({"row": task.row, "position": task.position, "run": task.run,
                          "seed": task.seed, **m, "R": math.hypot(m["x"], m["y"]),
@@ -143,10 +160,20 @@ def measure_still(plant: Plant, measurements: int, interval_s: float, methods):
 
 
 def make_tasks(spec: PlantSpec, settings: StaticSettings, seed: int) -> list[StaticTask]:
-    return [StaticTask(spec, f"{p}{r}", p, r, derive_seed(seed, NAME, f"{p}{r}"), thesis_position_px(p),
-                       settings.measurements, float(settings.interval_s), float(settings.settle_s),
-                       bool(settings.laser_on), tuple(settings.methods))
-            for p in range(1, int(settings.positions) + 1) for r in settings.runs]
+    """Table 4.1's runs, then the two held-pose series (``HELD_SERIES``; none of length 0)."""
+    tasks = [StaticTask(spec, f"{p}{r}", p, r, derive_seed(seed, NAME, f"{p}{r}"), thesis_position_px(p),
+                        settings.measurements, float(settings.interval_s), float(settings.settle_s),
+                        bool(settings.laser_on), tuple(settings.methods))
+             for p in range(1, int(settings.positions) + 1) for r in settings.runs]
+    snap_s = max(1, int(spec.camera.readout_frames)) / float(spec.camera.fps)  # back to back: a snap's readout
+    w, h = (n / spec.camera.zoom for n in spec.camera.full_size_px)
+    centre = (w / 2 - 0.5, h / 2 - 0.5)  # the zoomed image's centre, px from the top-left pixel's centre
+    for (name, interval), length in zip(HELD_SERIES.items(), settings.held_series_s):
+        n = int(length / max(interval, snap_s))
+        if n >= 1:
+            tasks.append(StaticTask(spec, name, 0, "", derive_seed(seed, NAME, name), centre, n, interval,
+                                    float(settings.settle_s), False, (HELD_METHOD,), held=True))
+    return tasks
 
 
 # ----------------------------------------------------------------- analysis
@@ -218,6 +245,25 @@ def time_scales(trials: pd.DataFrame, interval_s: float, max_lag: int, method: s
     return pd.DataFrame(acf_rows), pd.DataFrame(allan_rows)
 
 
+def held_allan(records: list) -> pd.DataFrame:
+    """The held-pose series' Allan deviation, both series on one axis of averaging time:
+    each from its own snap period up, the fast series where its averaging time is below
+    the slow one's interval.  Rows as ``time_scales``'s, row = the series, series "held"."""
+    rows = []
+    for rec in records:
+        if "held" not in rec or not rec["held"]:
+            continue
+        h = pd.DataFrame(rec["held"])
+        name = h.series.iloc[0]
+        period = float(np.mean(np.diff(h.t_s))) if len(h) > 1 else math.nan
+        limit = HELD_SERIES["held-slow"] if name == "held-fast" else math.inf
+        for axis in ("x", "y"):
+            for tau, adev in _allan(h[axis].to_numpy(), period):
+                if tau < limit:
+                    rows.append({"row": name, "axis": axis, "tau_s": tau, "allan_dev_px": adev, "series": "held"})
+    return pd.DataFrame(rows, columns=["row", "axis", "tau_s", "allan_dev_px", "series"])
+
+
 def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_allan) -> None:
     from ..plots import pyplot, save
 
@@ -234,8 +280,11 @@ def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_alla
     save(fig, path_acf)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, axis in zip(axes, ("x", "y")):
-        for row, g in allan[allan.axis == axis].groupby("row", sort=False):
-            ax.loglog(g.tau_s, g.allan_dev_px, marker=".", lw=0.8, label=row)
+        for row, g in allan[(allan.axis == axis) & (allan.series == "table")].groupby("row", sort=False):
+            ax.loglog(g.tau_s, g.allan_dev_px, marker=".", lw=0.6, alpha=0.6, label=row)
+        held = allan[(allan.axis == axis) & (allan.series == "held")].sort_values("tau_s")
+        if len(held):
+            ax.loglog(held.tau_s, held.allan_dev_px, "k-o", ms=3, lw=1.6, label=f"held pose ({HELD_METHOD})")
         ax.set(title=f"centre {axis}: Allan deviation", xlabel="averaging time (s)")
     axes[0].set_ylabel("Allan deviation (zoomed px)")
     axes[1].legend(fontsize=7, ncol=2)
@@ -245,6 +294,19 @@ def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_alla
 def rows_of(results: list) -> pd.DataFrame:
     """The per-frame records of runs that return ``{"rows": [...], "sim_s": ...}``."""
     return pd.DataFrame([r for res in results for r in res["rows"]])
+
+
+def _held_option(ctx, param, value):
+    """--held-series 30,1200 -> (30.0, 1200.0); None: the TOML's."""
+    if value is None:
+        return None
+    try:
+        fast, slow = (float(v) for v in value.split(","))
+    except ValueError:
+        raise click.BadParameter(f"{value!r} is not two numbers FAST,SLOW (seconds)") from None
+    if not (math.isfinite(fast) and math.isfinite(slow) and 0 <= fast and 0 <= slow):
+        raise click.BadParameter(f"{value!r}: both lengths must be seconds >= 0")
+    return (fast, slow)
 
 
 class StaticImaging(Experiment):
@@ -259,7 +321,18 @@ class StaticImaging(Experiment):
     table = TABLE
     count = "measurements"
     count_help = "Measurements per run (default 1000, the thesis's)."
-    quick = {"measurements": 50}
+    quick = {"measurements": 50, "held_series_s": (10.0, 120.0)}
+
+    def options(self):
+        return [click.option("--held-series", "held_series", callback=_held_option, metavar="FAST,SLOW",
+                             help="Seconds of the two held-pose series for the Allan deviation: back-to-back "
+                                  "snaps, one snap a second (default 30,1200; 0,0 leaves them out).")]
+
+    def configure(self, settings, opts):
+        settings = super().configure(settings, opts)
+        if opts.get("held_series") is not None:
+            settings = replace(settings, {"held_series_s": opts["held_series"]}, "--held-series")
+        return settings
     plots = ("acf.png", "allan.png")
     units = "zoomed px from the top-left pixel's centre (Table 4.1); std with ddof=1"
 
@@ -269,8 +342,9 @@ class StaticImaging(Experiment):
     trial = staticmethod(static_run)
 
     def summarise(self, ctx, records):
-        trials = rows_of(records)
+        trials = rows_of([r for r in records if "rows" in r])
         acf, allan = time_scales(trials, float(ctx.settings.interval_s), int(ctx.settings.acf_max_lag))
+        allan = pd.concat([allan.assign(series="table"), held_allan(records)], ignore_index=True)
         from ..output import status_counts
 
         return Outcome(trials, summarise(trials), sum(r["sim_s"] for r in records),
@@ -300,14 +374,16 @@ class StaticImaging(Experiment):
         comp = pd.read_csv(folder / "comparison.csv").set_index(["row", "quantity"])
         s = pd.read_csv(folder / "summary.csv").set_index("row").drop("average")
         m = pd.read_csv(folder / "methods.csv").query("row == 'average'").set_index("method")
-        allan = pd.read_csv(folder / "allan.csv").groupby("tau_s").allan_dev_px.mean()
+        allan = pd.read_csv(folder / "allan.csv")
+        held = allan[allan.series == "held"] if "series" in allan.columns else allan.iloc[:0]
+        held = (held if len(held) else allan).groupby("tau_s").allan_dev_px.mean()
         noisiest = m.std_x.idxmax()
         avg = [comp.loc[("average", q)] for q in ("std_x", "std_y", "std_R")]
         return (f"The average sigmas are {', '.join(f'{a.ratio:.2g}' for a in avg)} times the thesis's (x, y, R). "
                 f"sigma_y < sigma_x in {int((s.std_y < s.std_x).sum())} of {len(s)} runs (the thesis: in every run). "
-                f"The scatter is the held pose's slow motion more than frame noise: the centre's Allan deviation "
-                f"is {allan.iloc[0]:.2g} zoomed px at {allan.index[0]:g} s and {allan.max():.2g} at its largest "
-                f"({allan.idxmax():g} s). Of the centre methods on the same frames, {noisiest} is the noisiest "
+                f"The held pose's time structure (its sub-pixel centroid's Allan deviation, both axes' mean): "
+                f"{held.iloc[0]:.2g} zoomed px at {held.index[0]:.2g} s, {held.max():.2g} at its largest "
+                f"({held.idxmax():.3g} s), {held.iloc[-1]:.2g} at {held.index[-1]:.3g} s. Of the centre methods on the same frames, {noisiest} is the noisiest "
                 f"(sigma_x {m.std_x.max():.3g} against {m.std_x.min():.3g}); the thesis dropped the turtle for its "
                 f"noise. The held-pose disturbances are set in plant.toml from physical reasoning, not fitted.")
 

@@ -1,0 +1,401 @@
+"""``p5 sensitivity``: which open parameter moves which thesis statistic.
+
+The plant's unknowns (plant.toml, each with its admissible range) and the experiments'
+open settings (the listing's illegible change threshold, the target speeds the thesis
+states loosely) are the factors; every statistic the thesis reports (Table 4.1's average
+sigmas, the repeatability sigmas, the robot move time, every Table 4.2 mean |error| and
+standard deviation) is an output.  The design is Morris's elementary effects
+(SALib's ``morris.sample``: ``trajectories`` one-at-a-time paths over a grid of
+``levels`` levels per factor, (k + 1) points each); at every point the plant is
+calibrated and the thesis's experiments run at the reduced counts of
+``experiments/sensitivity.toml`` with the *same seed* (common random numbers: two points
+differ by their parameters, not by their noise).  ``SALib.analyze.morris`` then gives per
+statistic and factor mu* (the mean absolute elementary effect, in the statistic's unit,
+over the factor's whole range) and sigma (its spread: interaction or nonlinearity).
+
+Writes ``effects.csv`` (statistic, parameter, mu_star, mu_star_conf, sigma, mu, for the
+Table 4.2 means their standard error at the design's trial count (``noise_se``), the run
+counts), ``points.csv`` (the design), ``values.csv`` (every statistic at every point),
+``effects.png`` (the heat map, statistic x parameter, mu* over each statistic's largest)
+and ``manifest.json``; each point's experiment folders go under ``points/`` (the
+resumable working files; ``--resume`` keeps finished points).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .plant.spec import SpecError, load_spec, read_toml, reference_plant
+from .settings import settings_path
+
+#: The experiments a point runs, in order (timing reads the interception trials).
+POINT_EXPERIMENTS = ("static-imaging", "repeatability", "intercept-linear", "intercept-circular", "timing")
+#: A factor: plant.SECTION.KEY (a vector key: every element), plant.SECTION.KEY[i] or
+#: plant.SECTION.KEY[i:j] (those elements), or settings.FILE.KEY (an experiment settings
+#: file's key, e.g. settings.intercept.change_px).
+#: plant.toml sections of experiment conditions (the targets' motions), not plant unknowns:
+#: no admissible range (a sweep may set any value); a factor's span there is the file's own.
+CONDITIONS = ("targets",)
+_FACTOR = re.compile(r"^(plant)\.(\w+)\.(\w+)(?:\[(\d+)(?::(\d+))?\])?$|^(settings)\.([\w-]+)\.(\w+)$")
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One open parameter and the range the design spans (inside its admissible range)."""
+
+    name: str
+    lower: float
+    upper: float
+    integer: bool = False
+
+    def value(self, x: float):
+        return int(round(x)) if self.integer else float(x)
+
+
+@dataclass(frozen=True)
+class SensitivityConfig:
+    """experiments/sensitivity.toml, checked."""
+
+    trajectories: int
+    levels: int
+    seed: int
+    counts: dict
+    factors: tuple[Factor, ...]
+    source: str
+
+    @property
+    def points(self) -> int:
+        return self.trajectories * (len(self.factors) + 1)
+
+
+def _admissible(name: str, source: str) -> tuple[list | None, bool]:
+    """(the admissible [lower, upper] of factor ``name`` (None for an experiment condition,
+    ``CONDITIONS``), whether its key holds whole numbers)."""
+    m = _FACTOR.match(name)
+    if not m:
+        raise SpecError(f"{source}: factor {name!r} must be plant.SECTION.KEY[, [i] or [i:j]] or settings.FILE.KEY")
+    if m.group(1):
+        sec, key = m.group(2), m.group(3)
+        plant = reference_plant()
+        if sec not in plant or key not in plant[sec]:
+            raise SpecError(f"{source}: factor {name!r}: plant.toml has no [{sec}] {key}")
+        rng = plant.get("ranges", {}).get(key)
+        value = plant[sec][key]
+        if m.group(4) is not None:
+            if not isinstance(value, list):
+                raise SpecError(f"{source}: factor {name!r}: [{sec}] {key} is not a list")
+            i, j = int(m.group(4)), int(m.group(5) or int(m.group(4)) + 1)
+            if not 0 <= i < j <= len(value):
+                raise SpecError(f"{source}: factor {name!r}: [{sec}] {key} has {len(value)} elements")
+        sample = value[0] if isinstance(value, list) else value
+    else:
+        fname, key = m.group(7), m.group(8)
+        path = settings_path(fname)
+        if not path.exists():
+            raise SpecError(f"{source}: factor {name!r}: no experiment settings file {fname}.toml")
+        data = read_toml(path, "settings")
+        if key not in data:
+            raise SpecError(f"{source}: factor {name!r}: {fname}.toml has no key {key}")
+        rng = data.get("ranges", {}).get(key)
+        sample = data[key]
+    if rng is None and m.group(1) and m.group(2) in CONDITIONS:
+        return None, isinstance(sample, int)
+    if rng is None:
+        raise SpecError(f"{source}: factor {name!r} has no admissible range in its file's [ranges]: "
+                        "give it one (with its reason) before it can be searched")
+    if isinstance(sample, bool) or not isinstance(sample, (int, float)):
+        raise SpecError(f"{source}: factor {name!r} is not a number")
+    return rng, isinstance(sample, int)
+
+
+def load_sensitivity(path: str | Path | None = None) -> SensitivityConfig:
+    """Read and check a sensitivity file (default: the package's); SpecError names what is
+    wrong and what is allowed."""
+    path = Path(path) if path is not None else settings_path("sensitivity")
+    data = read_toml(path, "sensitivity")
+    src = str(path)
+    known = {"method", "trajectories", "levels", "seed", "counts", "factors"}
+    extra = set(data) - known
+    if extra:
+        raise SpecError(f"{src}: unknown key(s) {', '.join(sorted(extra))}; allowed: {', '.join(sorted(known))}")
+    if data.get("method", "morris") != "morris":
+        raise SpecError(f"{src}: method must be 'morris' (elementary effects), not {data['method']!r}")
+
+    def whole(key, lo, default=None):
+        v = data.get(key, default)
+        if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+            raise SpecError(f"{src}: {key} must be a whole number >= {lo}, not {v!r}")
+        return v
+
+    trajectories, levels, seed = whole("trajectories", 2), whole("levels", 2), whole("seed", 0, 0)
+    if levels % 2:
+        raise SpecError(f"{src}: levels must be even (Morris's grid jump is levels / 2), not {levels}")
+    counts = data.get("counts", {})
+    need = {"static_measurements": 2, "repeatability_trials": 2, "intercept_trials": 2}
+    for key, lo in need.items():
+        v = counts.get(key)
+        if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+            raise SpecError(f"{src}: [counts] {key} must be a whole number >= {lo}, not {v!r}")
+    runs = counts.get("static_runs", ["A"])
+    if not isinstance(runs, list) or not runs or not all(isinstance(r, str) for r in runs):
+        raise SpecError(f"{src}: [counts] static_runs must be a list of run letters, e.g. [\"A\"]")
+    unknown = set(counts) - set(need) - {"static_runs"}
+    if unknown:
+        raise SpecError(f"{src}: [counts] has unknown key(s) {', '.join(sorted(unknown))}; "
+                        f"allowed: {', '.join([*need, 'static_runs'])}")
+    factors = []
+    raw = data.get("factors", {})
+    if not isinstance(raw, dict) or len(raw) < 2:
+        raise SpecError(f"{src}: [factors] must give at least two factors, NAME = [lower, upper]")
+    for name, bounds in raw.items():
+        rng, integer = _admissible(name, src)
+        if (not isinstance(bounds, list) or len(bounds) != 2
+                or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+                or not bounds[0] < bounds[1]):
+            raise SpecError(f"{src}: factor {name!r} must be [lower, upper] with lower < upper, not {bounds!r}")
+        if rng is not None and (bounds[0] < rng[0] or bounds[1] > rng[1]):
+            raise SpecError(f"{src}: factor {name!r} spans {bounds}, outside its admissible range {rng}")
+        factors.append(Factor(name, float(bounds[0]), float(bounds[1]), integer))
+    return SensitivityConfig(trajectories, levels, seed, {**counts, "static_runs": runs}, tuple(factors), src)
+
+
+# ------------------------------------------------------------------ design
+def problem(cfg: SensitivityConfig) -> dict:
+    """SALib's problem: the factors and their bounds."""
+    return {"num_vars": len(cfg.factors), "names": [f.name for f in cfg.factors],
+            "bounds": [[f.lower, f.upper] for f in cfg.factors]}
+
+
+def design(cfg: SensitivityConfig) -> np.ndarray:
+    """The Morris design, (points, factors): ``trajectories`` paths on ``levels`` levels
+    (SALib, seeded by the file's seed: the same file gives the same points)."""
+    from SALib.sample import morris as morris_sample
+
+    return morris_sample.sample(problem(cfg), N=cfg.trajectories, num_levels=cfg.levels, seed=cfg.seed)
+
+
+def point_setup(cfg: SensitivityConfig, x) -> tuple:
+    """(the point's plant, {settings file: {key: value}}) for design row ``x``."""
+    plant = load_spec().as_dict()
+    overrides: dict = {}
+    settings: dict = {}
+    for f, v in zip(cfg.factors, x):
+        m = _FACTOR.match(f.name)
+        value = f.value(v)
+        if m.group(1):
+            sec, key = m.group(2), m.group(3)
+            current = plant[sec][key]
+            if isinstance(current, list):
+                i = int(m.group(4)) if m.group(4) is not None else 0
+                j = int(m.group(5) or (i + 1)) if m.group(4) is not None else len(current)
+                current = list(overrides.get(sec, {}).get(key, current))
+                current[i:j] = [value] * (j - i)
+                value = current
+            overrides.setdefault(sec, {})[key] = value
+        else:
+            settings.setdefault(m.group(7), {})[m.group(8)] = value
+    return load_spec().with_overrides(overrides), settings
+
+
+def _point_settings(exp, cfg: SensitivityConfig, changes: dict):
+    """An experiment's settings at a point: the defaults, the point's counts, its factors."""
+    s = exp.default_settings()
+    c = cfg.counts
+    counts = {"static-imaging": {"measurements": c["static_measurements"], "runs": tuple(c["static_runs"]),
+                                 "methods": ("crosshairs",), "held_series_s": (0.0, 0.0)},
+              "repeatability": {"trials": c["repeatability_trials"]},
+              "intercept-linear": {"trials": c["intercept_trials"]},
+              "intercept-circular": {"trials": c["intercept_trials"]},
+              "timing": {"runs": 12 * c["intercept_trials"]}}[exp.name]
+    return dataclasses.replace(s, **counts, **changes.get(exp.settings_name, {}))
+
+
+def statistics(point: Path) -> pd.Series:
+    """Every thesis statistic of one point's runs: name -> simulated value (wall-clock
+    times left out: they measure the machine, not the plant)."""
+    out = {}
+    for name in POINT_EXPERIMENTS:
+        comp = pd.read_csv(point / name / "comparison.csv")
+        for r in comp.itertuples():
+            if name == "static-imaging" and not (r.row == "average" and r.quantity.startswith("std")):
+                continue  # Table 4.1's means are where the disk was put; its scatter is the statistic
+            if r.quantity.startswith("calculation_time"):
+                continue
+            out[f"{r.experiment} | {r.row} | {r.quantity}"] = r.simulated
+    return pd.Series(out)
+
+
+def run_point(cfg: SensitivityConfig, x, folder: Path, run) -> pd.Series:
+    """One design point: its plant calibrated, the thesis's experiments at the point's
+    counts, all with the file's seed; its statistics.  A finished point is kept on resume."""
+    from .calibration import ensure_calibration
+    from .experiment import Context
+    from .protocols import EXPERIMENTS
+    from .runner import is_complete, run_experiment
+
+    spec, changes = point_setup(cfg, x)
+    folder.mkdir(parents=True, exist_ok=True)
+    cal = ensure_calibration(folder / "calibration", spec, cfg.seed, run.resume)
+    for name in POINT_EXPERIMENTS:
+        exp = EXPERIMENTS[name]
+        d = folder / name
+        d.mkdir(exist_ok=True)
+        if run.resume and is_complete(d):
+            continue
+        ctx = Context(spec, cfg.seed, _point_settings(exp, cfg, changes), cal if exp.calibration else None,
+                      {i.experiment: folder / i.experiment for i in exp.inputs})
+        run_experiment(exp, d, ctx, dataclasses.replace(run, progress=None), plots=False)
+    return statistics(folder)
+
+
+def points_wall_s(folder: Path) -> float:
+    """The wall seconds a point took: its calibration's and its experiments' (their manifests)."""
+    from .output import read_manifest
+
+    return float(sum(read_manifest(Path(folder) / name)["wall_seconds"] for name in ("calibration", *POINT_EXPERIMENTS)))
+
+
+def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None) -> pd.DataFrame:
+    """Every point of the design into ``out/points/NNN``, then effects.csv, points.csv,
+    values.csv, effects.png and manifest.json in ``out``; returns effects.csv's frame."""
+    from SALib.analyze import morris as morris_analyze
+
+    from . import __version__
+    from .output import write_csv, write_json_atomic
+
+    X = design(cfg)
+    names = [f.name for f in cfg.factors]
+    points = pd.DataFrame(X, columns=names)
+    points.insert(0, "point", [f"{i:03d}" for i in range(len(X))])
+    rows = []
+    for i, x in enumerate(X):
+        rows.append(run_point(cfg, x, out / "points" / f"{i:03d}", run))
+        if on_point:
+            on_point(i, len(X))
+    t_analysis = time.perf_counter()
+    values = pd.DataFrame(rows)
+    values.insert(0, "point", points.point)
+    effects = []
+    noise = standard_errors(values, cfg)
+    for stat in values.columns[1:]:
+        y = values[stat].to_numpy(dtype=float)
+        if not np.isfinite(y).all():
+            continue  # a statistic some point could not give (a row of lost trials) has no effects
+        si = morris_analyze.analyze(problem(cfg), X, y, num_levels=cfg.levels, seed=cfg.seed)
+        for k, name in enumerate(names):
+            effects.append({"statistic": stat, "parameter": name, "mu_star": float(si["mu_star"][k]),
+                            "mu_star_conf": float(si["mu_star_conf"][k]), "sigma": float(si["sigma"][k]),
+                            "mu": float(si["mu"][k]), "noise_se": noise.get(stat, float("nan")),
+                            "points": len(X), "trajectories": cfg.trajectories,
+                            "levels": cfg.levels, "static_measurements": cfg.counts["static_measurements"],
+                            "repeatability_trials": cfg.counts["repeatability_trials"],
+                            "intercept_trials_per_row": cfg.counts["intercept_trials"]})
+    effects = pd.DataFrame(effects)
+    write_csv(out / "points.csv", points)
+    write_csv(out / "values.csv", values)
+    write_csv(out / "effects.csv", effects)
+    plot_effects(effects, out / "effects.png")
+    write_json_atomic(out / "manifest.json", {
+        "experiment": "sensitivity", "method": "morris (SALib)", "source": cfg.source, "seed": cfg.seed,
+        "trajectories": cfg.trajectories, "levels": cfg.levels, "points": len(X), "counts": cfg.counts,
+        "factors": {f.name: [f.lower, f.upper] for f in cfg.factors},
+        # the points' own wall seconds (so a resumed run counts what its points took) and the analysis's
+        "wall_s": round(sum(points_wall_s(out / "points" / p) for p in points.point)
+                        + time.perf_counter() - t_analysis, 1),
+        "spec": load_spec().as_dict(),
+        **run.info(), "version": __version__})
+    return effects
+
+
+def standard_errors(values: pd.DataFrame, cfg: SensitivityConfig) -> dict:
+    """Each Table 4.2 mean |error|'s standard error at the design's trial count, px: its row's
+    standard deviation over sqrt(trials), the median over the points.  An elementary effect
+    of a mean is a difference of two such means, so mu* much below ~1.4 x this is within the
+    trials' own noise (common random numbers make it less, but only where the change keeps
+    the same pixels crossed)."""
+    out = {}
+    n = cfg.counts["intercept_trials"]
+    for stat in values.columns[1:]:
+        exp, row, q = stat.split(" | ")
+        if exp.startswith("intercept") and q.startswith("mean_err_"):
+            sd = f"{exp} | {row} | std_{q[-1]}"
+            if sd in values:
+                out[stat] = float(np.nanmedian(values[sd].to_numpy(dtype=float)) / np.sqrt(n))
+    return out
+
+
+def plot_effects(effects: pd.DataFrame, path: Path) -> None:
+    """The heat map: statistic x parameter, each statistic's mu* over its largest."""
+    from .plots import pyplot, save
+
+    m = effects.pivot(index="statistic", columns="parameter", values="mu_star")
+    m = m[[c for c in effects.parameter.unique()]].loc[list(dict.fromkeys(effects.statistic))]
+    rel = m.div(m.max(axis=1).replace(0, np.nan), axis=0)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(2 + 0.45 * rel.shape[1], 1.5 + 0.22 * rel.shape[0]))
+    im = ax.imshow(rel.to_numpy(dtype=float), aspect="auto", cmap="viridis", vmin=0, vmax=1)
+    ax.set_xticks(range(rel.shape[1]), [c.replace("plant.", "").replace("settings.", "") for c in rel.columns],
+                  rotation=70, ha="right", fontsize=7)
+    ax.set_yticks(range(rel.shape[0]), [s.split(" | ", 1)[1] for s in rel.index], fontsize=6)
+    fig.colorbar(im, ax=ax, label="mu* / the statistic's largest mu*")
+    ax.set_title("What moves what: Morris elementary effects")
+    save(fig, path)
+
+
+def top_effects(effects: pd.DataFrame, statistics, n: int = 5) -> pd.DataFrame:
+    """The ``n`` parameters with the largest mean mu* over ``statistics`` (names in
+    effects.csv): parameter, mean mu_star, mean sigma."""
+    e = effects[effects.statistic.isin(list(statistics))]
+    g = e.groupby("parameter")[["mu_star", "sigma"]].mean().sort_values("mu_star", ascending=False)
+    return g.head(n).reset_index()
+
+
+def inactive_statistics(effects: pd.DataFrame) -> list[str]:
+    """The Table 4.2 statistics of the inactive axis: x on the linear-y rows, y on linear-x."""
+    out = []
+    for s in effects.statistic.unique():
+        _, row, q = s.split(" | ")
+        if q.startswith("mean_err") and ((row.startswith("linear y") and q.endswith("_x"))
+                                         or (row.startswith("linear x") and q.endswith("_y"))):
+            out.append(s)
+    return out
+
+
+def effects_sentence(root: Path, folder: Path, experiment: str, select, what: str, n: int = 3) -> str:
+    """A sentence naming the ``n`` parameters with the largest mean mu* on the statistics of
+    ``experiment`` that ``select(row, quantity)`` picks, from ``root/sensitivity``'s
+    effects.csv; what to run instead when there is none, or when it was measured around
+    another plant than the one of ``folder``'s run."""
+    import json
+
+    d = Path(root) / "sensitivity"
+    if not (d / "effects.csv").exists():
+        return ("Which open parameter moves these numbers is not measured in this folder "
+                "(`p5 reproduce --with-sensitivity` measures it).")
+    man = json.loads((d / "manifest.json").read_text())
+    run_spec = json.loads((Path(folder) / "manifest.json").read_text()).get("spec")
+    base = {k: v for k, v in man.get("spec", {}).items() if k != "faults"}
+    if run_spec is None or {k: v for k, v in run_spec.items() if k != "faults"} != base:
+        return "The sensitivity in this folder was measured around another plant than this run's; it is not quoted."
+    effects = pd.read_csv(d / "effects.csv")
+    stats = [st for st in effects.statistic.unique()
+             if st.split(" | ")[0] == experiment and select(*st.split(" | ")[1:])]
+    if not stats:
+        return ""
+    top = top_effects(effects, stats, n)
+    e = effects.iloc[0]
+    parts = ", ".join(f"{r.parameter.split('.', 1)[1]} ({r.mu_star:.2g})" for r in top.itertuples())
+    se = effects[effects.statistic.isin(stats)].groupby("statistic").noise_se.first().mean() \
+        if "noise_se" in effects else float("nan")
+    noise = (f"; a row mean's standard error at these counts is {se:.2g} px: a mu* below ~{1.4 * se:.2g} px is "
+             f"within the trials' own noise" if np.isfinite(se) else "")
+    return (f"Over the open parameters' admissible ranges (Morris elementary effects, {int(e.points)} points of "
+            f"{int(e.intercept_trials_per_row)} trials per row, common random numbers: results/sensitivity), "
+            f"{what} moves most with {parts} (mean mu*, px{noise}).")
