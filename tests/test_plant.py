@@ -310,6 +310,8 @@ def test_gears_hold_each_link_where_its_load_puts_it(spec):
         assert d.geared and len(d.rotor_idx) == 5
         start = _play(plant)
         h = np.array(d._gear_h)
+        assert d.gear_torque(0.9 * h[0], 5.0, 0) == 0.0                       # free inside the dead band
+        assert d.gear_torque(h[0] + 1e-3, 0.0, 0) == pytest.approx(-d._gear_k[0] * 1e-3)  # the mesh pulls back
         assert abs(start[0]) <= h[0]                         # the waist: no load, inside the band
         assert (np.abs(start[1:3]) > h[1:3] + 1e-4).all()    # shoulder and elbow: past it, wound up by their load
         plant.step(1.0)

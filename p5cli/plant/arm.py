@@ -98,7 +98,7 @@ class CamacDrive:
     """Joint drives + CAMAC coordinated-velocity loop + compliant camera mount."""
 
     def __init__(self, bc, robot: int, arm_idx: list[int], mount_idx: list[int], spec: PlantSpec,
-                 rng: np.random.Generator, dt_s: float, n_extra_dofs: int = 0, faults=None,
+                 rng: np.random.Generator, dt_s: float, faults=None,
                  wander_rng: np.random.Generator | None = None, rotor_idx: list[int] | None = None):
         self.bc, self.robot = bc, robot
         self.faults = faults  # an injected joint stall (p5cli.faults), or None
@@ -108,7 +108,7 @@ class CamacDrive:
         self.rotor_idx = list(rotor_idx) if self.geared else []
         self.all_idx = self.arm_idx + self.mount_idx + self.rotor_idx  # read and driven in one call each
         self._movable = [j for j in range(bc.getNumJoints(robot)) if bc.getJointInfo(robot, j)[2] != pb.JOINT_FIXED]
-        # further joints (the gripper's, after the mount's: n_extra_dofs of them) are driven elsewhere
+        # further joints (the gripper's) are driven elsewhere; the dynamics see them at 0 (open)
         self.dt = dt_s
         c, d, m = spec.controller, spec.disturbance, spec.mount
         tick = c.tick_s / dt_s

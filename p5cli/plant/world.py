@@ -172,9 +172,8 @@ class Plant:
         with quiet_fds():
             self._build_world(d5_cm)
         self.faults = FaultInjector(self.spec.fault_rates(), self.seed)
-        n_fingers = len(self.gripper.idx) if self.gripper is not None else 0
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
-                                np.random.default_rng(dist_ss), self.dt, n_extra_dofs=n_fingers,
+                                np.random.default_rng(dist_ss), self.dt,
                                 rotor_idx=self._rotor_idx,
                                 faults=self.faults if self.faults.p.get("stall") else None,
                                 wander_rng=np.random.default_rng(wander_ss))
