@@ -368,10 +368,11 @@ def inactive_statistics(effects: pd.DataFrame) -> list[str]:
     return out
 
 
-def effects_sentence(root: Path, folder: Path, experiment: str, select, what: str, n: int = 3) -> str:
+def effects_sentence(root: Path, folder: Path, experiment: str, select, what: str, n: int = 3,
+                     unit: str = "px") -> str:
     """A sentence naming the ``n`` parameters with the largest mean mu* on the statistics of
-    ``experiment`` that ``select(row, quantity)`` picks, from ``root/sensitivity``'s
-    effects.csv; what to run instead when there is none, or when it was measured around
+    ``experiment`` that ``select(row, quantity)`` picks (mu* in ``unit``), from
+    ``root/sensitivity``'s effects.csv; what to run instead when there is none, or when it was measured around
     another plant than the one of ``folder``'s run."""
     import json
 
@@ -398,4 +399,4 @@ def effects_sentence(root: Path, folder: Path, experiment: str, select, what: st
              f"within the trials' own noise" if np.isfinite(se) else "")
     return (f"Over the open parameters' admissible ranges (Morris elementary effects, {int(e.points)} points of "
             f"{int(e.intercept_trials_per_row)} trials per row, common random numbers: results/sensitivity), "
-            f"{what} moves most with {parts} (mean mu*, px{noise}).")
+            f"the largest effects on {what} are {parts} (mean mu*, {unit}{noise}).")

@@ -120,7 +120,7 @@ def test_a_small_sensitivity_run_end_to_end(tmp_path):
     run.mkdir()
     (run / "manifest.json").write_text(json.dumps({"spec": load_spec().as_dict()}))
     words = effects_sentence(tmp_path, run, "intercept-linear", lambda row, q: q == "mean_err_y", "it")
-    assert "it moves most with targets.linear_speed_px_s" in words and "circle_rpm (0)" in words
+    assert "the largest effects on it are targets.linear_speed_px_s" in words and "circle_rpm (0)" in words
     other = effects_sentence(tmp_path, out / "points" / "000" / "intercept-linear", "intercept-linear",
                              lambda row, q: True, "it")
     assert "another plant" in other

@@ -132,11 +132,16 @@ class Repeatability(Experiment):
         s = pd.read_csv(folder / "summary.csv").iloc[0]
         tx, ty, tr = (thesis_value(self.table, ROW, f"std_{q}") for q in ("x", "y", "r"))
         bound = math.sqrt(tx ** 2 + ty ** 2)
+        from ..sensitivity import effects_sentence
+
         return (f"The simulated sigma_x, sigma_y are {s.std_x / tx:.2g} and {s.std_y / ty:.2g} times the thesis's "
-                f"({s.std_x:.2f}, {s.std_y:.2f} against {tx:g}, {ty:g} px): the simulated arm settles inside the "
-                f"CAMAC's count tolerance and its mount rings down before the snap, while the thesis blames the "
-                f"P-5's end-of-move dynamics. The thesis's sigma_r as scanned ({tr:g}) cannot be the spread of r "
-                f"given its sigma_x and sigma_y (at most {bound:.1f} px).")
+                f"({s.std_x:.2f}, {s.std_y:.2f} against {tx:g}, {ty:g} px). Where the arm stops is set by the end of "
+                f"the move inside the CAMAC's count tolerance, the mount's ring-down before the snap and the gears' "
+                f"dead bands; the thesis blames the P-5's end-of-move dynamics. "
+                + effects_sentence(root, folder, self.name, lambda row, q: q in ("std_x", "std_y"), "sigma_x and sigma_y",
+                                   unit="full-frame px")
+                + f" The thesis's sigma_r as scanned ({tr:g}) cannot be the spread of r given its sigma_x and sigma_y "
+                f"(at most {bound:.1f} px).")
 
 
 EXPERIMENT = Repeatability()

@@ -371,6 +371,8 @@ class StaticImaging(Experiment):
                                    for r in m.itertuples()) + "\n")
 
     def why(self, folder: Path, root: Path) -> str:
+        from ..sensitivity import effects_sentence
+
         comp = pd.read_csv(folder / "comparison.csv").set_index(["row", "quantity"])
         s = pd.read_csv(folder / "summary.csv").set_index("row").drop("average")
         m = pd.read_csv(folder / "methods.csv").query("row == 'average'").set_index("method")
@@ -385,7 +387,9 @@ class StaticImaging(Experiment):
                 f"{held.iloc[0]:.2g} zoomed px at {held.index[0]:.2g} s, {held.max():.2g} at its largest "
                 f"({held.idxmax():.3g} s), {held.iloc[-1]:.2g} at {held.index[-1]:.3g} s. Of the centre methods on the same frames, {noisiest} is the noisiest "
                 f"(sigma_x {m.std_x.max():.3g} against {m.std_x.min():.3g}); the thesis dropped the turtle for its "
-                f"noise. The held-pose disturbances are set in plant.toml from physical reasoning, not fitted.")
+                f"noise. The held-pose disturbances are set in plant.toml from physical reasoning, not fitted. "
+                + effects_sentence(root, folder, self.name, lambda row, q: row == "average" and q != "std_R",
+                                   "the average sigma_x and sigma_y", unit="zoomed px"))
 
 
 EXPERIMENT = StaticImaging()
