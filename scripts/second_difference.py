@@ -1,6 +1,7 @@
 """Diagnostic: how often the thesis estimator's second difference ERR = x3 - 2 x2 + x1 is
 non-zero on a moving disk seen from the held home pose, with the plant's held-pose
-disturbances on, all off, one at a time, and with the other hold mode (controller.hold).
+disturbances on, all off, one at a time, with the other hold mode (controller.hold) and the
+other gears' model (play.model).
 
 The estimator multiplies ERR by T/dT (12 at T = 3 s, 36 at T = 9 s), so any ERR != 0 on
 the inactive axis puts tens of pixels of error there (docs/experiments.md, Table 4.2).
@@ -55,6 +56,8 @@ def main() -> None:
         cases.append((f"only {k}", spec.with_overrides({"disturbance": {**off, k: spec.disturbance.get(k)}})))
     other = "continuous" if spec.controller.hold == "deadband" else "deadband"
     cases.append((f"controller.hold = {other}", spec.with_overrides({"controller": {"hold": other}})))
+    model = "rigid" if spec.play.model == "gear" else "gear"
+    cases.append((f"play.model = {model}", spec.with_overrides({"play": {"model": model}})))
     print(f"{'case':<42} {'motion':<9} {'inactive ERR!=0':>16} {'active ERR!=0':>14}")
     for name, sp in cases:
         for axis in ("x", "y"):
