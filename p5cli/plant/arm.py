@@ -340,7 +340,8 @@ class CamacDrive:
 
         Per joint i: ev = v_cmd - (qdot + b); the integrator advances by ev dt unless the
         torque kp ev + ki integral saturates; the torque is clipped at the motor's limit.
-        The mount: tau_m = -k (q_m - q_rest) - c qdot_m + I_m a_vib."""
+        The mount: tau_m = -k (q_m - q_rest) - c qdot_m + I_m a_vib.  With gears the loops read
+        the rotors; each link gets its gear's torque, each rotor the drive's torque minus it."""
         states = self._get_states(self.robot, self.all_idx)
         drives = states[7:] if self.geared else states[:5]  # the encoders and tachometers: rotors or links
         if self.geared:  # each gear's torque on its link (gear_torque, written out)
