@@ -13,6 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from .output import read_manifest, write_text_atomic
+from .sensitivity import axis_role
 
 
 def fmt(v) -> str:
@@ -98,10 +99,9 @@ SENSITIVITY_GROUPS = (
     ("Table 4.1 average sigmas", "static-imaging", lambda row, q: True),
     ("repeatability sigmas", "repeatability", lambda row, q: q in ("std_x", "std_y")),
     ("robot move time", "timing", lambda row, q: q == "robot_move_time"),
-    ("Table 4.2 linear, active axis mean |error|", "intercept-linear",
-     lambda row, q: (row.startswith("linear x") and q == "mean_err_x") or (row.startswith("linear y") and q == "mean_err_y")),
+    ("Table 4.2 linear, active axis mean |error|", "intercept-linear", lambda row, q: axis_role(row, q) == "active"),
     ("Table 4.2 linear, inactive axis mean |error|", "intercept-linear",
-     lambda row, q: (row.startswith("linear x") and q == "mean_err_y") or (row.startswith("linear y") and q == "mean_err_x")),
+     lambda row, q: axis_role(row, q) == "inactive"),
     ("Table 4.2 linear, standard deviations", "intercept-linear", lambda row, q: q.startswith("std")),
     ("Table 4.2 circular, mean |error|", "intercept-circular", lambda row, q: q.startswith("mean_err")),
 )

@@ -357,15 +357,17 @@ def top_effects(effects: pd.DataFrame, statistics, n: int = 5) -> pd.DataFrame:
     return g.head(n).reset_index()
 
 
+def axis_role(row: str, quantity: str) -> str | None:
+    """"active" or "inactive" for a linear Table 4.2 row's mean |error| on the axis of its
+    motion or the other one (``linear x T=3``, ``mean_err_y``: inactive); None otherwise."""
+    if not (row.startswith("linear ") and quantity in ("mean_err_x", "mean_err_y")):
+        return None
+    return "active" if row.split()[1] == quantity[-1] else "inactive"
+
+
 def inactive_statistics(effects: pd.DataFrame) -> list[str]:
     """The Table 4.2 statistics of the inactive axis: x on the linear-y rows, y on linear-x."""
-    out = []
-    for s in effects.statistic.unique():
-        _, row, q = s.split(" | ")
-        if q.startswith("mean_err") and ((row.startswith("linear y") and q.endswith("_x"))
-                                         or (row.startswith("linear x") and q.endswith("_y"))):
-            out.append(s)
-    return out
+    return [s for s in effects.statistic.unique() if axis_role(*s.split(" | ")[1:]) == "inactive"]
 
 
 def effects_sentence(root: Path, folder: Path, experiment: str, select, what: str, n: int = 3,

@@ -75,6 +75,12 @@ class MoveResult:
     trace: np.ndarray | None = None
 
 
+def movable_joints(bc, body: int) -> list[int]:
+    """The body's joints that move (not fixed), in PyBullet's order: the order of every
+    joint vector its dynamics take (mass matrix, inverse dynamics)."""
+    return [j for j in range(bc.getNumJoints(body)) if bc.getJointInfo(body, j)[2] != pb.JOINT_FIXED]
+
+
 class OU:
     """Ornstein-Uhlenbeck process sampled exactly at a fixed step (std ``sigma``, time
     constant ``tau_s``), started from its stationary distribution.  ``step(z)`` takes the
@@ -107,7 +113,7 @@ class CamacDrive:
         self.geared = rotor_idx is not None
         self.rotor_idx = list(rotor_idx) if self.geared else []
         self.all_idx = self.arm_idx + self.mount_idx + self.rotor_idx  # read and driven in one call each
-        self._movable = [j for j in range(bc.getNumJoints(robot)) if bc.getJointInfo(robot, j)[2] != pb.JOINT_FIXED]
+        self._movable = movable_joints(bc, robot)
         # further joints (the gripper's) are driven elsewhere; the dynamics see them at 0 (open)
         self.dt = dt_s
         c, d, m = spec.controller, spec.disturbance, spec.mount
@@ -344,12 +350,9 @@ class CamacDrive:
         the rotors; each link gets its gear's torque, each rotor the drive's torque minus it."""
         states = self._get_states(self.robot, self.all_idx)
         drives = states[7:] if self.geared else states[:5]  # the encoders and tachometers: rotors or links
-        if self.geared:  # each gear's torque on its link (gear_torque, written out)
-            tau_gear = []
-            for link, rot, h, k, c in zip(states, drives, self._gear_h, self._gear_k, self._gear_c):
-                d = link[0] - rot[0]
-                tau_gear.append(-k * (d - h) - c * (link[1] - rot[1]) if d > h else
-                                -k * (d + h) - c * (link[1] - rot[1]) if d < -h else 0.0)
+        if self.geared:  # each gear's torque on its link
+            gear = self.gear_torque
+            tau_gear = [gear(link[0] - rot[0], link[1] - rot[1], i) for i, (link, rot) in enumerate(zip(states, drives))]
         if step_index % self.tick_steps == 0:
             self._camac_tick([s[0] for s in drives])
             if self.faults is not None:

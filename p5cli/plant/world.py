@@ -28,7 +28,7 @@ with quiet_fds():
 
 from ..kinematics import check_joint_limits, home_joints
 from ..faults import FaultInjector
-from .arm import CamacDrive, MoveResult
+from .arm import CamacDrive, MoveResult, movable_joints
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
 from .spec import PlantSpec, SpecError, load_spec
 from .gripper import Gripper
@@ -81,7 +81,7 @@ def rotor_inertias(spec: PlantSpec, d5_cm: float, gripper: bool) -> tuple[float,
         bc = BulletClient(connection_mode=pb.DIRECT)
     try:
         robot = _load_p5(bc, spec, d5_cm, gripper)
-        movable = [j for j in range(bc.getNumJoints(robot)) if bc.getJointInfo(robot, j)[2] != pb.JOINT_FIXED]
+        movable = movable_joints(bc, robot)
         names = [bc.getJointInfo(robot, j)[1].decode() for j in movable]
         q = [0.0] * len(movable)
         for name, v in zip(ARM_JOINTS, home_joints()):
