@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test reproduce bench clean
+.PHONY: setup test reproduce identify bench clean
 
 setup: $(STAMP)
 
@@ -20,6 +20,9 @@ test: setup
 
 reproduce: setup
 	$(BIN)/p5 reproduce --out results --force --with-sensitivity
+
+identify: setup
+	$(BIN)/p5 identify --out results/identify --force --write-plant experiments/plant-identified.toml
 
 bench: setup
 	$(BIN)/python benchmarks/bench_plant.py

@@ -213,11 +213,26 @@ def sensitivity_time() -> None:
           f"({total / 60:.1f} min; target 30 min on 2 cores)")
 
 
+def identify_time() -> None:
+    """`p5 identify` at experiments/identify.toml's budget (its target: 60 min on 2 cores),
+    the fit and the two held-out runs."""
+    from p5cli.identify import load_identify, run_identify
+
+    cfg = load_identify()
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        run_identify(cfg, Path(d), RunOptions(workers=os.cpu_count() or 1))
+        total = time.perf_counter() - t0
+    print(f"p5 identify, {cfg.candidates} candidates, {os.cpu_count()} workers: {total:.0f} s "
+          f"({total / 60:.1f} min; target 60 min on 2 cores)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description="p5 run benchmarks")
     ap.add_argument("--skip-full", action="store_true", help="leave out the full reproduction (minutes)")
     ap.add_argument("--skip-dask", action="store_true", help="leave out the Dask LocalCluster")
     ap.add_argument("--sensitivity", action="store_true", help="also time `p5 sensitivity` (tens of minutes)")
+    ap.add_argument("--identify", action="store_true", help="also time `p5 identify` (tens of minutes)")
     args = ap.parse_args()
     frame_costs()
     step_costs()
@@ -229,6 +244,8 @@ def main() -> None:
         full_reproduction()
     if args.sensitivity:
         sensitivity_time()
+    if args.identify:
+        identify_time()
 
 
 if __name__ == "__main__":

@@ -248,7 +248,7 @@ def run_command(exp, o: dict) -> None:
 
     spec = load_spec(o["plant_file"]).with_faults(o["faults"])
     try:
-        settings = exp.configure(exp.default_settings(o["settings_file"]), o)
+        settings = exp.configure(exp.default_settings(o["settings_file"], spec), o)
     except SettingsError as exc:
         if exc.option is None:
             raise
@@ -366,6 +366,42 @@ def sensitivity(settings_file, out, workers, scheduler, force, resume):
                f"{effects.parameter.nunique()} parameters, {cfg.points} points) [{time.perf_counter() - t0:.0f} s]")
 
 
+@cli.command()
+@click.option("--settings", "settings_file", type=click.Path(dir_okay=False), default=None,
+              help="The fit's file (default experiments/identify.toml: training set, parameters, counts).")
+@click.option("--out", default=str(Path("results") / "identify"), show_default=True,
+              type=click.Path(file_okay=False),
+              help="Folder for parameters.csv, train.csv, heldout.csv, claims.csv, convergence.png, "
+                   "plant-identified.toml.")
+@click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
+              help="The plant whose open parameters are fitted (default: the package's plant.toml).")
+@click.option("--write-plant", type=click.Path(dir_okay=False), default=None,
+              help="Also write the identified plant file here (e.g. experiments/plant-identified.toml).")
+@_many_runs_options("candidate's experiment", "finished candidates")
+def identify(settings_file, out, plant_file, write_plant, workers, scheduler, force, resume):
+    """Fit the open parameters (inside their admissible ranges) to the fixed training set of
+    the thesis's numbers (Table 4.1's average sigmas, the repeatability sigmas, three Table
+    4.2 rows), with Optuna's TPE on common random numbers; then run the documented and the
+    identified plant on everything else, the predictions."""
+    from .identify import load_identify, run_identify
+
+    cfg = load_identify(settings_file)
+    base = load_spec(plant_file)
+    out_dir = output_folder(out, force, resume)
+    t0 = time.perf_counter()
+
+    def done(i, total, loss, best):
+        click.echo(f"candidate {i + 1}/{total}: loss {loss:.4g}, best {best:.4g} [{time.perf_counter() - t0:.0f} s]",
+                   err=True)
+
+    params = run_identify(cfg, out_dir, RunOptions(workers, scheduler, resume), base=base, on_candidate=done,
+                          plant_out=write_plant)
+    for r in params.itertuples():
+        click.echo(f"  {r.name:<44} {r.fitted:10.4g}  in [{r.lower:g}, {r.upper:g}]  (documented {r.documented:g})"
+                   + (f"  at its {r.bound} bound" if r.at_bound else ""))
+    click.echo(f"wrote {out_dir} [{time.perf_counter() - t0:.0f} s]")
+
+
 def _quick_help() -> str:
     from .reproduce import quick_counts
 
@@ -386,7 +422,9 @@ def _quick_help() -> str:
 @click.option("--with-sensitivity", is_flag=True,
               help="Also run `p5 sensitivity` into OUT/sensitivity before REPORT.md (costly: see "
                    "experiments/sensitivity.toml).")
-def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity):
+@click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
+              help=_PLANT_HELP + " Its [settings.NAME] tables (an identified plant's) fix those settings too.")
+def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, plant_file):
     """Run every experiment: snapshot, calibration, then each experiment of the registry
     (Table 4.1, repeatability, timing, Table 4.2 linear and circular, the Kalman figures,
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
@@ -394,6 +432,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     from .protocols import EXPERIMENTS
     from .reproduce import reproduce_all
 
+    load_spec(plant_file)  # a bad plant file stops the run before the folder is touched
     root = output_folder(out, force, resume)
     t0 = time.perf_counter()
 
@@ -403,7 +442,8 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
             _echo_comparison(EXPERIMENTS[name].headline(comp))
 
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
-                           progress=_progress, on_step=step, faults=faults, sensitivity=with_sensitivity)
+                           progress=_progress, on_step=step, faults=faults, sensitivity=with_sensitivity,
+                           plant_file=plant_file)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
 
 

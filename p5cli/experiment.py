@@ -87,9 +87,11 @@ class Experiment:
     why_label: ClassVar[str] = "Why it differs"
 
     # ------------------------------------------------------------- settings
-    def default_settings(self, path: str | Path | None = None):
-        """The settings from ``experiments/<settings_name>.toml`` (or ``path``)."""
-        return load_settings(self.settings_class, self.settings_name, path)
+    def default_settings(self, path: str | Path | None = None, spec=None):
+        """The settings from ``experiments/<settings_name>.toml`` (or ``path``), with the keys
+        plant ``spec``'s ``[settings.<settings_name>]`` fixes when no ``path`` is given."""
+        return load_settings(self.settings_class, self.settings_name, path,
+                             spec.settings_for(self.settings_name) if spec is not None else None)
 
     def options(self) -> list[Callable]:
         """Further click options of this experiment's command."""

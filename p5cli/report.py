@@ -72,6 +72,7 @@ def write_report(root: Path) -> Path:
             continue
         runs.append((name, read_manifest(d)))
         parts += section(exp, d, root)
+    parts += identify_section(root)
     parts += sensitivity_section(root)
     if runs:
         man0 = runs[0][1]
@@ -138,6 +139,116 @@ def sensitivity_section(root: Path) -> list[str]:
     return ["\n".join(lines) + "\n"]
 
 
+#: The issue's goals for the held-out rows, as ratios simulated / thesis.
+GOAL_RATIO = (0.5, 2.0)
+
+
+def _plant_of_run(root: Path, d: Path) -> str:
+    """Which of the identification's two plants made the run in ``root`` (its Table 4.2
+    manifest's plant), in words."""
+    import json
+
+    root = Path(root)
+    man = json.loads((d / "manifest.json").read_text())
+    run_spec = read_manifest(root / "intercept-linear").get("spec") if (root / "intercept-linear").exists() else None
+    strip = (lambda spec: {k: v for k, v in (spec or {}).items() if k != "faults"})
+    if strip(run_spec) == strip(man["identified_spec"]):
+        return "identified"
+    if strip(run_spec) == strip(man["spec"]):
+        return "documented"
+    return "other"
+
+
+def identify_section(root: Path) -> list[str]:
+    """REPORT.md's identification section from ``root/identify`` (none without it): every
+    thesis statistic for the documented and the identified plant (the identification's own
+    runs at its held-out counts) beside this run's and the thesis's, the training rows
+    marked; the qualitative claims; the fitted parameters; for each held-out Table 4.2
+    mean outside the goal, the range the sensitivity's points (the whole admissible box)
+    gave it."""
+    d = Path(root) / "identify"
+    if not (d / "manifest.json").exists():
+        return []
+    man = read_manifest(d)
+    train, held = pd.read_csv(d / "train.csv"), pd.read_csv(d / "heldout.csv")
+    both = pd.concat([train, held])
+    both = both[~both.quantity.str.startswith("calculation_time")]
+    which = _plant_of_run(root, d)
+    this = {}
+    for name in both.experiment.unique():
+        f = Path(root) / name / "comparison.csv"
+        if f.exists():
+            for r in pd.read_csv(f).itertuples():
+                this[(r.experiment, r.row, r.quantity)] = r.simulated
+    hc = man["heldout_counts"]
+    lines = ["## The identified plant: `p5 identify`\n",
+             f"The open parameters fitted inside their admissible ranges to {len(train)} training statistics "
+             f"alone (**train** below; {man['optimiser']}, {man['candidates']} candidates on common random "
+             f"numbers, loss {man['documented_loss']:.4g} for the documented plant, {man['best_loss']:.4g} for the "
+             f"best, candidate {man['best_candidate']}; {man['wall_s'] / 60:.1f} min). Everything else is a "
+             f"prediction (*held out*). Both plants ran every experiment at the identification's held-out counts "
+             f"({hc['intercept_trials']} trials per Table 4.2 row, {hc['repeatability_trials']} repeatability "
+             f"trials, {hc['static_measurements']} measurements per Table 4.1 run); this run "
+             f"({'the identified plant' if which == 'identified' else 'the documented plant' if which == 'documented' else 'another plant'}"
+             f") at its own counts. Cells: simulated (ratio to the thesis).\n",
+             "| statistic | role | thesis | documented plant | identified plant | this run |",
+             "|---|---|---|---|---|---|"]
+    for r in both.itertuples():
+        if r.experiment == "static-imaging" and r.row != "average":
+            continue  # the per-run sigmas are summarised by the claims and Table 4.1's own section
+        role = "**train**" if r.role == "train" else "*held out*"
+        t = this.get((r.experiment, r.row, r.quantity))
+        cell = (lambda v: f"{fmt(v)} ({fmt(v / r.thesis)})" if pd.notna(v) and r.thesis else fmt(v))
+        lines.append(f"| {r.experiment}: {r.row} {r.quantity} | {role} | {fmt(r.thesis)} | {cell(r.documented)} | "
+                     f"{cell(r.simulated)} | {cell(t)} |")
+    claims = pd.read_csv(d / "claims.csv")
+    lines += ["\nThe thesis's qualitative findings (held out), on the thesis's numbers and both plants:\n",
+              "| claim | holds when | thesis | documented | identified |", "|---|---|---|---|---|"]
+    for c in claims.itertuples():
+        mark = (lambda v, ok: f"{v:.3g} ({'holds' if ok else 'fails'})")
+        lines.append(f"| {c.claim.replace('|', chr(92) + '|')} | {c.holds_when} {c.limit:.3g} | {mark(c.thesis, c.thesis_holds)} | "
+                     f"{mark(c.documented, c.documented_holds)} | {mark(c.identified, c.identified_holds)} |")
+    params = pd.read_csv(d / "parameters.csv")
+    lines += [f"\nThe fitted parameters (the spread: the {man['best']} best candidates' span over the range; "
+              "a wide spread means the training set hardly fixes the value):\n",
+              "| parameter | range | documented | identified | best candidates | spread |", "|---|---|---|---|---|---|"]
+    for p in params.itertuples():
+        bound = f" (at its {p.bound} bound)" if p.at_bound else ""
+        lines.append(f"| {p.name.split('.', 1)[1]} | [{fmt(p.lower)}, {fmt(p.upper)}] | {fmt(p.documented)} | "
+                     f"{fmt(p.fitted)}{bound} | {fmt(p.best_min)} to {fmt(p.best_max)} | {p.best_spread:.2f} |")
+    lines.append("\n" + unreached_sentence(root, held) + "\n")
+    lines.append("![convergence.png](identify/convergence.png)\n")
+    return ["\n".join(lines) + "\n"]
+
+
+def unreached_sentence(root: Path, held: pd.DataFrame) -> str:
+    """Which held-out Table 4.2 means the identified plant leaves outside the goal ratio, and
+    for each whether any of the sensitivity's points (spread over every admissible range)
+    reached the thesis's value at all."""
+    t42 = held[held.experiment.str.startswith("intercept") & held.quantity.str.startswith("mean_err")]
+    lo, hi = GOAL_RATIO
+    off = t42[(t42.ratio < lo) | (t42.ratio > hi)]
+    if t42.empty:
+        return ""
+    head = (f"Held-out Table 4.2 means within {lo:g}-{hi:g}x of the thesis for the identified plant: "
+            f"{len(t42) - len(off)} of {len(t42)}.")
+    if off.empty:
+        return head
+    f = Path(root) / "sensitivity" / "values.csv"
+    values = pd.read_csv(f) if f.exists() else None
+    parts = []
+    for r in off.itertuples():
+        stat = f"{r.experiment} | {r.row} | {r.quantity}"
+        text = f"{r.row} {r.quantity} {fmt(r.simulated)} against {fmt(r.thesis)}"
+        if values is not None and stat in values:
+            v = values[stat].dropna()
+            reach = "so some admissible plant reaches it" if v.min() <= r.thesis <= v.max() else \
+                "so no admissible plant the sensitivity tried reaches it"
+            text += f" (over the sensitivity's {len(v)} points {fmt(v.min())} to {fmt(v.max())}, {reach})"
+        parts.append(text)
+    return head + " Outside: " + "; ".join(parts) + "."
+
+
 def headline(root: Path) -> str:
     """The README's headline table from a results folder: Table 4.1's average sigmas and
     Table 4.2's mean |error| per row, simulated / thesis."""
@@ -172,6 +283,9 @@ def run_time(root: Path) -> str:
     sens_s = read_manifest(root / "sensitivity")["wall_s"] if sens.exists() else None
     extra = (f" `p5 sensitivity` (`--with-sensitivity`, part of `make reproduce`) took {sens_s / 60:.1f} more."
              if sens_s is not None else "")
+    if (root / "identify" / "manifest.json").exists():
+        extra += (f" The committed `p5 identify` (`make identify`, run on its own) took "
+                  f"{read_manifest(root / 'identify')['wall_s'] / 60:.1f}.")
     return (f"`make reproduce` runs all of them at the thesis's counts: the committed run's experiments took "
             f"{total / 60:.1f} minutes of wall time on {workers} workers ({(total - grasp) / 60:.1f} for the "
             f"thesis's experiments and the other extensions, {grasp / 60:.1f} for the 300 grasps; the sum of "

@@ -51,20 +51,23 @@ def quick_counts() -> dict:
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
-                  progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False) -> Path:
+                  progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False,
+                  plant_file: str | Path | None = None) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
     ``on_step(name, seconds, comparison)`` after each; ``sensitivity``: also ``p5
     sensitivity`` (experiments/sensitivity.toml, never reduced: its counts are its own)
-    into ``root/sensitivity`` (kept on resume when finished)."""
+    into ``root/sensitivity`` (kept on resume when finished), around the run's plant;
+    ``plant_file``: the plant (default the package's plant.toml), with the settings its
+    ``[settings.NAME]`` tables fix."""
     from dataclasses import replace
 
     from .calibration import ensure_calibration
     from .plant import load_spec
     from .protocols import EXPERIMENTS
 
-    clean = load_spec()
+    clean = load_spec(plant_file)
     spec = clean.with_faults(faults or {})  # the experiments run under the faults, the calibration clean
     done = on_step or (lambda name, seconds, comp: None)
 
@@ -84,7 +87,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
         if run.resume and is_complete(d):
             comp = pd.read_csv(d / "comparison.csv")
         else:
-            settings = exp.default_settings()
+            settings = exp.default_settings(spec=clean)
             if quick:
                 settings = exp.quick_settings(settings)
             ctx = Context(spec, seed, settings, cal if exp.calibration else None,
@@ -98,7 +101,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
         d = root / "sensitivity"
         if not (run.resume and (d / "manifest.json").exists()):
             d.mkdir(parents=True, exist_ok=True)
-            run_sensitivity(load_sensitivity(), d, replace(run, progress=None))
+            run_sensitivity(load_sensitivity(), d, replace(run, progress=None), base=clean)
         done("sensitivity", time.perf_counter() - t, None)
     from .report import write_report
 

@@ -181,12 +181,14 @@ def design(cfg: SensitivityConfig) -> np.ndarray:
     return morris_sample.sample(problem(cfg), N=cfg.trajectories, num_levels=cfg.levels, seed=cfg.seed)
 
 
-def point_setup(cfg: SensitivityConfig, x) -> tuple:
-    """(the point's plant, {settings file: {key: value}}) for design row ``x``."""
-    plant = load_spec().as_dict()
+def point_setup(factors, x, base=None) -> tuple:
+    """(the point's plant, {settings file: {key: value}}) for the values ``x`` of ``factors``
+    (a sequence of Factor) around plant ``base`` (default: the package's plant.toml)."""
+    base = load_spec() if base is None else base
+    plant = base.as_dict()
     overrides: dict = {}
     settings: dict = {}
-    for f, v in zip(cfg.factors, x):
+    for f, v in zip(factors, x):
         m = _FACTOR.match(f.name)
         value = f.value(v)
         if m.group(1):
@@ -201,13 +203,14 @@ def point_setup(cfg: SensitivityConfig, x) -> tuple:
             overrides.setdefault(sec, {})[key] = value
         else:
             settings.setdefault(m.group(7), {})[m.group(8)] = value
-    return load_spec().with_overrides(overrides), settings
+    return base.with_overrides(overrides), settings
 
 
-def _point_settings(exp, cfg: SensitivityConfig, changes: dict):
-    """An experiment's settings at a point: the defaults, the point's counts, its factors."""
-    s = exp.default_settings()
-    c = cfg.counts
+def point_settings(exp, counts: dict, changes: dict, spec=None):
+    """An experiment's settings at a point: the defaults (with those plant ``spec`` fixes),
+    the point's ``counts`` (a [counts] table), its factors' ``changes``."""
+    s = exp.default_settings(spec=spec)
+    c = counts
     counts = {"static-imaging": {"measurements": c["static_measurements"], "runs": tuple(c["static_runs"]),
                                  "methods": ("crosshairs",), "held_series_s": (0.0, 0.0)},
               "repeatability": {"trials": c["repeatability_trials"]},
@@ -232,7 +235,7 @@ def statistics(point: Path) -> pd.Series:
     return pd.Series(out)
 
 
-def run_point(cfg: SensitivityConfig, x, folder: Path, run) -> pd.Series:
+def run_point(cfg: SensitivityConfig, x, folder: Path, run, base=None) -> pd.Series:
     """One design point: its plant calibrated, the thesis's experiments at the point's
     counts, all with the file's seed; its statistics.  A finished point is kept on resume."""
     from .calibration import ensure_calibration
@@ -240,7 +243,7 @@ def run_point(cfg: SensitivityConfig, x, folder: Path, run) -> pd.Series:
     from .protocols import EXPERIMENTS
     from .runner import is_complete, run_experiment
 
-    spec, changes = point_setup(cfg, x)
+    spec, changes = point_setup(cfg.factors, x, base)
     folder.mkdir(parents=True, exist_ok=True)
     cal = ensure_calibration(folder / "calibration", spec, cfg.seed, run.resume)
     for name in POINT_EXPERIMENTS:
@@ -249,7 +252,7 @@ def run_point(cfg: SensitivityConfig, x, folder: Path, run) -> pd.Series:
         d.mkdir(exist_ok=True)
         if run.resume and is_complete(d):
             continue
-        ctx = Context(spec, cfg.seed, _point_settings(exp, cfg, changes), cal if exp.calibration else None,
+        ctx = Context(spec, cfg.seed, point_settings(exp, cfg.counts, changes, spec), cal if exp.calibration else None,
                       {i.experiment: folder / i.experiment for i in exp.inputs})
         run_experiment(exp, d, ctx, dataclasses.replace(run, progress=None), plots=False)
     return statistics(folder)
@@ -262,9 +265,11 @@ def points_wall_s(folder: Path) -> float:
     return float(sum(read_manifest(Path(folder) / name)["wall_seconds"] for name in ("calibration", *POINT_EXPERIMENTS)))
 
 
-def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None) -> pd.DataFrame:
+def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None, base=None) -> pd.DataFrame:
     """Every point of the design into ``out/points/NNN``, then effects.csv, points.csv,
-    values.csv, effects.png and manifest.json in ``out``; returns effects.csv's frame."""
+    values.csv, effects.png and manifest.json in ``out``; returns effects.csv's frame.
+    ``base``: the plant the factors vary around (default the package's plant.toml)."""
+    base = load_spec() if base is None else base
     from SALib.analyze import morris as morris_analyze
 
     from . import __version__
@@ -276,7 +281,7 @@ def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None) -> pd
     points.insert(0, "point", [f"{i:03d}" for i in range(len(X))])
     rows = []
     for i, x in enumerate(X):
-        rows.append(run_point(cfg, x, out / "points" / f"{i:03d}", run))
+        rows.append(run_point(cfg, x, out / "points" / f"{i:03d}", run, base))
         if on_point:
             on_point(i, len(X))
     t_analysis = time.perf_counter()
@@ -309,7 +314,7 @@ def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None) -> pd
         # the points' own wall seconds (so a resumed run counts what its points took) and the analysis's
         "wall_s": round(sum(points_wall_s(out / "points" / p) for p in points.point)
                         + time.perf_counter() - t_analysis, 1),
-        "spec": load_spec().as_dict(),
+        "spec": base.as_dict(),
         **run.info(), "version": __version__})
     return effects
 

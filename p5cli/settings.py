@@ -35,10 +35,16 @@ def settings_path(name: str) -> Path:
     return Path(str(resources.files("p5cli.data").joinpath("experiments", f"{name}.toml")))
 
 
-def load_settings(cls, name: str, path: str | Path | None = None):
-    """``cls`` from experiment ``name``'s default TOML, or from ``path``."""
-    path = Path(path) if path is not None else settings_path(name)
-    return from_mapping(cls, read_toml(path, "settings"), str(path))
+def load_settings(cls, name: str, path: str | Path | None = None, fixed: dict[str, Any] | None = None):
+    """``cls`` from experiment ``name``'s default TOML, or from ``path``; ``fixed``: keys a
+    plant file sets (its ``[settings.NAME]``), over the default file's (an explicit
+    ``path`` is the user's choice and wins)."""
+    source = str(path) if path is not None else str(settings_path(name))
+    data = read_toml(Path(source), "settings")
+    if path is None and fixed:
+        data = {**data, **fixed}
+        source += " (with the plant file's [settings." + name + "])"
+    return from_mapping(cls, data, source)
 
 
 def from_mapping(cls, data: dict[str, Any], source: str):

@@ -24,14 +24,32 @@ def calibration_file(tmp_path_factory, spec):
     return out / CALIBRATION_FILE
 
 
+def reference_plant_file():
+    """The plant file the committed reference run (results/) ran on: the identified plant
+    (experiments/plant-identified.toml) when its manifests hold that plant, else None (the
+    package's plant.toml)."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    identified = root / "experiments" / "plant-identified.toml"
+    run = json.loads((root / "results" / "intercept-linear" / "manifest.json").read_text())["spec"]
+    if identified.exists() and load_spec(identified).as_dict() == run:
+        return str(identified)
+    return None
+
+
 @pytest.fixture(scope="session")
 def quick_results(tmp_path_factory):
-    """`p5 reproduce --quick` once per session (2 workers), for the table checks."""
+    """`p5 reproduce --quick` once per session (2 workers) on the reference run's plant, for
+    the table checks."""
     from click.testing import CliRunner
 
     from p5cli.cli import cli
 
     root = tmp_path_factory.mktemp("quick") / "results"
-    res = CliRunner().invoke(cli, ["reproduce", "--quick", "--out", str(root), "--workers", "2"])
+    plant = reference_plant_file()
+    res = CliRunner().invoke(cli, ["reproduce", "--quick", "--out", str(root), "--workers", "2",
+                                   *(["--plant", plant] if plant else [])])
     assert res.exit_code == 0, res.output
     return root

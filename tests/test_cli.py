@@ -92,6 +92,14 @@ def test_quick_reproduce_runs_every_experiment(quick_results):
     assert "![table-4.2.png](intercept-linear/table-4.2.png)" in report
 
 
+def test_reproduce_refuses_a_bad_plant_file_before_touching_the_folder(run, tmp_path):
+    bad = tmp_path / "plant.toml"
+    bad.write_text("[settings.intercept]\nchange_px = 99\n")
+    res = run("reproduce", "--quick", "--out", str(tmp_path / "r"), "--plant", str(bad))
+    assert res.exit_code == 1 and "Traceback" not in res.output and len(res.output.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()
+
+
 def test_reproduce_refuses_a_full_folder(run, tmp_path):
     (tmp_path / "r").mkdir()
     (tmp_path / "r" / "REPORT.md").write_text("keep")
@@ -114,7 +122,11 @@ def test_reproduce_resume_keeps_finished_experiments(run, quick_results, tmp_pat
     (root / "repeatability" / "manifest.json").unlink()
     kept = {name: (root / name / "trials.csv").stat().st_mtime_ns
             for name in ("static-imaging", "timing", "intercept-linear", "intercept-circular")}
-    res = run("reproduce", "--quick", "--out", str(root), "--resume", "--workers", "1")
+    from conftest import reference_plant_file
+
+    plant = reference_plant_file()  # the quick run's plant
+    res = run("reproduce", "--quick", "--out", str(root), "--resume", "--workers", "1",
+              *(["--plant", plant] if plant else []))
     assert res.exit_code == 0, res.output
     assert json.loads((root / "repeatability" / "manifest.json").read_text())["experiment"] == "repeatability"
     assert (root / "repeatability" / "trials.csv").read_text() == (quick_results / "repeatability" / "trials.csv").read_text()

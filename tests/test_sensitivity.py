@@ -76,7 +76,7 @@ def test_factors_set_the_elements_they_name(tmp_path):
     p.write_text(TINY + '"plant.play.backlash_rad[0:1]" = [0.0, 0.004]\n"plant.play.backlash_rad[1:5]" = [0.0, 0.004]\n'
                  '"settings.intercept.change_px" = [1, 8]\n')
     cfg = load_sensitivity(p)
-    spec, settings = point_setup(cfg, [36.0, 1.5, 0.001, 0.003, 4.6])
+    spec, settings = point_setup(cfg.factors, [36.0, 1.5, 0.001, 0.003, 4.6])
     assert spec.play.backlash_rad == [0.001, 0.003, 0.003, 0.003, 0.003]
     assert spec.targets.linear_speed_px_s == 36.0 and spec.targets.circle_rpm == 1.5
     assert settings == {"intercept": {"change_px": 5}}  # a whole-number setting is rounded

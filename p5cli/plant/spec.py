@@ -95,6 +95,12 @@ class PlantSpec:
             data["faults"] = dict(faults)
         return PlantSpec(data, self.source)
 
+    def settings_for(self, name: str) -> dict[str, Any]:
+        """The experiment settings this plant file fixes for settings file ``name``
+        (``[settings.NAME]``: the program's unknowns identified with the plant, e.g. the
+        listing's change threshold; {} when it fixes none)."""
+        return dict((self._data.get("settings") or {}).get(name) or {})
+
     def as_dict(self) -> dict[str, Any]:
         """A deep copy of the raw values, for manifests."""
         return copy.deepcopy(self._data)
@@ -136,6 +142,10 @@ PLAY_MODELS = ("gear", "rigid")
 
 #: Sections a plant file may leave out (read only by the experiments that need them).
 OPTIONAL_SECTIONS = ("gripper", "ranges")
+#: The optional section of experiment settings a plant file fixes: ``[settings.NAME]`` holds
+#: keys of experiments/NAME.toml (an identified plant carries the program's unknowns it was
+#: identified with); checked against that file's keys and admissible ranges when applied.
+SETTINGS_SECTION = "settings"
 
 
 def _kind(v: Any) -> str:
@@ -157,6 +167,9 @@ def check_values(data: dict[str, Any], reference: dict[str, Any], source: str) -
     plant.toml; ``OPTIONAL_SECTIONS`` may be absent), no others, and values of the same
     kind: finite numbers where it has numbers, lists of the same length of the same kinds."""
     for sec in data:
+        if sec == SETTINGS_SECTION:
+            _check_settings_section(data[sec], source)
+            continue
         if sec not in reference:
             raise SpecError(f"{source}: unknown section [{sec}]; plant files have "
                             f"{', '.join('[' + k + ']' for k in reference)}")
@@ -175,6 +188,28 @@ def check_values(data: dict[str, Any], reference: dict[str, Any], source: str) -
             if key not in got:
                 raise SpecError(f"{source}: [{sec}] is missing the key {key!r}")
             _check_value(got[key], ref, f"{source}: [{sec}] {key}")
+
+
+def _check_settings_section(section: Any, source: str) -> None:
+    """SpecError unless ``[settings]`` is a table of tables named after settings files, each
+    giving keys that file has."""
+    from ..settings import settings_path
+
+    if not isinstance(section, dict) or not all(isinstance(v, dict) for v in section.values()):
+        raise SpecError(f"{source}: [settings] must hold tables [settings.NAME] of experiments/NAME.toml keys")
+    for name, keys in section.items():
+        path = settings_path(name)
+        if not path.exists():
+            raise SpecError(f"{source}: [settings.{name}]: there is no settings file {name}.toml")
+        known = read_toml(path, "settings")
+        for key, value in keys.items():
+            if key not in known or key == "ranges":
+                raise SpecError(f"{source}: [settings.{name}] has an unknown key {key!r}; allowed: "
+                                f"{', '.join(k for k in known if k != 'ranges')}")
+            _check_value(value, known[key], f"{source}: [settings.{name}] {key}")
+            rng = known.get("ranges", {}).get(key)
+            if rng is not None:
+                check_range(f"{source}: [settings.{name}] {key}", value, rng, f"{name}.toml [ranges] {key}")
 
 
 def _check_value(v: Any, ref: Any, where: str) -> None:
@@ -221,7 +256,8 @@ def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> No
     if model not in PLAY_MODELS:
         raise SpecError(f"{source}: [play] model must be one of {', '.join(PLAY_MODELS)}, not {model!r}")
     for key, rng in ranges.items():
-        homes = [sec for sec, keys in data.items() if sec != "ranges" and isinstance(keys, dict) and key in keys]
+        homes = [sec for sec, keys in data.items()
+                 if sec not in ("ranges", SETTINGS_SECTION) and isinstance(keys, dict) and key in keys]
         if len(homes) != 1:
             raise SpecError(f"{source}: [ranges] {key} must name a key of exactly one section, not {len(homes)}")
         check_range(f"{source}: [{homes[0]}] {key}", data[homes[0]][key], rng, f"{source}: [ranges] {key}")

@@ -96,8 +96,9 @@ class CompareEstimators(Experiment):
              "common to a look)")
     why_label = "Why it matters"
 
-    def default_settings(self, path=None):
-        return replace(super().default_settings(path), look=load_settings(LookSettings, "intercept"))
+    def default_settings(self, path=None, spec=None):
+        return replace(super().default_settings(path, spec), look=load_settings(
+            LookSettings, "intercept", fixed=spec.settings_for("intercept") if spec is not None else None))
 
     def tasks(self, ctx: Context):
         """One task per look (images, interval) x motion x horizon x trial, carrying every

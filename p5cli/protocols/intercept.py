@@ -566,8 +566,8 @@ class Intercept(Experiment):
     def __init__(self, name: str, motions: tuple[str, ...], title: str, help: str, axis_option: bool):
         self.name, self.motions, self.title, self.help, self.axis_option = name, motions, title, help, axis_option
 
-    def default_settings(self, path=None):
-        return replace(super().default_settings(path), motions=self.motions)
+    def default_settings(self, path=None, spec=None):
+        return replace(super().default_settings(path, spec), motions=self.motions)
 
     def options(self):
         axis = [click.option("--axis", type=click.Choice(list(AXES)), default="both", show_default=True,

@@ -1,0 +1,199 @@
+"""p5 identify: the file's checks, the loss's weights, a plant file's [settings], the
+identified plant's text, and a small fit whose resume replays the uninterrupted fit."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from p5cli.cli import cli
+from p5cli.identify import (FLOOR, identified_plant_text, load_identify, log_variance, loss_terms,
+                            parameters_table, run_identify, thesis_statistics, training_runs)
+from p5cli.plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec, reference_plant
+from p5cli.protocols.intercept import LINEAR
+from p5cli.runner import RunOptions
+
+TINY = """
+seed = 3
+candidates = 3
+batch = 2
+startup = 2
+best = 2
+training = ["static-imaging | average | std_x", "intercept-circular | circular T=3 | mean_err_x"]
+[counts]
+static_measurements = 3
+static_runs = ["A"]
+repeatability_trials = 2
+intercept_trials = 2
+[heldout_counts]
+static_measurements = 2
+static_runs = ["A", "B"]
+repeatability_trials = 2
+intercept_trials = 2
+[parameters]
+"plant.camera.read_noise_grey" = [2.0, 20.0]
+"settings.intercept.change_px" = [1, 8]
+"""
+
+
+def test_the_default_fit_is_the_fixed_training_set_over_admissible_ranges():
+    cfg = load_identify()
+    assert set(cfg.training) == {
+        "static-imaging | average | std_x", "static-imaging | average | std_y",
+        "repeatability | 100 trials | std_x", "repeatability | 100 trials | std_y",
+        *(f"intercept-linear | linear {m} T=5 | {q}" for m in "xy"
+          for q in ("mean_err_x", "mean_err_y", "std_x", "std_y")),
+        "intercept-circular | circular T=3 | mean_err_x", "intercept-circular | circular T=3 | mean_err_y"}
+    ranges = reference_plant()["ranges"]
+    for f in cfg.parameters:
+        assert not f.name.startswith("plant.targets."), "the targets' speeds are conditions, not unknowns"
+        key = f.name.split(".")[2].split("[")[0]
+        if f.name.startswith("plant."):
+            assert ranges[key] == [f.lower, f.upper], f
+    # the training runs: only the training rows' horizons
+    runs = training_runs(cfg.training)
+    assert runs["intercept-linear"]["horizons_s"] == (5.0,) and runs["intercept-circular"]["horizons_s"] == (3.0,)
+    assert "timing" not in runs
+
+
+@pytest.mark.parametrize("change, needle", [
+    ('"plant.camera.impulse_prob" = [0.0, 0.5]', "outside its admissible range"),
+    ('"plant.targets.circle_rpm" = [1.3, 1.7]', "experiment condition"),
+    ('"plant.camera.fps" = [20.0, 40.0]', "has no admissible range"),
+])
+def test_a_bad_parameter_is_refused(tmp_path, change, needle):
+    p = tmp_path / "i.toml"
+    p.write_text(TINY + change + "\n")
+    with pytest.raises(SpecError, match=needle):
+        load_identify(p)
+
+
+@pytest.mark.parametrize("old, new, needle", [
+    ("best = 2", "best = 9", "at most candidates"),
+    ('"static-imaging | average | std_x"', '"static-imaging | average | mean_q"', "not one the thesis reports"),
+    ("seed = 3", "seed = 3\nbudget = 4", "unknown key"),
+    ("intercept_trials = 2\n[heldout", "intercept_trials = 1\n[heldout", "whole number >= 2"),
+])
+def test_a_bad_file_is_refused_in_one_line(tmp_path, old, new, needle):
+    p = tmp_path / "i.toml"
+    assert old in TINY
+    p.write_text(TINY.replace(old, new, 1))
+    with pytest.raises(SpecError, match=needle):
+        load_identify(p)
+    res = CliRunner().invoke(cli, ["identify", "--settings", str(p), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 1 and needle in res.output and "Traceback" not in res.output  # a bad file, as elsewhere
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_loss_weights_each_term_by_its_sampling_variance():
+    th = thesis_statistics()
+    counts = {"static_runs": ["A"], "repeatability_trials": 40, "intercept_trials": 24}
+    assert log_variance("repeatability | 100 trials | std_y", counts) == pytest.approx(1 / 78 + 1 / 198)
+    cv = th["intercept-linear | linear y T=5 | std_x"] / th["intercept-linear | linear y T=5 | mean_err_x"]
+    assert log_variance("intercept-linear | linear y T=5 | mean_err_x", counts) == pytest.approx(cv ** 2 * (1 / 24 + 1 / 100))
+    # more trials, less variance; Table 4.1's from the spread of the thesis's own runs
+    assert log_variance("repeatability | 100 trials | std_y", {**counts, "repeatability_trials": 400}) < 1 / 78
+    assert 0 < log_variance("static-imaging | average | std_x", counts) < 0.05
+    stats = pd.Series({"repeatability | 100 trials | std_y": th["repeatability | 100 trials | std_y"],
+                       "intercept-linear | linear y T=5 | mean_err_x": 0.0})
+    terms = loss_terms(stats, list(stats.index) + ["static-imaging | average | std_x"], counts)
+    assert terms.term[0] == 0.0  # the thesis's own value costs nothing
+    assert terms.term[1] == pytest.approx(math.log(FLOOR) ** 2 / terms.log_variance[1])  # a zero is a tenth
+    assert terms.term[2] == 1.0e4  # a statistic the candidate did not give
+
+
+def test_a_plant_file_fixes_settings_only_where_no_settings_file_is_given(tmp_path):
+    text = DEFAULT_PLANT_TOML.read_text() + "\n[settings.intercept]\nchange_px = 5\n"
+    p = tmp_path / "plant.toml"
+    p.write_text(text)
+    spec = load_spec(p)
+    assert spec.settings_for("intercept") == {"change_px": 5} and spec.settings_for("repeatability") == {}
+    assert LINEAR.default_settings(spec=spec).change_px == 5
+    assert LINEAR.default_settings(spec=load_spec()).change_px == 2
+    own = tmp_path / "intercept.toml"
+    own.write_text((DEFAULT_PLANT_TOML.parent / "experiments" / "intercept.toml").read_text())
+    assert LINEAR.default_settings(own, spec=spec).change_px == 2  # an explicit file wins
+    for bad, needle in (("[settings.nofile]\nx = 1\n", "no settings file nofile.toml"),
+                        ("[settings.intercept]\nwhatever = 1\n", "unknown key 'whatever'"),
+                        ("[settings.intercept]\nchange_px = 12\n", "outside its admissible range"),
+                        ("[settings.intercept]\nchange_px = \"two\"\n", "must be a number")):
+        p.write_text(DEFAULT_PLANT_TOML.read_text() + "\n" + bad)
+        with pytest.raises(SpecError, match=needle):
+            load_spec(p)
+
+
+def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path):
+    cfg = load_identify()
+    base = load_spec()
+    cands = pd.DataFrame([{"candidate": 0, "loss": 1.0, **{f.name: f.value((f.lower + f.upper) / 2)
+                                                           for f in cfg.parameters}}])
+    params = parameters_table(cfg, cands, [0.0] * len(cfg.parameters))
+    p = tmp_path / "plant-identified.toml"
+    p.write_text(identified_plant_text(cfg, params, base))
+    spec = load_spec(p)
+    assert spec.mount.natural_hz == pytest.approx(22.5) and spec.play.gear_hz == pytest.approx([35.0] * 3 + [40.0] * 2)
+    assert spec.play.backlash_rad == pytest.approx([0.002] * 5)
+    assert spec.settings_for("intercept") == {"change_px": int(round(4.5))}
+    assert spec.settings_for("static-imaging")["interval_s"] == pytest.approx((0.067 + 1.0) / 2)
+    assert spec.arm.link_mass_kg == base.arm.link_mass_kg and spec.camera.fps == base.camera.fps
+    text = p.read_text()
+    assert text.count("# identified (from the training set)") == len(cfg.parameters) - 1  # backlash: one line, two slices
+    assert "natural_hz = 22.5   # identified (from the training set): was 12.0;" in text
+
+
+def _fit(tmp_path, name, candidates, resume=False, heldout=False):
+    p = tmp_path / f"{name}.toml"
+    p.write_text(TINY.replace("candidates = 3", f"candidates = {candidates}"))
+    out = tmp_path / name
+    run_identify(load_identify(p), out, RunOptions(1, None, resume), heldout=heldout)
+    return pd.read_csv(out / "candidates.csv").drop(columns="wall_s")
+
+
+def test_a_resumed_fit_replays_the_uninterrupted_one(tmp_path):
+    whole = _fit(tmp_path, "whole", 3)
+    part = _fit(tmp_path, "part", 2)
+    first = json.loads((tmp_path / "part" / "candidates" / "001" / "candidate.json").read_text())
+    (tmp_path / "part.toml").write_text(TINY)  # the same file, the budget the killed fit had
+    run_identify(load_identify(tmp_path / "part.toml"), tmp_path / "part", RunOptions(1, None, True), heldout=False)
+    resumed = pd.read_csv(tmp_path / "part" / "candidates.csv").drop(columns="wall_s")
+    pd.testing.assert_frame_equal(resumed, whole)
+    pd.testing.assert_frame_equal(part, whole.iloc[:2])
+    # the kept candidate was not rerun: its record is the one written before
+    assert json.loads((tmp_path / "part" / "candidates" / "001" / "candidate.json").read_text()) == first
+    assert whole.loss.iloc[0] == pytest.approx(resumed.loss.iloc[0])
+    assert whole["settings.intercept.change_px"].iloc[0] == 2  # candidate 0 is the documented plant
+
+
+def test_p5_identify_writes_the_fit_and_the_predictions(tmp_path):
+    p = tmp_path / "i.toml"
+    p.write_text(TINY.replace("candidates = 3", "candidates = 2"))
+    out, plant = tmp_path / "o", tmp_path / "plant-identified.toml"
+    res = CliRunner().invoke(cli, ["identify", "--settings", str(p), "--out", str(out), "--workers", "1",
+                                   "--write-plant", str(plant)])
+    assert res.exit_code == 0, res.output
+    for f in ("candidates.csv", "parameters.csv", "train.csv", "heldout.csv", "claims.csv", "convergence.png",
+              "plant-identified.toml", "manifest.json"):
+        assert (out / f).exists(), f
+    assert plant.read_text() == (out / "plant-identified.toml").read_text()
+    train, held = pd.read_csv(out / "train.csv"), pd.read_csv(out / "heldout.csv")
+    names = lambda df: set(df.experiment + " | " + df.row + " | " + df.quantity)  # noqa: E731
+    assert names(train) == set(load_identify(p).training) and not names(train) & names(held)
+    assert "intercept-linear | linear y T=9 | mean_err_x" in names(held)
+    assert "timing | 1000 runs | robot_move_time" in names(held)
+    assert "static-imaging | 1B | std_x" in names(held)  # the per-run sigmas are held out
+    assert np.allclose(train.ratio, train.simulated / train.thesis, equal_nan=True)
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["identified_spec"] == load_spec(plant).as_dict()
+    claims = pd.read_csv(out / "claims.csv")
+    assert claims.thesis_holds.all() and len(claims) == 4
+    # the identified plant's held-out run is what its file gives
+    heldout_manifest = json.loads((out / "heldout" / "identified" / "intercept-linear" / "manifest.json").read_text())
+    assert heldout_manifest["spec"] == load_spec(plant).as_dict()
+    assert heldout_manifest["settings"]["change_px"] == load_spec(plant).settings_for("intercept")["change_px"]
+    res = CliRunner().invoke(cli, ["identify", "--settings", str(p), "--out", str(out)])
+    assert res.exit_code == 2 and "--force" in res.output  # results are not overwritten silently
