@@ -392,10 +392,33 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     return params
 
 
+def range_reason(name: str) -> str:
+    """The reason its file gives for parameter ``name``'s admissible range (the comment on
+    its line in the [ranges] table of plant.toml or of its settings file)."""
+    m = _FACTOR.match(name)
+    path, key = (DEFAULT_PLANT_TOML, m.group(3)) if m.group(1) else (settings_path(m.group(7)), m.group(8))
+    in_ranges = False
+    lines = Path(path).read_text().splitlines()
+    for i, line in enumerate(lines):
+        if re.match(r"^\[ranges\]", line):
+            in_ranges = True
+        elif line.startswith("["):
+            in_ranges = False
+        elif in_ranges and re.match(rf"^{key}\s*=", line) and "#" in line:
+            parts = [line.split("#", 1)[1].strip()]
+            for more in lines[i + 1:]:  # its comment's continuation lines
+                if not re.match(r"^\s+#", more):
+                    break
+                parts.append(more.split("#", 1)[1].strip())
+            return " ".join(parts)
+    return ""
+
+
 def parameters_table(cfg: IdentifyConfig, cands: pd.DataFrame, x_doc) -> pd.DataFrame:
     """name, lower, upper, documented, fitted, the spread over the ``best`` candidates (min,
-    max, and its width over the range: how loosely the data fix the value) and whether the
-    fitted value sits at a bound."""
+    max, and its width over the range: how loosely the data fix the value), whether the
+    fitted value sits at a bound, and then a comment: the range's own reason, why it is
+    kept rather than widened."""
     top = cands.nsmallest(cfg.best, "loss")
     rows = []
     best = cands.loc[cands.loss.idxmin()]
@@ -404,9 +427,11 @@ def parameters_table(cfg: IdentifyConfig, cands: pd.DataFrame, x_doc) -> pd.Data
         lo, hi = float(top[f.name].min()), float(top[f.name].max())
         span = f.upper - f.lower
         at = "lower" if v - f.lower <= AT_BOUND * span else "upper" if f.upper - v <= AT_BOUND * span else ""
+        comment = (f"at its {at} bound: the training set pushes it past the admissible range, which is kept "
+                   f"({range_reason(f.name) or 'the range its file gives'})") if at else ""
         rows.append({"name": f.name, "lower": f.lower, "upper": f.upper, "documented": doc, "fitted": f.value(v),
                      "best_min": lo, "best_max": hi, "best_spread": (hi - lo) / span, "at_bound": bool(at),
-                     "bound": at})
+                     "bound": at, "comment": comment})
     return pd.DataFrame(rows)
 
 
@@ -528,8 +553,9 @@ def identified_plant_text(cfg: IdentifyConfig, params: pd.DataFrame, base) -> st
         if k and section and (section, k.group(1)) in names and section in fitted:
             key = k.group(1)
             value = fitted[section][key]
+            bounds = "; ".join(c for c in params[params.name.isin(names[(section, key)])].comment if c)
             comment = (f"# identified (from the training set): was {_toml_value(doc[section][key])}; "
-                       + (k.group(5) or "").lstrip("# "))
+                       + (f"{bounds}; " if bounds else "") + (k.group(5) or "").lstrip("# "))
             line = f"{key}{k.group(2)}{_toml_value(value)}   {comment}".rstrip()
         out.append(line)
     if changes:
@@ -540,6 +566,7 @@ def identified_plant_text(cfg: IdentifyConfig, params: pd.DataFrame, base) -> st
             out.append(f"[settings.{name}]")
             for key, value in keys.items():
                 was = read_toml(settings_path(name), "settings")[key]
+                bounds = "".join(params[params.name == f"settings.{name}.{key}"].comment)
                 out.append(f"{key} = {_toml_value(value)}   # identified (from the training set): {name}.toml has "
-                           f"{_toml_value(was)}")
+                           f"{_toml_value(was)}" + (f"; {bounds}" if bounds else ""))
     return "\n".join(out) + "\n"

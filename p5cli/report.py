@@ -216,6 +216,9 @@ def identify_section(root: Path) -> list[str]:
         bound = f" (at its {p.bound} bound)" if p.at_bound else ""
         lines.append(f"| {p.name.split('.', 1)[1]} | [{fmt(p.lower)}, {fmt(p.upper)}] | {fmt(p.documented)} | "
                      f"{fmt(p.fitted)}{bound} | {fmt(p.best_min)} to {fmt(p.best_max)} | {p.best_spread:.2f} |")
+    for p in params.itertuples():
+        if isinstance(getattr(p, "comment", ""), str) and p.comment:
+            lines.append(f"\n- {p.name.split('.', 1)[1]}: {p.comment}.")
     lines.append("\n" + unreached_sentence(root, held) + "\n")
     lines.append("![convergence.png](identify/convergence.png)\n")
     return ["\n".join(lines) + "\n"]

@@ -146,6 +146,21 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
     assert "natural_hz = 22.5   # identified (from the training set): was 12.0;" in text
 
 
+def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
+    cfg = load_identify()
+    values = {f.name: f.value((f.lower + f.upper) / 2) for f in cfg.parameters}
+    values["settings.intercept.change_px"] = 8
+    values["plant.mount.natural_hz"] = 5.2
+    params = parameters_table(cfg, pd.DataFrame([{"candidate": 0, "loss": 1.0, **values}]), [0.0] * len(cfg.parameters))
+    at = params.set_index("name")
+    assert at.at["settings.intercept.change_px", "bound"] == "upper" and at.at["plant.mount.natural_hz", "bound"] == "lower"
+    assert not at.at["plant.mount.damping_ratio", "at_bound"] and at.at["plant.mount.damping_ratio", "comment"] == ""
+    assert "a floppy plate to a stiff casting" in at.at["plant.mount.natural_hz", "comment"]
+    text = identified_plant_text(cfg, params, load_spec())
+    assert "change_px = 8   # identified" in text and "which a larger threshold would call still" in text
+    assert "natural_hz = 5.2   # identified (from the training set): was 12.0; at its lower bound" in text
+
+
 def _fit(tmp_path, name, candidates, resume=False, heldout=False):
     p = tmp_path / f"{name}.toml"
     p.write_text(TINY.replace("candidates = 3", f"candidates = {candidates}"))
