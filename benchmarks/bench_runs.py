@@ -200,17 +200,23 @@ def full_reproduction() -> None:
     print(f"  {'total':<20} {total:7.1f} s ({total / 60:.1f} min; target 10 min)")
 
 
+def _time_study(label: str, count: str, target_min: float, run) -> None:
+    """Wall time of a whole study ``run(folder, options)`` on this machine's cores, into a
+    temporary folder, against its budget."""
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        run(Path(d), RunOptions(workers=os.cpu_count() or 1))
+        total = time.perf_counter() - t0
+    print(f"{label}, {count}, {os.cpu_count()} workers: {total:.0f} s "
+          f"({total / 60:.1f} min; target {target_min:g} min on 2 cores)")
+
+
 def sensitivity_time() -> None:
     """`p5 sensitivity` at experiments/sensitivity.toml's counts (its budget: 30 min on 2 cores)."""
     from p5cli.sensitivity import load_sensitivity, run_sensitivity
 
     cfg = load_sensitivity()
-    with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
-        run_sensitivity(cfg, Path(d), RunOptions(workers=os.cpu_count() or 1))
-        total = time.perf_counter() - t0
-    print(f"p5 sensitivity, {cfg.points} points, {os.cpu_count()} workers: {total:.0f} s "
-          f"({total / 60:.1f} min; target 30 min on 2 cores)")
+    _time_study("p5 sensitivity", f"{cfg.points} points", 30, lambda d, o: run_sensitivity(cfg, d, o))
 
 
 def identify_time() -> None:
@@ -219,12 +225,7 @@ def identify_time() -> None:
     from p5cli.identify import load_identify, run_identify
 
     cfg = load_identify()
-    with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
-        run_identify(cfg, Path(d), RunOptions(workers=os.cpu_count() or 1))
-        total = time.perf_counter() - t0
-    print(f"p5 identify, {cfg.candidates} candidates, {os.cpu_count()} workers: {total:.0f} s "
-          f"({total / 60:.1f} min; target 60 min on 2 cores)")
+    _time_study("p5 identify", f"{cfg.candidates} candidates", 60, lambda d, o: run_identify(cfg, d, o))
 
 
 def main() -> None:

@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 
 from .plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec, read_toml
-from .sensitivity import _FACTOR, Factor, _admissible, point_settings, point_setup
+from .sensitivity import _FACTOR, Factor, parse_factor, point_settings, point_setup
 from .settings import settings_path
 
 #: The thesis's trial counts behind its statistics (Table 4.2 rows, the repeatability).
@@ -125,16 +125,7 @@ def load_identify(path: str | Path | None = None) -> IdentifyConfig:
     if not isinstance(raw, dict) or not raw:
         raise SpecError(f"{src}: [parameters] must give NAME = [lower, upper] for each parameter to fit")
     for name, bounds in raw.items():
-        rng, integer = _admissible(name, src)
-        if rng is None:
-            raise SpecError(f"{src}: parameter {name!r} is an experiment condition, not an unknown: it is not fitted")
-        if (not isinstance(bounds, list) or len(bounds) != 2
-                or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
-                or not bounds[0] < bounds[1]):
-            raise SpecError(f"{src}: parameter {name!r} must be [lower, upper] with lower < upper, not {bounds!r}")
-        if bounds[0] < rng[0] or bounds[1] > rng[1]:
-            raise SpecError(f"{src}: parameter {name!r} spans {bounds}, outside its admissible range {rng}")
-        params.append(Factor(name, float(bounds[0]), float(bounds[1]), integer))
+        params.append(parse_factor(name, bounds, src, "parameter", conditions=False))
     return IdentifyConfig(seed, candidates, batch, startup, best, tuple(training),
                           _counts(data.get("counts"), src, "counts"),
                           _counts(data.get("heldout_counts"), src, "heldout_counts"), tuple(params), src)

@@ -115,6 +115,22 @@ def _admissible(name: str, source: str) -> tuple[list | None, bool]:
     return rng, isinstance(sample, int)
 
 
+def parse_factor(name: str, bounds, src: str, what: str = "factor", conditions: bool = True) -> Factor:
+    """A ``[factors]`` (or ``[parameters]``) entry NAME = [lower, upper], checked: a known key,
+    lower < upper, inside its admissible range; an experiment condition (no range) only when
+    ``conditions``."""
+    rng, integer = _admissible(name, src)
+    if rng is None and not conditions:
+        raise SpecError(f"{src}: {what} {name!r} is an experiment condition, not an unknown: it is not fitted")
+    if (not isinstance(bounds, list) or len(bounds) != 2
+            or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+            or not bounds[0] < bounds[1]):
+        raise SpecError(f"{src}: {what} {name!r} must be [lower, upper] with lower < upper, not {bounds!r}")
+    if rng is not None and (bounds[0] < rng[0] or bounds[1] > rng[1]):
+        raise SpecError(f"{src}: {what} {name!r} spans {bounds}, outside its admissible range {rng}")
+    return Factor(name, float(bounds[0]), float(bounds[1]), integer)
+
+
 def load_sensitivity(path: str | Path | None = None) -> SensitivityConfig:
     """Read and check a sensitivity file (default: the package's); SpecError names what is
     wrong and what is allowed."""
@@ -155,14 +171,7 @@ def load_sensitivity(path: str | Path | None = None) -> SensitivityConfig:
     if not isinstance(raw, dict) or len(raw) < 2:
         raise SpecError(f"{src}: [factors] must give at least two factors, NAME = [lower, upper]")
     for name, bounds in raw.items():
-        rng, integer = _admissible(name, src)
-        if (not isinstance(bounds, list) or len(bounds) != 2
-                or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
-                or not bounds[0] < bounds[1]):
-            raise SpecError(f"{src}: factor {name!r} must be [lower, upper] with lower < upper, not {bounds!r}")
-        if rng is not None and (bounds[0] < rng[0] or bounds[1] > rng[1]):
-            raise SpecError(f"{src}: factor {name!r} spans {bounds}, outside its admissible range {rng}")
-        factors.append(Factor(name, float(bounds[0]), float(bounds[1]), integer))
+        factors.append(parse_factor(name, bounds, src))
     return SensitivityConfig(trajectories, levels, seed, {**counts, "static_runs": runs}, tuple(factors), src)
 
 
