@@ -19,7 +19,7 @@ test: setup
 	$(BIN)/pytest -q
 
 reproduce: setup
-	$(BIN)/p5 reproduce --out results --force --with-sensitivity
+	$(BIN)/p5 reproduce --out results --force --with-sensitivity --plant experiments/plant-identified.toml
 
 identify: setup
 	$(BIN)/p5 identify --out results/identify --force --write-plant experiments/plant-identified.toml

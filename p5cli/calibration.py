@@ -309,9 +309,14 @@ def run_calibration(out: Path, spec, seed: int = 0, object_xy=None, settle_s: fl
 
 
 def ensure_calibration(out: Path, spec, seed: int = 0, resume: bool = False) -> Calibration:
-    """The calibration in ``out``: made afresh, or with ``resume`` kept when finished and
-    continued from its partial data when interrupted."""
+    """The calibration in ``out``: made afresh, or with ``resume`` kept when finished (by the
+    same plant) and continued from its partial data when interrupted."""
     out = Path(out)
+    if resume and (out / CALIBRATION_FILE).exists() and (out / "manifest.json").exists():
+        from .runner import made_by
+
+        if not made_by(out, spec):  # another plant's calibration: made afresh
+            resume = False
     if not (resume and (out / CALIBRATION_FILE).exists()):
         if not (resume and (out / PARTIAL_FILE).exists()):
             clear_calibration(out)

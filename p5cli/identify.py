@@ -232,7 +232,7 @@ def run_candidate(factors, x, counts: dict, experiments: dict, seed: int, folder
     from .calibration import ensure_calibration
     from .experiment import Context
     from .protocols import EXPERIMENTS
-    from .runner import is_complete, run_experiment
+    from .runner import is_complete, made_by, run_experiment
 
     spec, changes = point_setup(factors, x, base)
     folder.mkdir(parents=True, exist_ok=True)
@@ -241,7 +241,7 @@ def run_candidate(factors, x, counts: dict, experiments: dict, seed: int, folder
         exp = EXPERIMENTS[name]
         d = folder / name
         d.mkdir(exist_ok=True)
-        if run.resume and is_complete(d):
+        if run.resume and is_complete(d) and made_by(d, spec):
             continue
         settings = replace(point_settings(exp, counts, changes, spec), **extra)
         ctx = Context(spec, seed, settings, cal if exp.calibration else None,
@@ -254,13 +254,21 @@ def _values(factors, params: dict) -> list:
     return [params[f.name] for f in factors]
 
 
-def _read_candidate(folder: Path, params: dict):
-    """A finished candidate's loss and statistics when its folder holds the same parameters."""
+def _plant_key(factors, params: dict, base) -> str:
+    """A fingerprint of a candidate's whole plant (its parameters on its base plant)."""
+    import hashlib
+
+    spec, changes = point_setup(factors, _values(factors, params), base)
+    return hashlib.sha256(json.dumps([spec.as_dict(), changes], sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _read_candidate(folder: Path, params: dict, key: str):
+    """A finished candidate's loss and statistics when its folder holds the same plant."""
     f = folder / "candidate.json"
     if not f.exists():
         return None
     data = json.loads(f.read_text())
-    if data.get("params") != params:
+    if data.get("params") != params or data.get("plant_key") != key:
         return None
     return data
 
@@ -308,13 +316,14 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
             params = {f.name: (trial.suggest_int(f.name, int(f.lower), int(f.upper)) if f.integer
                                else trial.suggest_float(f.name, f.lower, f.upper)) for f in cfg.parameters}
             folder = out / "candidates" / f"{k:03d}"
-            done = _read_candidate(folder, params) if run.resume else None
+            key = _plant_key(cfg.parameters, params, base)
+            done = _read_candidate(folder, params, key) if run.resume else None
             if done is None:
                 t_c = time.perf_counter()
                 stats = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs, cfg.seed,
                                       folder, run, base)
                 terms = loss_terms(stats, cfg.training, cfg.counts)
-                done = {"params": params, "loss": float(terms.term.sum()),
+                done = {"params": params, "plant_key": key, "loss": float(terms.term.sum()),
                         "statistics": {s: float(stats.get(s, math.nan)) for s in cfg.training},
                         "wall_s": round(time.perf_counter() - t_c, 2)}
                 write_json_atomic(folder / "candidate.json", done)

@@ -139,7 +139,7 @@ def sensitivity_section(root: Path) -> list[str]:
     return ["\n".join(lines) + "\n"]
 
 
-#: The issue's goals for the held-out rows, as ratios simulated / thesis.
+#: The agreement aimed at on the held-out rows: a ratio simulated / thesis within these.
 GOAL_RATIO = (0.5, 2.0)
 
 
@@ -245,7 +245,8 @@ def unreached_sentence(root: Path, held: pd.DataFrame) -> str:
         text = f"{r.row} {r.quantity} {fmt(r.simulated)} against {fmt(r.thesis)}"
         if values is not None and stat in values:
             v = values[stat].dropna()
-            reach = "so some admissible plant reaches it" if v.min() <= r.thesis <= v.max() else \
+            reach = ("so some admissible plant reaches it alone (the fit, weighing the training rows together, "
+                     "did not)") if v.min() <= r.thesis <= v.max() else \
                 "so no admissible plant the sensitivity tried reaches it"
             text += f" (over the sensitivity's {len(v)} points {fmt(v.min())} to {fmt(v.max())}, {reach})"
         parts.append(text)

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .experiment import Context
-from .runner import RunOptions, is_complete, run_experiment
+from .runner import RunOptions, is_complete, made_by, run_experiment
 
 
 def run_snapshot(out: Path, spec, seed: int, joints=None, object_xy=None, settle_s: float = 0.5) -> dict:
@@ -56,7 +56,8 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
-    ``on_step(name, seconds, comparison)`` after each; ``sensitivity``: also ``p5
+    ``on_step(name, seconds, comparison)`` after each (``run.resume`` keeps an experiment only
+    when its manifest holds the run's plant); ``sensitivity``: also ``p5
     sensitivity`` (experiments/sensitivity.toml, never reduced: its counts are its own)
     into ``root/sensitivity`` (kept on resume when finished), around the run's plant;
     ``plant_file``: the plant (default the package's plant.toml), with the settings its
@@ -84,7 +85,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
         t = time.perf_counter()
         d = root / name
         d.mkdir(parents=True, exist_ok=True)
-        if run.resume and is_complete(d):
+        if run.resume and is_complete(d) and made_by(d, spec):
             comp = pd.read_csv(d / "comparison.csv")
         else:
             settings = exp.default_settings(spec=clean)
@@ -99,7 +100,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
 
         t = time.perf_counter()
         d = root / "sensitivity"
-        if not (run.resume and (d / "manifest.json").exists()):
+        if not (run.resume and (d / "manifest.json").exists() and made_by(d, clean)):
             d.mkdir(parents=True, exist_ok=True)
             run_sensitivity(load_sensitivity(), d, replace(run, progress=None), base=clean)
         done("sensitivity", time.perf_counter() - t, None)

@@ -286,6 +286,14 @@ def output_folder(path: str | Path, force: bool = False, resume: bool = False) -
     return out
 
 
+def made_by(folder: Path, spec) -> bool:
+    """Whether the finished run in ``folder`` ran on plant ``spec`` (its manifest's spec): a
+    resumed run keeps only what the same plant made."""
+    from .output import read_manifest
+
+    return read_manifest(folder).get("spec") == spec.as_dict()
+
+
 def is_complete(out: Path) -> bool:
     """A finished experiment folder: its manifest written and no journal left."""
     return (Path(out) / "manifest.json").exists() and not (Path(out) / JOURNAL).exists()

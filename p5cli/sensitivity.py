@@ -250,7 +250,7 @@ def run_point(cfg: SensitivityConfig, x, folder: Path, run, base=None) -> pd.Ser
     from .calibration import ensure_calibration
     from .experiment import Context
     from .protocols import EXPERIMENTS
-    from .runner import is_complete, run_experiment
+    from .runner import is_complete, made_by, run_experiment
 
     spec, changes = point_setup(cfg.factors, x, base)
     folder.mkdir(parents=True, exist_ok=True)
@@ -259,7 +259,7 @@ def run_point(cfg: SensitivityConfig, x, folder: Path, run, base=None) -> pd.Ser
         exp = EXPERIMENTS[name]
         d = folder / name
         d.mkdir(exist_ok=True)
-        if run.resume and is_complete(d):
+        if run.resume and is_complete(d) and made_by(d, spec):
             continue
         ctx = Context(spec, cfg.seed, point_settings(exp, cfg.counts, changes, spec), cal if exp.calibration else None,
                       {i.experiment: folder / i.experiment for i in exp.inputs})

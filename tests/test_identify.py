@@ -212,3 +212,13 @@ def test_p5_identify_writes_the_fit_and_the_predictions(tmp_path):
     assert heldout_manifest["settings"]["change_px"] == load_spec(plant).settings_for("intercept")["change_px"]
     res = CliRunner().invoke(cli, ["identify", "--settings", str(p), "--out", str(out)])
     assert res.exit_code == 2 and "--force" in res.output  # results are not overwritten silently
+
+
+def test_a_resumed_reproduction_keeps_only_what_the_same_plant_made(tmp_path):
+    from p5cli.output import write_json_atomic
+    from p5cli.runner import made_by as _made_by
+
+    documented = load_spec()
+    other = documented.with_overrides({"camera": {"read_noise_grey": 9.0}})
+    write_json_atomic(tmp_path / "manifest.json", {"spec": documented.as_dict()})
+    assert _made_by(tmp_path, documented) and not _made_by(tmp_path, other)

@@ -17,7 +17,7 @@ import pandas as pd
 from ..estimation.bounds import crlb_circular, crlb_linear
 from ..experiment import Context, Experiment, Input, Outcome
 from ..settings import SettingsError, load_settings
-from .intercept import ESTIMATORS, MOTIONS, BranchTask, LookSettings, branch_trial, look_tasks
+from .intercept import ESTIMATORS, MOTIONS, BranchTask, LookSettings, branch_trial, in_view_start_box_cm, look_tasks
 from .kalman import measurement_sigma_px
 
 
@@ -111,6 +111,9 @@ class CompareEstimators(Experiment):
             if not ests:
                 continue
             look = replace(s.look, estimator=ests[0], images=int(images), interval_s=float(interval))
+            # a longer look starts nearer home where the field would not hold it from the full box (the
+            # thesis's three images keep the Table 4.2 box, so their trials are the interception's)
+            look = replace(look, start_box_cm=min(look.start_box_cm, in_view_start_box_cm(ctx.spec, look)))
             tasks += [BranchTask(t, ests) for t in look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions,
                                                                s.horizons_s, s.trials)]
         return tasks

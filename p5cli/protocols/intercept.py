@@ -341,15 +341,33 @@ def row_name(motion: str, horizon: float) -> str:
     return f"circular T={t}" if motion == "circular" else f"linear {motion[-1]} T={t}"
 
 
+def look_duration_s(spec: PlantSpec, look: LookSettings) -> float:
+    """How long a look takes: the images' spacing, plus a frame of sync wait and readout
+    before each."""
+    return (look.images - 1) * look.interval_s + look.images * 2.0 / spec.camera.fps
+
+
+def field_room_cm(spec: PlantSpec) -> float:
+    """How far the disk's centre may go from home and keep the whole disk in view, cm."""
+    cam = spec.camera
+    return min(n / 2 / cam.px_per_cm_full for n in cam.full_size_px) - spec.object.radius_cm
+
+
+def in_view_start_box_cm(spec: PlantSpec, look: LookSettings) -> float:
+    """The largest start box (cm off home on each axis) from which a linear motion stays in
+    view for the whole of ``look``, rounded down to a mm: a longer look must start nearer home."""
+    v = spec.targets.linear_speed_px_s / spec.camera.px_per_cm_full
+    return max(math.floor(10 * (field_room_cm(spec) - v * look_duration_s(spec, look))) / 10, 0.0)
+
+
 def check_in_view(spec: PlantSpec, look: LookSettings, motions) -> None:
     """SpecError unless the disk stays inside the camera's field for the whole look (the
     images a trial takes from home), wherever the settings may start it: a linear motion
     from start_box_cm off home moving away for the look; the circle about its centre."""
     cam, geo, tg = spec.camera, spec.geometry, spec.targets
     half = [n / 2 / cam.px_per_cm_full for n in cam.full_size_px]  # the field's half-width, half-height at the table
-    room = min(half) - spec.object.radius_cm
-    # the look: the images' spacing, plus a frame of sync wait and readout before each
-    look_s = (look.images - 1) * look.interval_s + look.images * 2.0 / cam.fps
+    room = field_room_cm(spec)
+    look_s = look_duration_s(spec, look)
     if any(m.startswith("linear") for m in motions):
         v = tg.linear_speed_px_s / cam.px_per_cm_full
         reach = float(look.start_box_cm) + v * look_s
