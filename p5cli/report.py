@@ -85,7 +85,7 @@ def write_report(root: Path) -> Path:
                      + "\n".join(f"| {n} | {', '.join(f'{k} {v}' for k, v in m['counts_by_status'].items())} | "
                                  f"{m['sim_seconds']:.0f} | {m['wall_seconds']:.0f} | {m.get('workers', '')} |"
                                  for n, m in runs) + "\n")
-        parts.append("\n## Plant parameters (plant.toml, with their reasons there)\n\n```\n")
+        parts.append("\n## Plant parameters (the run's plant file; each value's reason is in plant.toml)\n\n```\n")
         for sec, values in man0["spec"].items():
             parts.append(f"[{sec}]\n" + "".join(f"{k} = {v}\n" for k, v in values.items()))
         parts.append("```\n")
