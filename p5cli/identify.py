@@ -52,6 +52,17 @@ THESIS_TRIALS = 100
 FLOOR = 0.1
 #: A loss for a candidate that could not give a training statistic (a row of lost trials).
 FAILED_LOSS = 1.0e4
+#: What a candidate's plant may raise in the experiments (a field too small for the look, a
+#: pose out of reach, a calibration that cannot see its points): the candidate gets the
+#: worst loss, FAILED_LOSS per statistic, and the fit goes on.
+def _candidate_errors() -> tuple:
+    from .calibration import CalibrationError
+    from .kinematics import UnreachableError
+
+    return (SpecError, CalibrationError, UnreachableError)
+
+
+CANDIDATE_ERRORS = _candidate_errors()
 #: Counts keys of the [counts] and [heldout_counts] tables.
 COUNT_KEYS = ("static_measurements", "static_runs", "repeatability_trials", "intercept_trials")
 #: A fitted value this close to a bound (a fraction of its range) is "at the bound".
@@ -303,7 +314,6 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
 
     base = load_spec() if base is None else base
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    t0 = time.perf_counter()
     runs = training_runs(cfg.training)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(
         seed=cfg.seed, n_startup_trials=cfg.startup, multivariate=True, constant_liar=True))
@@ -320,15 +330,20 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
             done = _read_candidate(folder, params, key) if run.resume else None
             if done is None:
                 t_c = time.perf_counter()
-                stats = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs, cfg.seed,
-                                      folder, run, base)
+                failed = ""
+                try:
+                    stats = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs,
+                                          cfg.seed, folder, run, base)
+                except CANDIDATE_ERRORS as exc:  # a plant the experiments refuse (its field, its reach): the worst loss
+                    stats, failed = pd.Series(dtype=float), f"{type(exc).__name__}: {exc}"
                 terms = loss_terms(stats, cfg.training, cfg.counts)
-                done = {"params": params, "plant_key": key, "loss": float(terms.term.sum()),
+                done = {"params": params, "plant_key": key, "loss": float(terms.term.sum()), "failed": failed,
                         "statistics": {s: float(stats.get(s, math.nan)) for s in cfg.training},
                         "wall_s": round(time.perf_counter() - t_c, 2)}
+                folder.mkdir(parents=True, exist_ok=True)
                 write_json_atomic(folder / "candidate.json", done)
             records.append({"candidate": k, "loss": done["loss"], **params, **done["statistics"],
-                            "wall_s": done["wall_s"]})
+                            "wall_s": done["wall_s"]})  # a failed candidate: its loss, and why in candidate.json
             study.tell(trial, done["loss"])
             if on_candidate:
                 on_candidate(k, cfg.candidates, done["loss"], min(r["loss"] for r in records))

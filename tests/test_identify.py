@@ -184,6 +184,22 @@ def test_a_resumed_fit_replays_the_uninterrupted_one(tmp_path):
     assert whole["settings.intercept.change_px"].iloc[0] == 2  # candidate 0 is the documented plant
 
 
+def test_a_candidate_the_experiments_refuse_gets_the_worst_loss(tmp_path, monkeypatch):
+    import p5cli.identify as identify
+
+    def refuse(*args, **kwargs):
+        raise SpecError("targets.linear_speed_px_s = 36 takes the disk out of the field")
+
+    monkeypatch.setattr(identify, "run_candidate", refuse)
+    p = tmp_path / "i.toml"
+    p.write_text(TINY.replace("candidates = 3", "candidates = 2"))
+    run_identify(load_identify(p), tmp_path / "o", RunOptions(1, None, False), heldout=False)
+    cands = pd.read_csv(tmp_path / "o" / "candidates.csv")
+    assert len(cands) == 2 and (cands.loss == 2 * 1.0e4).all()
+    record = json.loads((tmp_path / "o" / "candidates" / "000" / "candidate.json").read_text())
+    assert record["failed"].startswith("SpecError: targets.linear_speed_px_s")
+
+
 def test_p5_identify_writes_the_fit_and_the_predictions(tmp_path):
     p = tmp_path / "i.toml"
     p.write_text(TINY.replace("candidates = 3", "candidates = 2"))
