@@ -32,18 +32,19 @@ candidate, and ``plant-identified.toml`` is plant.toml with the fitted values.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from .plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec, read_toml
-from .sensitivity import _FACTOR, Factor, parse_factor, point_settings, point_setup
+from .sensitivity import _FACTOR, Factor, parse_factor, point_setup, point_statistics, run_plant_point
 from .settings import settings_path
 
 #: The thesis's trial counts behind its statistics (Table 4.2 rows, the repeatability).
@@ -143,39 +144,24 @@ def load_identify(path: str | Path | None = None) -> IdentifyConfig:
 
 
 # ------------------------------------------------------------------ statistics
-#: Each experiment's table in thesis_tables.csv.
-TABLES = {"static-imaging": "4.1", "repeatability": "repeatability", "timing": "timing",
-          "intercept-linear": "4.2", "intercept-circular": "4.2"}
-
-
+@functools.lru_cache(maxsize=1)
 def thesis_statistics() -> dict[str, float]:
-    """Every statistic the thesis reports that a run compares (name -> thesis value), named
-    as in the comparison files: "experiment | row | quantity"."""
+    """Every statistic the thesis reports that a point's experiments compare (name ->
+    thesis value; read once per process, read only), named as in the comparison files:
+    "experiment | row | quantity", each experiment's rows of its own thesis table (the
+    interception's linear and circular blocks split by their rows' motion)."""
+    from .protocols import EXPERIMENTS
     from .reference import thesis_tables
+    from .sensitivity import POINT_EXPERIMENTS
 
     t = thesis_tables()
     out = {}
-    for exp, table in TABLES.items():
-        for r in t[t.table.astype(str) == table].itertuples():
+    for exp in POINT_EXPERIMENTS:
+        for r in t[t.table == EXPERIMENTS[exp].table].itertuples():
             if exp.startswith("intercept") and (r.row.startswith("circular") != (exp == "intercept-circular")):
                 continue
             out[f"{exp} | {r.row} | {r.quantity}"] = float(r.value)
     return out
-
-
-def point_statistics(folder: Path, experiments) -> pd.Series:
-    """Every compared statistic of a point's runs (Table 4.1's means left out: they are where
-    the disk was put; wall-clock times: they measure the machine)."""
-    out = {}
-    for name in experiments:
-        comp = pd.read_csv(Path(folder) / name / "comparison.csv")
-        for r in comp.itertuples():
-            if name == "static-imaging" and not r.quantity.startswith("std"):
-                continue
-            if r.quantity.startswith("calculation_time"):
-                continue
-            out[f"{r.experiment} | {r.row} | {r.quantity}"] = r.simulated
-    return pd.Series(out, dtype=float)
 
 
 def log_variance(stat: str, counts: dict) -> float:
@@ -237,28 +223,11 @@ def training_runs(training) -> dict[str, dict]:
 
 
 def run_candidate(factors, x, counts: dict, experiments: dict, seed: int, folder: Path, run, base=None) -> pd.Series:
-    """A plant (``factors`` at ``x`` around ``base``) calibrated, then ``experiments``
-    ({name: settings changes}) at ``counts`` with ``seed``, into ``folder``; its statistics.
-    Finished experiments are kept on resume."""
-    from .calibration import ensure_calibration
-    from .experiment import Context
-    from .protocols import EXPERIMENTS
-    from .runner import is_complete, made_by, run_experiment
-
-    spec, changes = point_setup(factors, x, base)
-    folder.mkdir(parents=True, exist_ok=True)
-    cal = ensure_calibration(folder / "calibration", spec, seed, run.resume)
-    for name, extra in experiments.items():
-        exp = EXPERIMENTS[name]
-        d = folder / name
-        d.mkdir(exist_ok=True)
-        if run.resume and is_complete(d) and made_by(d, spec):
-            continue
-        settings = replace(point_settings(exp, counts, changes, spec), **extra)
-        ctx = Context(spec, seed, settings, cal if exp.calibration else None,
-                      {i.experiment: folder / i.experiment for i in exp.inputs})
-        run_experiment(exp, d, ctx, replace(run, progress=None), plots=False)
-    return point_statistics(folder, experiments)
+    """A candidate's plant (``factors`` at ``x`` around ``base``) calibrated, then
+    ``experiments`` at ``counts`` with ``seed``, into ``folder``; its statistics, every Table
+    4.1 run's sigmas included.  Finished experiments are kept on resume."""
+    run_plant_point(factors, x, counts, experiments, seed, folder, run, base)
+    return point_statistics(folder, experiments, static_rows="all")
 
 
 def _values(factors, params: dict) -> list:

@@ -143,18 +143,16 @@ def sensitivity_section(root: Path) -> list[str]:
 GOAL_RATIO = (0.5, 2.0)
 
 
-def _plant_of_run(root: Path, d: Path) -> str:
-    """Which of the identification's two plants made the run in ``root`` (its Table 4.2
-    manifest's plant), in words."""
-    import json
+def _plant_of_run(root: Path, man: dict) -> str:
+    """Which of the identification's two plants (its manifest ``man``) made the run in
+    ``root`` (its Table 4.2 manifest's plant), in words."""
+    from .plant.spec import same_plant
 
-    root = Path(root)
-    man = json.loads((d / "manifest.json").read_text())
-    run_spec = read_manifest(root / "intercept-linear").get("spec") if (root / "intercept-linear").exists() else None
-    strip = (lambda spec: {k: v for k, v in (spec or {}).items() if k != "faults"})
-    if strip(run_spec) == strip(man["identified_spec"]):
+    d = Path(root) / "intercept-linear"
+    run_spec = read_manifest(d).get("spec") if (d / "manifest.json").exists() else None
+    if same_plant(run_spec, man["identified_spec"]):
         return "identified"
-    if strip(run_spec) == strip(man["spec"]):
+    if same_plant(run_spec, man["spec"]):
         return "documented"
     return "other"
 
@@ -173,7 +171,7 @@ def identify_section(root: Path) -> list[str]:
     train, held = pd.read_csv(d / "train.csv"), pd.read_csv(d / "heldout.csv")
     both = pd.concat([train, held])
     both = both[~both.quantity.str.startswith("calculation_time")]
-    which = _plant_of_run(root, d)
+    which = _plant_of_run(root, man)
     this = {}
     for name in both.experiment.unique():
         f = Path(root) / name / "comparison.csv"

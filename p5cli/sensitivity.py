@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .plant.spec import SpecError, load_spec, read_toml, reference_plant
+from .plant.spec import SpecError, load_spec, read_toml, reference_plant, same_plant
 from .settings import settings_path
 
 #: The experiments a point runs, in order (timing reads the interception trials).
@@ -229,42 +229,56 @@ def point_settings(exp, counts: dict, changes: dict, spec=None):
     return dataclasses.replace(s, **counts, **changes.get(exp.settings_name, {}))
 
 
-def statistics(point: Path) -> pd.Series:
-    """Every thesis statistic of one point's runs: name -> simulated value (wall-clock
-    times left out: they measure the machine, not the plant)."""
+def point_statistics(folder: Path, experiments=POINT_EXPERIMENTS, static_rows: str = "average") -> pd.Series:
+    """Every compared statistic of a point's runs of ``experiments``: "experiment | row |
+    quantity" -> simulated value.  Table 4.1's means are left out (they are where the disk
+    was put; its scatter is the statistic), and of its sigmas only the average's unless
+    ``static_rows="all"`` (every run's too); wall-clock times too (they measure the machine)."""
     out = {}
-    for name in POINT_EXPERIMENTS:
-        comp = pd.read_csv(point / name / "comparison.csv")
+    for name in experiments:
+        comp = pd.read_csv(Path(folder) / name / "comparison.csv")
         for r in comp.itertuples():
-            if name == "static-imaging" and not (r.row == "average" and r.quantity.startswith("std")):
-                continue  # Table 4.1's means are where the disk was put; its scatter is the statistic
+            if name == "static-imaging" and not (r.quantity.startswith("std")
+                                                 and (static_rows == "all" or r.row == "average")):
+                continue
             if r.quantity.startswith("calculation_time"):
                 continue
             out[f"{r.experiment} | {r.row} | {r.quantity}"] = r.simulated
-    return pd.Series(out)
+    return pd.Series(out, dtype=float)
 
 
-def run_point(cfg: SensitivityConfig, x, folder: Path, run, base=None) -> pd.Series:
-    """One design point: its plant calibrated, the thesis's experiments at the point's
-    counts, all with the file's seed; its statistics.  A finished point is kept on resume."""
+def run_plant_point(factors, x, counts: dict, experiments: dict, seed: int, folder: Path, run,
+                    base=None) -> Path:
+    """One plant (``factors`` at ``x`` around ``base``) calibrated, then ``experiments``
+    ({name: settings changes beyond the point's counts}) at ``counts`` with ``seed``, into
+    ``folder`` (its statistics: ``point_statistics``).  On resume a finished experiment is
+    kept when the same plant made it."""
     from .calibration import ensure_calibration
     from .experiment import Context
     from .protocols import EXPERIMENTS
     from .runner import is_complete, made_by, run_experiment
 
-    spec, changes = point_setup(cfg.factors, x, base)
+    spec, changes = point_setup(factors, x, base)
     folder.mkdir(parents=True, exist_ok=True)
-    cal = ensure_calibration(folder / "calibration", spec, cfg.seed, run.resume)
-    for name in POINT_EXPERIMENTS:
+    cal = ensure_calibration(folder / "calibration", spec, seed, run.resume)
+    for name, extra in experiments.items():
         exp = EXPERIMENTS[name]
         d = folder / name
         d.mkdir(exist_ok=True)
         if run.resume and is_complete(d) and made_by(d, spec):
             continue
-        ctx = Context(spec, cfg.seed, point_settings(exp, cfg.counts, changes, spec), cal if exp.calibration else None,
+        settings = dataclasses.replace(point_settings(exp, counts, changes, spec), **extra)
+        ctx = Context(spec, seed, settings, cal if exp.calibration else None,
                       {i.experiment: folder / i.experiment for i in exp.inputs})
         run_experiment(exp, d, ctx, dataclasses.replace(run, progress=None), plots=False)
-    return statistics(folder)
+    return folder
+
+
+def run_point(cfg: SensitivityConfig, x, folder: Path, run, base=None) -> pd.Series:
+    """One design point: its plant calibrated, the thesis's experiments at the point's
+    counts, all with the file's seed; its statistics.  A finished point is kept on resume."""
+    run_plant_point(cfg.factors, x, cfg.counts, {name: {} for name in POINT_EXPERIMENTS}, cfg.seed, folder, run, base)
+    return point_statistics(folder)
 
 
 def points_wall_s(folder: Path) -> float:
@@ -398,8 +412,7 @@ def effects_sentence(root: Path, folder: Path, experiment: str, select, what: st
                 "(`p5 reproduce --with-sensitivity` measures it).")
     man = json.loads((d / "manifest.json").read_text())
     run_spec = json.loads((Path(folder) / "manifest.json").read_text()).get("spec")
-    base = {k: v for k, v in man.get("spec", {}).items() if k != "faults"}
-    if run_spec is None or {k: v for k, v in run_spec.items() if k != "faults"} != base:
+    if not same_plant(run_spec, man.get("spec")):
         return "The sensitivity in this folder was measured around another plant than this run's; it is not quoted."
     effects = pd.read_csv(d / "effects.csv")
     stats = [st for st in effects.statistic.unique()

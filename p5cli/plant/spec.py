@@ -122,6 +122,14 @@ class PlantSpec:
         return PlantSpec(data, self.source + " (overridden)")
 
 
+def same_plant(a: dict[str, Any] | None, b: dict[str, Any] | None) -> bool:
+    """Whether two manifests' plant dicts are one plant, injected faults aside (a run under
+    faults ran on the same plant)."""
+    if a is None or b is None:
+        return False
+    return {k: v for k, v in a.items() if k != "faults"} == {k: v for k, v in b.items() if k != "faults"}
+
+
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     """A TOML file as a dict; SpecError "``what`` file PATH not found / is not valid TOML"."""
     try:
