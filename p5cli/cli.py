@@ -288,8 +288,13 @@ def _register() -> None:
     from .protocols import EXPERIMENTS
     from .protocols.intercept import CIRCULAR, LINEAR
 
+    def grasp_folder(o):  # `p5 grasp --speed-sweep` writes beside the grasp run, not over it
+        if o.get("speed_sweep") and o["out"] == str(Path("results") / "grasp"):
+            o["out"] = str(Path("results") / "grasp-sweep")
+        return EXPERIMENTS["grasp"]
+
     for exp in EXPERIMENTS.values():
-        cmd = make_command(exp)
+        cmd = make_command(exp, before=grasp_folder if exp.name == "grasp" else None)
         cli.add_command(cmd)
         run_group.add_command(cmd)
 
@@ -422,9 +427,13 @@ def _quick_help() -> str:
 @click.option("--with-sensitivity", is_flag=True,
               help="Also run `p5 sensitivity` into OUT/sensitivity before REPORT.md (costly: see "
                    "experiments/sensitivity.toml).")
+@click.option("--with-grasp-sweep", is_flag=True,
+              help="Also run `p5 grasp --speed-sweep` into OUT/grasp-sweep before REPORT.md (both laws at "
+                   "experiments/grasp.toml's sweep_speeds: about 12 minutes on 2 workers).")
 @click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
               help=_PLANT_HELP + " Its [settings.NAME] tables (an identified plant's) fix those settings too.")
-def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, plant_file):
+def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, with_grasp_sweep,
+              plant_file):
     """Run every experiment: snapshot, calibration, then each experiment of the registry
     (Table 4.1, repeatability, timing, Table 4.2 linear and circular, the Kalman figures,
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
@@ -438,12 +447,12 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
 
     def step(name, seconds, comp):
         click.echo(f"{name}: {root / name} [{seconds:.0f} s]")
-        if comp is not None:
+        if comp is not None and name in EXPERIMENTS:
             _echo_comparison(EXPERIMENTS[name].headline(comp))
 
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
                            progress=_progress, on_step=step, faults=faults, sensitivity=with_sensitivity,
-                           plant_file=plant_file)
+                           plant_file=plant_file, grasp_sweep=with_grasp_sweep)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
 
 

@@ -270,6 +270,11 @@ def headline(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _grasp_attempts(root: Path) -> int:
+    f = Path(root) / "grasp" / "trials.csv"
+    return len(pd.read_csv(f)) if f.exists() else 0
+
+
 def run_time(root: Path) -> str:
     """The run's wall time in words, from its manifests: the whole, the thesis's
     experiments, the grasp."""
@@ -285,10 +290,14 @@ def run_time(root: Path) -> str:
     sens_s = read_manifest(root / "sensitivity")["wall_s"] if sens.exists() else None
     extra = (f" `p5 sensitivity` (`--with-sensitivity`, part of `make reproduce`) took {sens_s / 60:.1f} more."
              if sens_s is not None else "")
+    if (root / "grasp-sweep" / "manifest.json").exists():
+        extra += (f" The committed grasp speed sweep (`p5 reproduce --with-grasp-sweep`, made once) took "
+                  f"{read_manifest(root / 'grasp-sweep')['wall_seconds'] / 60:.1f}.")
     if (root / "identify" / "manifest.json").exists():
         extra += (f" The committed `p5 identify` (`make identify`, run on its own) took "
                   f"{read_manifest(root / 'identify')['wall_s'] / 60:.1f}.")
     return (f"`make reproduce` runs all of them at the thesis's counts: the committed run's experiments took "
             f"{total / 60:.1f} minutes of wall time on {workers} workers ({(total - grasp) / 60:.1f} for the "
-            f"thesis's experiments and the other extensions, {grasp / 60:.1f} for the 300 grasps; the sum of "
+            f"thesis's experiments and the other extensions, {grasp / 60:.1f} for the "
+            f"{_grasp_attempts(root)} grasps; the sum of "
             f"its manifests' wall seconds).{extra}\n")

@@ -52,7 +52,7 @@ def quick_counts() -> dict:
 
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
                   progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False,
-                  plant_file: str | Path | None = None) -> Path:
+                  plant_file: str | Path | None = None, grasp_sweep: bool = False) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
@@ -61,7 +61,8 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     sensitivity`` (experiments/sensitivity.toml, never reduced: its counts are its own)
     into ``root/sensitivity`` (kept on resume when finished), around the run's plant;
     ``plant_file``: the plant (default the package's plant.toml), with the settings its
-    ``[settings.NAME]`` tables fix."""
+    ``[settings.NAME]`` tables fix; ``grasp_sweep``: also the grasp's speed sweep (``p5 grasp
+    --speed-sweep``, never reduced) into ``root/grasp-sweep`` (kept on resume when finished)."""
     from dataclasses import replace
 
     from .calibration import ensure_calibration
@@ -95,6 +96,16 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
                           {i.experiment: root / i.experiment for i in exp.inputs})
             _, comp = run_experiment(exp, d, ctx, replace(run, progress=progress(name) if progress else None))
         done(name, time.perf_counter() - t, comp)
+    if grasp_sweep:
+        t = time.perf_counter()
+        d = root / "grasp-sweep"
+        d.mkdir(parents=True, exist_ok=True)
+        if not (run.resume and is_complete(d) and made_by(d, spec)):
+            exp = EXPERIMENTS["grasp"]
+            settings = replace(exp.default_settings(spec=clean), sweep=True)
+            run_experiment(exp, d, Context(spec, seed, settings, None, {}),
+                           replace(run, progress=progress("grasp-sweep") if progress else None))
+        done("grasp-sweep", time.perf_counter() - t, None)
     if sensitivity:
         from .sensitivity import load_sensitivity, run_sensitivity
 

@@ -40,6 +40,17 @@ def reference_plant_file():
 
 
 @pytest.fixture(scope="session")
+def reference_calibration(tmp_path_factory):
+    """(the reference run's plant file or None, a 12-point calibration of that plant)."""
+    from p5cli.calibration import CALIBRATION_FILE, run_calibration
+
+    plant = reference_plant_file()
+    out = tmp_path_factory.mktemp("reference-calibration")
+    run_calibration(out, load_spec(plant), seed=0)
+    return plant, out / CALIBRATION_FILE
+
+
+@pytest.fixture(scope="session")
 def quick_results(tmp_path_factory):
     """`p5 reproduce --quick` once per session (2 workers) on the reference run's plant, for
     the table checks."""

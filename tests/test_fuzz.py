@@ -15,7 +15,7 @@ from hypothesis.extra.numpy import arrays
 from p5cli.calibration import CalibrationError, fit_affine
 from p5cli.estimation.predictors import PREDICTORS, make_predictor
 from p5cli.estimation.thesis import thesis_predict
-from p5cli.protocols.grasp import find_blob
+from p5cli.vision import find_blob
 from p5cli.servo.tracker import FeatureTracker, TrackerError, match, select_features
 from p5cli.vision import centres
 from p5cli.vision.centres import METHODS
@@ -86,8 +86,9 @@ def test_grasp_blob_and_tracker_on_adversarial_frames(kind, seed, period):
     binary = _pattern(kind, seed, period)
     blob = find_blob(binary, 20)
     if blob is not None:
-        (cx, cy), area, (r0, r1, c0, c1) = blob
+        (cx, cy), area, (r0, r1, c0, c1), (angle, ratio) = blob
         assert 0 <= cx < W and 0 <= cy < H and area >= 20 and 0 <= r0 < r1 <= H and 0 <= c0 < c1 <= W
+        assert -np.pi / 2 <= angle <= np.pi / 2 and ratio >= 1.0
     grey = np.where(binary, 230, 15).astype(np.uint8)
     pts = select_features(grey, (0, H, 0, W), 6, margin=13)
     assert pts.shape[1] == 2 and len(pts) <= 6

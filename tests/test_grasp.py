@@ -134,3 +134,96 @@ def test_one_grasp_end_to_end(spec, target):
     # ||I - J M||_2 logged every frame that ran the law (the fine-features row marks a selection)
     stab = [row["stability"] for row in r["trace"] if row["phase"] != "fine features"]
     assert all(math.isfinite(v) and v <= 1.0 + 1e-9 for v in stab)
+
+
+def test_wilson_interval_matches_its_closed_form():
+    from p5cli.protocols.grasp import wilson
+
+    assert wilson(100, 100)[0] == pytest.approx(0.963, abs=5e-4) and wilson(100, 100)[1] == 1.0
+    assert wilson(0, 10)[0] == 0.0 and wilson(0, 10)[1] == pytest.approx(0.2775, abs=5e-4)
+    lo, hi = wilson(5, 10)
+    assert lo == pytest.approx(0.2366, abs=5e-4) and hi == pytest.approx(0.7634, abs=5e-4)
+    assert all(np.isnan(wilson(0, 0)))
+
+
+def test_each_attempt_draws_its_conditions_from_the_ranges():
+    """Conditions inside experiments/grasp.toml's ranges, the ones a target does not use
+    NaN, the same attempt seed the same conditions; and the plant of an attempt carries
+    the drawn lamp and puck."""
+    from p5cli.plant import load_spec
+    from p5cli.protocols.grasp import EXPERIMENT, draw_conditions
+    from p5cli.protocols.grasp.attempt import condition_spec
+
+    s = EXPERIMENT.default_settings()
+    rows = [draw_conditions(tg, np.random.default_rng(i), s) for tg in ("static", "linear", "circular")
+            for i in range(200)]
+    assert np.isnan(draw_conditions("bar", np.random.default_rng(0), s)["diameter_cm"])
+    static, linear, circular = rows[:200], rows[200:400], rows[400:]
+    assert all(np.isnan(c["speed"]) for c in static) and all(np.isnan(c["start_dx_cm"]) for c in circular)
+    assert all(np.isnan(c["circle_radius_cm"]) for c in linear)
+    for key, rng in (("speed", s.speed_range), ("diameter_cm", s.diameter_range_cm), ("light", s.light_range)):
+        v = np.array([c[key] for c in linear])
+        assert (v >= rng[0]).all() and (v <= rng[1]).all() and np.ptp(v) > 0.8 * (rng[1] - rng[0])
+    assert draw_conditions("linear", np.random.default_rng(3), s) == linear[3]
+    spec = load_spec()
+    c = linear[0]
+    attempt = condition_spec(spec, c)
+    assert attempt.object.radius_cm == pytest.approx(c["diameter_cm"] / 2)
+    assert attempt.camera.light_ambient == pytest.approx(spec.camera.light_ambient * c["light"])
+    assert attempt.gripper.object_mass_kg == pytest.approx(c["mass_kg"])
+
+
+def test_the_bar_is_rolled_onto_its_short_side(spec):
+    """A still bar lying across the hand's closing direction: the wrist rolls (joint 5
+    turns by about the bar's heading) and the pads close 2 cm apart, across its short side;
+    with the roll off the same attempt lifts it held across its long side: askew."""
+    import dataclasses
+
+    from p5cli.protocols.grasp import EXPERIMENT, GraspTask, draw_conditions, grasp_attempt
+
+    s = EXPERIMENT.default_settings()
+    seed = next(i for i in range(100, 200)
+                if 60.0 < draw_conditions("bar", np.random.default_rng(i), s)["yaw_deg"] % 180.0 < 120.0)
+    r = grasp_attempt(GraspTask(spec, seed, 0, "bar", True, s))
+    assert r["status"] == "ok", r["status"]
+    assert r["grip_cm"] == pytest.approx(2.0, abs=0.3)
+    off = dataclasses.replace(s, roll_gain=0.0, roll_tol_rad=10.0)
+    r = grasp_attempt(GraspTask(spec, seed, 0, "bar", False, off))
+    assert r["status"] == "askew" and r["grip_cm"] > 3.0
+
+
+def test_the_speed_sweep_summary_finds_the_50_percent_speed():
+    """Per target and law the rate with its interval; the 50% point interpolated between
+    the ladder's speeds, NaN with the top rate when it never falls that low."""
+    import pandas as pd
+
+    from p5cli.protocols.grasp import summarise_sweep
+
+    rows = []
+    for law, rates in (("paper", [1.0, 0.6, 0.2]), ("feedforward", [1.0, 1.0, 0.9])):
+        for v, rate in zip((1.0, 2.0, 4.0), rates):
+            k = int(round(rate * 10))
+            rows += [{"target": "linear", "law": law, "speed": v, "status": "ok", "time_s": 4.0}] * k
+            rows += [{"target": "linear", "law": law, "speed": v, "status": "timeout:align",
+                      "time_s": np.nan}] * (10 - k)
+    summary, limits = summarise_sweep(pd.DataFrame(rows))
+    assert len(summary) == 6 and (summary.ci_low <= summary.success_rate).all()
+    lim = limits.set_index("law")
+    assert lim.at["paper", "speed_at_50pct"] == pytest.approx(2.0 + 0.1 / 0.4 * 2.0)
+    assert np.isnan(lim.at["feedforward", "speed_at_50pct"]) and lim.at["feedforward", "rate_at_top"] == 0.9
+    assert "timeout:align" in lim.at["paper", "failures_there"]
+
+
+def test_find_blob_gives_the_major_axis_angle():
+    """A 40 x 12 px bar turned by 30 deg (towards the rows, image y down): the angle
+    comes back within a degree and the axis ratio near 40 / 12; a disk is round."""
+    from p5cli.vision import find_blob
+
+    rows, cols = np.mgrid[0:240, 0:256]
+    a = np.radians(30.0)
+    u = (cols - 128) * np.cos(a) + (rows - 120) * np.sin(a)
+    v = -(cols - 128) * np.sin(a) + (rows - 120) * np.cos(a)
+    angle, ratio = find_blob((np.abs(u) <= 20) & (np.abs(v) <= 6), 20)[3]
+    assert np.degrees(angle) == pytest.approx(30.0, abs=1.0) and ratio == pytest.approx(40 / 12, rel=0.1)
+    angle, ratio = find_blob(np.hypot(cols - 100, rows - 90) < 15, 20)[3]
+    assert ratio < 1.05

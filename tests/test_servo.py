@@ -1,6 +1,8 @@
 """Servoing parts: the interaction matrix against finite differences, singular
 configurations, the inverse-depth estimator, and the control law on a free-flying camera."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -117,15 +119,105 @@ def test_servo_end_to_end_on_the_plant(tmp_path, calibration_file):
 
     out = tmp_path / "servo"
     res = CliRunner().invoke(cli, ["servo", "--target", "static", "--target", "circular", "--duration", "6",
-                                   "--out", str(out), "--calibration", str(calibration_file)])
+                                   "--law", "paper", "--speed", "1", "--out", str(out),
+                                   "--calibration", str(calibration_file)])
     assert res.exit_code == 0, res.output
     s = pd.read_csv(out / "summary.csv").set_index("row")
-    assert list(s.index) == ["static", "circular"] and (s.status == "ok").all()
+    assert list(s.index) == ["static paper", "circular paper 1x"] and (s.status == "ok").all()
     # the laser reaches the still disk (from 3 cm away) well within 5 s and stays within a few px
-    assert s.at["static", "time_to_1px_s"] < 5.0 and s.at["static", "steady_max_px"] < 5.0
+    assert s.at["static paper", "time_to_1px_s"] < 5.0 and s.at["static paper", "steady_max_px"] < 5.0
     # it follows the circle with a small steady lag, far below look-then-move's tens of px
-    assert s.at["circular", "steady_rms_px"] < 8.0
+    assert s.at["circular paper 1x", "steady_rms_px"] < 8.0
     trace = pd.read_csv(out / "trials.csv")
-    for col in ("t_s", "err_px", "u_x_cm_s", "depth_est_cm", "stability"):
+    for col in ("t_s", "law", "speed", "err_px", "u_x_cm_s", "depth_est_cm", "depth_true_cm", "stability"):
         assert col in trace.columns
     assert (trace.stability <= 1.0 + 1e-9).all() and (out / "servo.png").exists()
+
+
+def test_the_feedforward_law_cancels_a_moving_target_s_lag_and_its_depth_is_not_fooled(tmp_path,
+                                                                                      reference_calibration):
+    """On the reference plant's linear target at the thesis's speed and at twice it, the
+    paper's law lags by px and its depth estimate runs off with the target's motion; the
+    feed-forward law stays within a pixel and its depth (from the outline during the dip)
+    within 5% after 1 s."""
+    import pandas as pd
+    from click.testing import CliRunner
+
+    from p5cli.cli import cli
+
+    plant, calibration = reference_calibration
+    out = tmp_path / "servo"
+    res = CliRunner().invoke(cli, ["servo", "--target", "linear", "--duration", "10", "--speed", "1", "--speed", "2",
+                                   "--out", str(out), "--calibration", str(calibration),
+                                   *(["--plant", plant] if plant else [])])
+    assert res.exit_code == 0, res.output
+    s = pd.read_csv(out / "summary.csv").set_index("row")
+    assert json.loads((out / "manifest.json").read_text())["settings"]["laws"] == ["paper", "feedforward"]
+    for v in ("1x", "2x"):
+        paper, ff = s.loc[f"linear paper {v}"], s.loc[f"linear feedforward {v}"]
+        assert paper.steady_rms_px > 3.0 and ff.steady_rms_px < 1.0
+        assert ff.depth_err_after_1s_pct < 5.0 < paper.depth_err_after_1s_pct
+    # a faster line covers the same path in less time
+    assert s.at["linear paper 2x", "frames"] < 0.6 * s.at["linear paper 1x", "frames"]
+
+
+def test_the_outline_depth_is_exact_on_a_pinhole_and_ignores_sliding():
+    """ScaleDepth on a synthetic outline: a disk of radius R at depth Z0 - s (camera approach
+    s, a 3 cm dip) seen at image distance rho, its radius grown by (1 + kappa rho) by its
+    visible side while it slides in from the edge of the view.  Without noise the depth is
+    within 0.5% (the first-order side term) without knowing R; leaving the side out of the
+    model reads the sliding as depth (over 5% off); with the radius's 0.2% frame noise it is
+    within 3%; without any approach the prior stands."""
+    from p5cli.servo.depth import ScaleDepth
+
+    R, Z0, kappa = 1.25, 55.0, 0.05
+
+    def run(noise, seed, with_side=True, dip=1.5):
+        rng = np.random.default_rng(seed)
+        est = ScaleDepth(40.0, 0.002)
+        for k in range(90):
+            t = k / 30.0
+            s = dip * (1.0 - np.cos(2.0 * np.pi * t)) if t < 1.0 else 0.0
+            rho = 0.2 * max(0.0, 1.0 - t)
+            a = R / (Z0 - s) * (1.0 + kappa * rho) * (1.0 + noise * rng.standard_normal())
+            est.observe(a, s, rho if with_side else 0.0)
+        return est.depth
+
+    assert abs(run(0.0, 0) - Z0) < 0.005 * Z0
+    assert abs(run(0.0, 0, with_side=False) - Z0) > 0.05 * Z0
+    assert all(abs(run(0.002, seed) - Z0) < 0.03 * Z0 for seed in range(4))
+    assert run(0.0, 0, dip=0.0) == pytest.approx(40.0, rel=0.02)
+
+
+def test_the_target_motion_filter_follows_a_turning_target_from_a_moving_camera():
+    """TargetMotion places the target on the table from the camera's position and the
+    feature at its depth, so the camera's own motion (here a wobble the target does not
+    share) cancels; a target on the thesis's circle at 4x its speed is followed with a
+    velocity error of a few % of its speed, and the feed-forward command is that velocity
+    in camera axes (camera y = -base y)."""
+    from p5cli.servo.control import TargetMotion
+
+    f = TargetMotion(10.0, 1.0e-4)
+    w, r, Z, T = 0.63, 10.16, 55.0, 1.0 / 30
+    errs = []
+    for k in range(300):
+        t = k * T
+        target = r * np.array([np.cos(w * t), np.sin(w * t)])
+        cam = 3.0 * np.array([np.sin(2.0 * t), np.cos(3.0 * t)])
+        xy = (target - cam) / Z * np.array([1.0, -1.0])  # normalised coordinates, camera y = -base y
+        v = f.update(cam, xy, Z, T)
+        errs.append(np.linalg.norm(v - r * w * np.array([-np.sin(w * t), np.cos(w * t)])))
+    assert max(errs[150:]) < 0.05 * r * w
+    assert f.camera_command() == pytest.approx([v[0], -v[1]])
+
+
+def test_an_unknown_law_is_refused():
+    import dataclasses
+
+    from p5cli.protocols.servo import EXPERIMENT
+    from p5cli.settings import SettingsError
+
+    with pytest.raises(SettingsError, match="laws must be some of paper, feedforward"):
+        dataclasses.replace(EXPERIMENT.default_settings(), laws=("magic",))
+    with pytest.raises(SettingsError, match="speeds must be"):
+        dataclasses.replace(EXPERIMENT.default_settings(), speeds=(20.0,))

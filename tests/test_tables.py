@@ -212,28 +212,76 @@ def test_readme_headline_is_the_committed_run():
 
 
 def test_closed_loop_reference_meets_its_targets():
-    """The committed servo and grasp runs: static servo below 1 px within 5 s, grasp
-    success at least 95% static and 90% on the thesis's linear and circular motions, every
-    target with one summary row and 100 attempts; the servo has a row per Table 4.2 motion."""
+    """The committed servo and grasp runs: static servo below 1 px within 5 s; a row per
+    Table 4.2 motion, law and speed (1x, 2x, 4x); at the thesis's speeds the feed-forward law
+    holds every moving target to 1 px steady RMS, and its depth is within 5% of the true
+    after the first second at every speed, where the paper's law lags by px and its depth
+    runs off; grasp success at least 95% on the still puck and 90% on the bar (held across
+    its short side), and with the spread at least 95% about the thesis's speed and 80% about
+    twice it on the moving targets; 75 attempts per target with their drawn conditions."""
     servo = _read(REFERENCE, "servo", "summary.csv").set_index("row")
-    assert servo.at["static", "time_to_1px_s"] <= 5.0
-    assert {"linear", "linear-y", "circular"} <= set(servo.index)
-    grasp = _read(REFERENCE, "grasp", "summary.csv").set_index("target")
-    assert list(grasp.columns[:4]) == ["trials", "successes", "success_rate", "mean_time_s"]
-    assert (grasp.trials == 100).all() and set(grasp.index) == {"static", "linear", "circular"}
-    assert grasp.at["static", "success_rate"] >= 0.95
-    assert grasp.at["linear", "success_rate"] >= 0.90 and grasp.at["circular", "success_rate"] >= 0.90
+    assert servo.at["static paper", "time_to_1px_s"] <= 5.0
+    moving = ("linear", "linear-y", "circular")
+    rows = {f"{t} {law} {v}x" for t in moving for law in ("paper", "feedforward") for v in (1, 2, 4)}
+    assert rows <= set(servo.index)
+    for t in moving:
+        assert servo.at[f"{t} feedforward 1x", "steady_rms_px"] <= 1.0 < servo.at[f"{t} paper 1x", "steady_rms_px"]
+        for v in (1, 2, 4):
+            assert servo.at[f"{t} feedforward {v}x", "depth_err_after_1s_pct"] < 5.0
+        assert servo.at[f"{t} paper 1x", "depth_err_after_1s_pct"] > 5.0
+    summary = pd.read_csv(REFERENCE / "grasp" / "summary.csv", keep_default_na=False, na_values=[""])
+    assert list(summary.columns[:9]) == ["target", "condition", "bin", "trials", "successes", "success_rate",
+                                         "ci_low", "ci_high", "mean_time_s"]
+    grasp = summary[summary.condition == "all"].set_index("target")
+    assert (grasp.trials == 75).all() and set(grasp.index) == {"static", "linear", "circular", "bar"}
+    assert (summary.ci_low <= summary.success_rate).all() and (summary.success_rate <= summary.ci_high).all()
+    assert grasp.at["static", "success_rate"] >= 0.95 and grasp.at["bar", "success_rate"] >= 0.90
+    # the bar is held across its short side
+    t = _read(REFERENCE, "grasp", "trials.csv")
+    bar = t[(t.target == "bar") & (t.status == "ok")]
+    assert (bar.grip_cm < 2.0 + 0.5).all() and len(bar)
+    speed = summary[summary.condition == "speed"].set_index(["target", "bin"])
+    for tg in ("linear", "circular"):  # with the spread: about the thesis's speed, and about twice it
+        assert speed.at[(tg, "0.5-1.5"), "success_rate"] >= 0.95
+        assert speed.at[(tg, "1.5-2.5"), "success_rate"] >= 0.80
     trials = _read(REFERENCE, "grasp", "trials.csv")
     assert list(trials.columns[:6]) == ["trial", "seed", "target", "status", "time_s", "phase_reached"]
     assert not trials.duplicated(["target", "trial"]).any() and len(trials) == 300
+    # the drawn conditions are in trials.csv and inside experiments/grasp.toml's ranges
+    from p5cli.protocols.grasp import EXPERIMENT as GRASP
+
+    s = GRASP.default_settings()
+    for col, (lo, hi) in (("speed", s.speed_range), ("diameter_cm", s.diameter_range_cm), ("light", s.light_range),
+                          ("mass_kg", s.mass_range_kg), ("friction", s.friction_range)):
+        v = trials[col].dropna()
+        assert len(v) and v.between(lo, hi).all() and v.max() - v.min() > 0.5 * (hi - lo), col
+
+
+def test_grasp_speed_sweep_reference():
+    """The committed speed sweep: every target, law and speed of experiments/grasp.toml's
+    ladder with sweep_trials attempts, rates inside their Wilson intervals; the
+    feed-forward law keeps its grasps to a higher speed than the paper's on both motions."""
+    from p5cli.protocols.grasp import EXPERIMENT as GRASP
+
+    s = GRASP.default_settings()
+    summary = pd.read_csv(REFERENCE / "grasp-sweep" / "summary.csv", keep_default_na=False, na_values=[""])
+    assert len(summary) == 2 * 2 * len(s.sweep_speeds) and (summary.trials == s.sweep_trials).all()
+    assert (summary.ci_low <= summary.success_rate).all() and (summary.success_rate <= summary.ci_high).all()
+    limits = pd.read_csv(REFERENCE / "grasp-sweep" / "limits.csv").set_index(["target", "law"])
+    top = max(s.sweep_speeds)
+    for tg in ("linear", "circular"):
+        half = {law: limits.at[(tg, law), "speed_at_50pct"] for law in ("paper", "feedforward")}
+        half = {law: (top if math.isnan(v) else v) for law, v in half.items()}
+        assert half["feedforward"] > half["paper"], tg
 
 
 def test_quick_grasp_runs_every_phase(quick_results):
     t = _read(quick_results, "grasp", "trials.csv")
-    assert set(t.target) == {"static", "linear", "circular"}
-    assert (t.status == "ok").sum() >= 5  # 2 attempts per target, at most one lost to chance
+    assert set(t.target) == {"static", "linear", "circular", "bar"}
+    assert (t.status == "ok").sum() >= 7  # 2 attempts per target, at most one lost to chance
     trace = _read(quick_results, "grasp", "trace.csv")
-    assert set(trace.phase) == {"align", "coarse reach", "fine features", "fine reach", "grasp"}
+    assert set(trace[trace.kept_as == "first"].phase) == {"align", "coarse reach", "fine features", "fine reach",
+                                                          "grasp"}
 
 
 #: The columns that identify a trial (or a measurement) in each experiment's trials.csv.
@@ -241,7 +289,7 @@ TRIAL_KEYS = {"static-imaging": ["row", "measurement", "method"], "repeatability
               "intercept-linear": ["row", "trial"], "intercept-circular": ["row", "trial"],
               "compare-estimators": ["estimator", "images", "row", "trial"],
               "shape-bias": ["shape", "measurement", "method"], "laser-depth": ["surface", "x_cm"],
-              "servo": ["target", "t_s"], "grasp": ["target", "trial"], "kalman": ["k"]}
+              "servo": ["target", "law", "speed", "t_s"], "grasp": ["target", "trial"], "kalman": ["k"]}
 #: Wall-clock columns: this machine's time, not the simulation's.
 WALL_CLOCK = {"calc_wall_s", "calculation_time_s"}
 

@@ -287,7 +287,20 @@ class GraspScene(TableScene):
         col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h)
         self._half_h = h / 2
         self._quat = [0.0, 0.0, 0.0, 1.0]
-        self.object = bc.createMultiBody(float(g.object_mass_kg), col, vis, basePosition=[0, 0, ct + h / 2])
+        if self.shape.kind == "rectangle":  # a bar: a box, its dots fixed links on its top face
+            half = [v * M_PER_CM / 2 for v in self.shape.sides_cm] + [h / 2]
+            dot = bc.createVisualShape(pb.GEOM_CYLINDER, radius=d, length=0.0006, rgbaColor=[*g.texture_rgb, 1])
+            n = len(dots)
+            self.object = bc.createMultiBody(
+                float(g.object_mass_kg), bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
+                bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[*obj.rgb, 1]),
+                basePosition=[0, 0, ct + h / 2], linkMasses=[0.0] * n, linkCollisionShapeIndices=[-1] * n,
+                linkVisualShapeIndices=[dot] * n, linkPositions=[[x, y, h / 2 + 0.0002] for x, y in dots],
+                linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
+                linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
+                linkJointTypes=[pb.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+        else:
+            self.object = bc.createMultiBody(float(g.object_mass_kg), col, vis, basePosition=[0, 0, ct + h / 2])
         bc.changeDynamics(self.object, -1, lateralFriction=float(g.object_friction))
 
     @property

@@ -21,13 +21,14 @@ from .spec import PlantSpec
 class Static:
     x_cm: float
     y_cm: float
+    yaw0_rad: float = 0.0  # the object's heading as it lies
     moving = False
 
     def xy_cm(self, t_s: float) -> tuple[float, float]:
         return (self.x_cm, self.y_cm)
 
     def yaw_rad(self, t_s: float) -> float:
-        return 0.0
+        return self.yaw0_rad
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,7 @@ class Linear:
     vx_cm_s: float
     vy_cm_s: float
     t0_s: float = 0.0
+    yaw0_rad: float = 0.0
     moving = True
 
     def xy_cm(self, t_s: float) -> tuple[float, float]:
@@ -46,7 +48,7 @@ class Linear:
         return (self.x0_cm + self.vx_cm_s * dt, self.y0_cm + self.vy_cm_s * dt)
 
     def yaw_rad(self, t_s: float) -> float:
-        return 0.0  # a carriage translates
+        return self.yaw0_rad  # a carriage translates
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,7 @@ class Circular:
     rpm: float
     phase0_rad: float = 0.0
     t0_s: float = 0.0
+    yaw0_rad: float = 0.0
     moving = True
 
     @property
@@ -70,8 +73,8 @@ class Circular:
         return (self.cx_cm + self.radius_cm * math.cos(a), self.cy_cm + self.radius_cm * math.sin(a))
 
     def yaw_rad(self, t_s: float) -> float:
-        """A turntable turns what it carries: the object's heading, from phase0."""
-        return self.omega_rad_s * (t_s - self.t0_s)
+        """A turntable turns what it carries: the object's heading, from ``yaw0`` at t0."""
+        return self.yaw0_rad + self.omega_rad_s * (t_s - self.t0_s)
 
 
 def linear_speed_cm_s(spec: PlantSpec) -> float:
@@ -79,17 +82,22 @@ def linear_speed_cm_s(spec: PlantSpec) -> float:
     return spec.targets.linear_speed_px_s / spec.camera.px_per_cm_full
 
 
-def thesis_linear(spec: PlantSpec, axis: str, start_xy_cm, direction: float = 1.0, t0_s: float = 0.0) -> Linear:
-    """The thread-and-motor motion along base ``axis`` ('x' or 'y') at the thesis's speed."""
+def thesis_linear(spec: PlantSpec, axis: str, start_xy_cm, direction: float = 1.0, t0_s: float = 0.0,
+                  speed: float = 1.0) -> Linear:
+    """The thread-and-motor motion along base ``axis`` ('x' or 'y') at ``speed`` times the
+    thesis's speed."""
     if axis not in ("x", "y"):
         raise ValueError(f"axis must be 'x' or 'y', not {axis!r}")
-    v = math.copysign(linear_speed_cm_s(spec), direction)
+    v = math.copysign(speed * linear_speed_cm_s(spec), direction)
     vx, vy = (v, 0.0) if axis == "x" else (0.0, v)
     return Linear(float(start_xy_cm[0]), float(start_xy_cm[1]), vx, vy, t0_s)
 
 
-def thesis_circular(spec: PlantSpec, phase0_rad: float = 0.0, t0_s: float = 0.0) -> Circular:
-    """The thesis's 10.16 cm, 1.5 rpm circle about the shaft of ``plant.toml``."""
+def thesis_circular(spec: PlantSpec, phase0_rad: float = 0.0, t0_s: float = 0.0, speed: float = 1.0,
+                    radius_cm: float | None = None, centre_xy_cm=None) -> Circular:
+    """The thesis's 10.16 cm, 1.5 rpm circle about the shaft of ``plant.toml``, turning at
+    ``speed`` times its rate (and, when given, another radius or centre)."""
     t = spec.targets
-    cx, cy = t.circle_centre_xy_cm
-    return Circular(cx, cy, t.circle_radius_cm, t.circle_rpm, phase0_rad, t0_s)
+    cx, cy = t.circle_centre_xy_cm if centre_xy_cm is None else centre_xy_cm
+    r = t.circle_radius_cm if radius_cm is None else radius_cm
+    return Circular(float(cx), float(cy), float(r), speed * t.circle_rpm, phase0_rad, t0_s)

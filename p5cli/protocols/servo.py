@@ -7,6 +7,10 @@ the calibration.  The P-5's camera points down, and one point fixes two motions:
 velocity (camera x = base x, camera y = base -y), becomes joint rates through the arm's
 Jacobian (``kinematics.joint_rates``), integrated over the frame into the next joint
 target and streamed to the drive, which keeps moving while the next frame is taken.
+
+Two laws side by side (``servo_run``): the paper's, which lags a moving target and reads
+its motion as depth, and a feed-forward one that cancels the target's estimated image
+velocity and takes its depth from the outline's growth during a planned dip of the camera.
 """
 
 from __future__ import annotations
@@ -25,13 +29,15 @@ from ..kinematics import UnreachableError, fk, working_joints
 from ..plant import Plant, PlantSpec, Static
 from ..plant.targets import thesis_circular, thesis_linear
 from ..seeding import derive_seed
-from ..servo.control import ControlLaw, FrameGap, stability_measure, stream_twist
-from ..servo.depth import InverseDepthEstimator
+from ..servo.control import ControlLaw, FrameGap, TargetMotion, stability_measure, stream_twist
+from ..servo.depth import InverseDepthEstimator, ScaleDepth
 from ..servo.interaction import point_interaction
-from ..vision import centres, zoomed_to_centred
+from ..vision import find_blob, zoomed_to_centred
 
 #: "linear" moves along base x (Table 4.2's pure-x row), "linear-y" along y.
 TARGETS = ("static", "linear", "linear-y", "circular")
+#: The servo laws: the paper's eq 4.13 alone, or with the target's estimated image motion fed forward.
+LAWS = ("paper", "feedforward")
 
 
 @dataclass(frozen=True)
@@ -48,11 +54,25 @@ class ServoSettings:
     steady_after_s: float
     max_speed_cm_s: float
     max_missing_frames: int
+    laws: tuple[str, ...] = LAWS
+    speeds: tuple[float, ...] = (1.0,)
+    target_q: float = 10.0
+    target_r: float = 0.01
+    excursion_cm: float = 3.0
+    excursion_s: float = 1.0
+    outline_noise: float = 1.0e-7
     targets: tuple[str, ...] = TARGETS
 
     def __post_init__(self):
         from ..settings import SettingsError
 
+        if not self.laws or any(law not in LAWS for law in self.laws):
+            raise SettingsError(f"laws must be some of {', '.join(LAWS)}, not {', '.join(map(str, self.laws))}",
+                                "--law")
+        if not self.speeds or any(not 0.1 <= float(v) <= 8.0 for v in self.speeds):
+            raise SettingsError("speeds must be factors of the thesis's target speeds from 0.1 to 8", "--speed")
+        if not 0.0 <= self.excursion_cm <= 10.0 or not 0.1 <= self.excursion_s <= self.duration_s:
+            raise SettingsError("the excursion must be 0 to 10 cm over 0.1 s to the run's duration")
         if any(t not in TARGETS for t in self.targets) or not self.targets:
             raise SettingsError(f"targets must be some of {', '.join(TARGETS)}", "--target")
         if not 1.0 <= self.duration_s <= 600.0:
@@ -68,31 +88,64 @@ class ServoTask:
     seed: int
     target: str
     settings: ServoSettings
+    law: str = "paper"
+    speed: float = 1.0
 
 
-def _target(spec: PlantSpec, kind: str, t0: float):
+def _target(spec: PlantSpec, kind: str, t0: float, speed: float = 1.0):
     hx, hy = spec.geometry.home_xyz_cm[:2]
     if kind == "static":
         return Static(hx + 4.0, hy - 3.0)
     if kind == "linear":
-        return thesis_linear(spec, "x", (hx - 8.0, hy + 2.0), 1.0, t0)
+        return thesis_linear(spec, "x", (hx - 8.0, hy + 2.0), 1.0, t0, speed)
     if kind == "linear-y":
-        return thesis_linear(spec, "y", (hx + 2.0, hy - 8.0), 1.0, t0)
+        return thesis_linear(spec, "y", (hx + 2.0, hy - 8.0), 1.0, t0, speed)
     if kind == "circular":
-        return thesis_circular(spec, 0.0, t0)
+        return thesis_circular(spec, 0.0, t0, speed)
     raise ValueError(f"unknown servo target {kind!r}; choose from {', '.join(TARGETS)}")
 
 
+def run_window(s: ServoSettings, target: str, speed: float) -> tuple[float, float]:
+    """(duration, steady from) of one run, s: a linear target covers the same path at
+    every speed (the one it covers in ``duration_s`` at the thesis's speed, inside the
+    arm's reach), so a faster one's run is shorter by the speed factor; the steady window
+    starts at ``steady_after_s`` or half way through the run, whichever is sooner (the
+    loop converges in the same time at any speed)."""
+    k = float(speed) if target in ("linear", "linear-y") else 1.0
+    duration = s.duration_s / k
+    return duration, min(s.steady_after_s, duration / 2.0)
+
+
+def excursion_cm(s: ServoSettings, t_s: float) -> float:
+    """The feed-forward law's depth cue: the camera's planned dip along its optical axis
+    (cm, + down) at ``t_s`` from the start, a raised cosine of depth ``excursion_cm`` over
+    the first ``excursion_s``: the outline's scale change against the encoders' approach
+    fixes the depth, and the target's sliding on the table cannot fake it."""
+    if not 0.0 < t_s < s.excursion_s:
+        return 0.0
+    return 0.5 * s.excursion_cm * (1.0 - math.cos(2.0 * math.pi * t_s / s.excursion_s))
+
+
 def servo_run(task: ServoTask) -> dict:
-    """One servo run on one target motion: a row per frame."""
+    """One servo run on one target motion with one law: a row per frame.
+
+    ``paper``: eq 4.13 on the disk's centroid with the paper's depth estimator (eqs
+    4.14-4.20) on the centroid's displacement, which reads a moving target's motion as
+    depth.  ``feedforward``: the same law plus the camera moving with the target's
+    estimated velocity on the table (``TargetMotion``, after the dip), with the depth from
+    the outline's scale against the camera's measured approach (``ScaleDepth``) during a
+    planned dip along the ray to the disk (``excursion_cm``).  The disk is the largest
+    blob (``find_blob``), so the vidicon's impulse pixels elsewhere do not pull it."""
     spec, cal, s = task.spec, task.calibration, task.settings
+    ff = task.law == "feedforward"
+    duration, _ = run_window(s, task.target, task.speed)
     rows = []
     with Plant(seed=task.seed, spec=spec) as plant:
         K = plant.intrinsics.K_full
         f = K[0, 0]  # full-frame px; image coordinates are already centred
         plant.laser_on = False
         plant.step(1.0)
-        plant.place_object(_target(spec, task.target, plant.now))
+        plant.place_object(_target(spec, task.target, plant.now, task.speed))
         # desired feature: the laser pixel (full-frame centred px) in normalised coordinates
         X_l, Y_l = cal.laser_px
         y_des = np.array([X_l / f, Y_l / f])
@@ -101,70 +154,111 @@ def servo_run(task: ServoTask) -> dict:
         z0 = spec.geometry.home_xyz_cm[2] - spec.mount.drop_cm
         gl = s.command_weight * (1.0 / (float(spec.camera.fps) * z0)) ** 2
         law = ControlLaw(np.eye(2), np.eye(2) * gl, int(s.delay))
-        depth = InverseDepthEstimator(1.0 / s.depth0_cm, s.depth_p0, s.depth_s, s.depth_noise)
+        if ff:
+            depth = ScaleDepth(s.depth0_cm, s.outline_noise)
+            z_start = None  # link 5's height at the first frame: the approach is measured from there
+        else:
+            depth = InverseDepthEstimator(1.0 / s.depth0_cm, s.depth_p0, s.depth_s, s.depth_noise)
+        motion = TargetMotion(s.target_q, s.target_r)
         q_cmd = working_joints(*spec.geometry.home_xyz_cm)  # the joint target streamed to the drive
+        dip = 0.0  # the excursion commanded so far (cm, + down)
         t_prev, y_prev, p_prev = None, None, None
-        t_end = plant.now + s.duration_s
+        t_end = plant.now + duration
         t_start = plant.now
         status = "ok"
         gap = FrameGap(s.max_missing_frames)
         while plant.now < t_end:
             frame = plant.snap()
-            found = centres(frame.binary, method="moments")
-            if not found:
+            blob = find_blob(frame.binary, 1)
+            if blob is None:
                 if gap.missed():
                     status = "lost"
                     break
                 continue
             gap.seen()
-            X, Y = zoomed_to_centred(np.array(found[0]))
+            X, Y = zoomed_to_centred(np.asarray(blob[0]))
             y = np.array([X / f, Y / f])
             T = frame.t_s - t_prev if t_prev is not None else 1.0 / 30
+            t_rel = frame.t_s - t_start
             p_now = frame.T_base_link5[:3, 3]
-            if y_prev is not None:
-                # the displacement since the last frame, with the camera's actual motion from the
-                # encoders (the drive lags the commands): camera axes x = base x, y = -base y
-                v_base = (p_now - p_prev) / T
-                depth.update(y_prev[0], y_prev[1], y - y_prev, [v_base[0], -v_base[1], -v_base[2]], np.zeros(3), T)
+            # the camera's actual motion from the encoders (the drive lags the commands):
+            # camera axes x = base x, y = -base y, z = -base z (down the optical axis)
+            v_base = (p_now - p_prev) / T if p_prev is not None else np.zeros(3)
+            t_cam = np.array([v_base[0], -v_base[1], -v_base[2]])
+            if ff:
+                # zoomed px -> full-frame px -> normalised: the outline's equivalent radius
+                z_start = p_now[2] if z_start is None else z_start
+                depth.observe(math.sqrt(blob[1] / math.pi) * 2.0 / f, z_start - p_now[2], float(np.hypot(*y)))
             Z = depth.depth if math.isfinite(depth.depth) and depth.depth > 1.0 else s.depth0_cm
-            J = T * point_interaction(y[0], y[1], Z)[:, :2]
+            if ff:
+                motion.update(p_now[:2], y, Z, T)
+            elif y_prev is not None:
+                depth.update(y_prev[0], y_prev[1], y - y_prev, t_cam, np.zeros(3), T)
+                Z = depth.depth if math.isfinite(depth.depth) and depth.depth > 1.0 else s.depth0_cm
+            L_t = point_interaction(y[0], y[1], Z)[:, :2]
+            J = T * L_t
             u = law.command(y, y_des, J)
+            if ff:
+                # move with the target, at its velocity when this command takes effect (the loop's delay on),
+                # once the dip has measured the depth that places the target on the table
+                if t_rel >= (s.excursion_s if s.excursion_cm > 0 else 0.0):
+                    u = u + motion.camera_command(s.delay * T)
             speed = float(np.hypot(*u))
             if speed > s.max_speed_cm_s:
                 u = u * s.max_speed_cm_s / speed
-            # the camera twist (camera x = base x, y = -base y) to joint rates through the arm's
-            # Jacobian, integrated over the frame into the next joint target
+            vz = 0.0
+            if ff:  # the planned dip, as a rate that lands the command on the profile at the next frame ...
+                vz = (excursion_cm(s, t_rel + T) - dip) / T
+                dip += vz * T
+                # ... along the ray through the disk (t_xy = y tz cancels the approach's flow x tz / Z there),
+                # so the dip neither moves the disk in the image nor shows the servo an error
+                u = u + y * vz
+            # the camera twist (camera x = base x, y = -base y, z = -base z) to joint rates
+            # through the arm's Jacobian, integrated over the frame into the next joint target
             try:
-                q_cmd = stream_twist(plant, q_cmd, [u[0], -u[1], 0.0], T)
+                q_cmd = stream_twist(plant, q_cmd, [u[0], -u[1], -vz], T)
             except UnreachableError:
                 status = "unreachable"
                 break
             xy_cmd = fk(q_cmd)[:2, 3]
             err = (np.array([X, Y]) - cal.laser_px)
-            rows.append({"t_s": round(frame.t_s - t_start, 6), "err_x_px": err[0], "err_y_px": err[1],
+            z_true = float(plant.camera_pose()[2, 3]) - spec.object.thickness_cm  # to the disk's top on the table
+            rows.append({"t_s": round(t_rel, 6), "err_x_px": err[0], "err_y_px": err[1],
                          "err_px": float(np.hypot(*err)), "u_x_cm_s": u[0], "u_y_cm_s": u[1], "depth_est_cm": Z,
-                         "stability": stability_measure(J, law.Gw, law.Gl), "cmd_x_cm": xy_cmd[0],
-                         "cmd_y_cm": xy_cmd[1]})
+                         "depth_true_cm": z_true, "stability": stability_measure(J, law.Gw, law.Gl),
+                         "cmd_x_cm": xy_cmd[0], "cmd_y_cm": xy_cmd[1]})
             t_prev, y_prev, p_prev = frame.t_s, y, p_now
         sim_s = plant.now
-    return {"rows": rows, "status": status, "sim_s": sim_s, "target": task.target, "seed": task.seed}
+    return {"rows": rows, "status": status, "sim_s": sim_s, "target": task.target, "law": task.law,
+            "speed": float(task.speed), "seed": task.seed}
 
 
-def summarise_runs(results: list, steady_after_s: float) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """trials.csv (a row per frame) and summary.csv (a row per target: time to 1 px, the
-    steady RMS and maximum error from ``steady_after_s``, the final depth estimate)."""
-    trials = pd.DataFrame([{"target": r["target"], "seed": r["seed"], "status": r["status"], **row}
-                           for r in results for row in r["rows"]])
+def run_label(target: str, law: str, speed: float) -> str:
+    """summary.csv's row name: the target, the law and (moving targets) the speed factor."""
+    return f"{target} {law}" + ("" if target == "static" else f" {float(speed):g}x")
+
+
+def summarise_runs(results: list, s: ServoSettings) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """trials.csv (a row per frame) and summary.csv (a row per run: time to 1 px, the
+    steady RMS and maximum error over the steady window (``run_window``), the final depth
+    estimate and the largest depth error after the first second, % of the true depth)."""
+    trials = pd.DataFrame([{"target": r["target"], "law": r["law"], "speed": r["speed"], "seed": r["seed"],
+                            "status": r["status"], **row} for r in results for row in r["rows"]])
     lines = []
     for r in results:
-        g = trials[trials.target == r["target"]]
-        steady = g[g.t_s >= steady_after_s]
+        g = trials[(trials.target == r["target"]) & (trials.law == r["law"]) & (trials.speed == r["speed"])] \
+            if len(trials) else trials
+        steady = g[g.t_s >= run_window(s, r["target"], r["speed"])[1]]
         below = g[g.err_px < 1.0]
-        lines.append({"row": r["target"], "status": r["status"], "frames": len(g),
+        late = g[g.t_s >= 1.0]
+        lines.append({"row": run_label(r["target"], r["law"], r["speed"]), "target": r["target"], "law": r["law"],
+                      "speed": r["speed"], "status": r["status"], "frames": len(g),
                       "time_to_1px_s": float(below.t_s.min()) if len(below) else np.nan,
                       "steady_rms_px": float(np.sqrt(np.mean(steady.err_px ** 2))) if len(steady) else np.nan,
                       "steady_max_px": float(steady.err_px.max()) if len(steady) else np.nan,
-                      "final_depth_cm": float(g.depth_est_cm.iloc[-1]) if len(g) else np.nan})
+                      "final_depth_cm": float(g.depth_est_cm.iloc[-1]) if len(g) else np.nan,
+                      "depth_err_after_1s_pct": float(100.0 * ((late.depth_est_cm - late.depth_true_cm).abs()
+                                                               / late.depth_true_cm).max()) if len(late) else np.nan})
     return trials, pd.DataFrame(lines)
 
 
@@ -179,7 +273,8 @@ class Servo(Experiment):
     name = "servo"
     title = "Beyond the thesis: closed-loop servoing against look-then-move (full-frame px)"
     help = ("Closed-loop eye-in-hand servoing: the laser driven onto the disk frame by frame (eq 4.13 on the P-5's "
-            "tx, ty with on-line depth); error, commands and depth over time.")
+            "tx, ty with on-line depth), by the paper's law and by a feed-forward one, at 1x, 2x and 4x the "
+            "thesis's target speeds; error, commands and depth over time.")
     settings_class = ServoSettings
     settings_name = "servo"
     calibration = True
@@ -193,7 +288,14 @@ class Servo(Experiment):
                              help="Target motion(s), repeatable (default: all four; linear moves along x, "
                                   "linear-y along y)."),
                 click.option("--duration", "duration_s", type=click.FloatRange(1.0, 600.0), default=None,
-                             help="Sim seconds per run (default: experiments/servo.toml's).")]
+                             help="Sim seconds per run (default: experiments/servo.toml's)."),
+                click.option("--law", "laws", type=click.Choice(list(LAWS)), multiple=True,
+                             help="Law(s), repeatable: paper (eq 4.13 alone, the paper's depth estimator) or "
+                                  "feedforward (the target's estimated image motion fed forward, depth from the "
+                                  "outline during a planned dip); default: experiments/servo.toml's (both)."),
+                click.option("--speed", "speeds", type=click.FloatRange(0.1, 8.0), multiple=True,
+                             help="Target speed(s) as factors of the thesis's, repeatable (default: "
+                                  "experiments/servo.toml's 1, 2, 4).")]
 
     def configure(self, settings, opts):
         changes = {}
@@ -201,74 +303,111 @@ class Servo(Experiment):
             changes["targets"] = tuple(opts["targets"])
         if opts.get("duration_s") is not None:
             changes["duration_s"] = float(opts["duration_s"])
+        if opts.get("laws"):
+            changes["laws"] = tuple(opts["laws"])
+        if opts.get("speeds"):
+            changes["speeds"] = tuple(float(v) for v in opts["speeds"])
         return replace(settings, changes, "--target") if changes else settings
 
     def tasks(self, ctx: Context):
-        return [ServoTask(ctx.spec, ctx.calibration, derive_seed(ctx.seed, self.name, tg), tg, ctx.settings)
-                for tg in ctx.settings.targets]
+        """A run per target, law and speed (the still disk at one speed)."""
+        s = ctx.settings
+        return [ServoTask(ctx.spec, ctx.calibration, derive_seed(ctx.seed, self.name, tg, law, f"{v:g}"), tg, s,
+                          law, float(v))
+                for tg in s.targets for law in s.laws for v in (s.speeds[:1] if tg == "static" else s.speeds)]
 
     trial = staticmethod(servo_run)
 
     def summarise(self, ctx, records):
-        trials, summary = summarise_runs(records, ctx.settings.steady_after_s)
+        trials, summary = summarise_runs(records, ctx.settings)
         runs = pd.Series([r["status"] for r in records]).value_counts().sort_index()
         return Outcome(trials, summary, sum(r["sim_s"] for r in records),
                        counts={str(k): int(v) for k, v in runs.items()},
-                       manifest={"statuses": {r["target"]: r["status"] for r in records},
-                                 "frames": {r["target"]: len(r["rows"]) for r in records}})
+                       manifest={"statuses": {run_label(r["target"], r["law"], r["speed"]): r["status"]
+                                              for r in records},
+                                 "frames": {run_label(r["target"], r["law"], r["speed"]): len(r["rows"])
+                                            for r in records}})
 
     def plot(self, ctx, outcome, out: Path) -> None:
         from ..plots import pyplot, save
 
-        z = ctx.spec.geometry.home_xyz_cm[2] - ctx.spec.mount.drop_cm
-        fig, axes = pyplot().subplots(1, 3, figsize=(15, 4))
-        for tg, g in outcome.trials.groupby("target", sort=False):
-            axes[0].semilogy(g.t_s, g.err_px.clip(lower=1e-2), lw=0.8, label=tg)
-            axes[1].plot(g.t_s, np.hypot(g.u_x_cm_s, g.u_y_cm_s), lw=0.8, label=tg)
-            axes[2].plot(g.t_s, g.depth_est_cm, lw=0.8, label=tg)
-        axes[0].set(xlabel="t (s)", ylabel="|disk - laser| (full-frame px)", title="servo error")
-        axes[1].set(xlabel="t (s)", ylabel="|camera velocity command| (cm/s)", title="commands")
-        axes[2].set(xlabel="t (s)", ylabel="estimated depth (cm)", title=f"on-line depth (true: {z:g} cm)")
+        trials, summary = outcome.trials, outcome.summary
+        fig, axes = pyplot().subplots(1, 3, figsize=(16, 4.2))
+        base = trials[trials.speed == min(ctx.settings.speeds)]
+        for (tg, law), g in base.groupby(["target", "law"], sort=False):
+            ls = "-" if law == "feedforward" else ":"
+            axes[0].semilogy(g.t_s, g.err_px.clip(lower=1e-2), lw=0.8, ls=ls, label=f"{tg} {law}")
+            axes[1].plot(g.t_s, g.depth_est_cm, lw=0.8, ls=ls, label=f"{tg} {law}")
+        if len(base):
+            axes[1].plot(base.t_s, base.depth_true_cm, ",", color="k", label="true")
+        axes[0].set(xlabel="t (s)", ylabel="|disk - laser| (full-frame px)",
+                    title=f"servo error at {min(ctx.settings.speeds):g}x the thesis's speeds")
+        axes[1].set(xlabel="t (s)", ylabel="estimated depth (cm)", title="on-line depth (true: black dots)",
+                    ylim=(0.0, 2.5 * float(base.depth_true_cm.mean())) if len(base) else None)
+        moving = summary[summary.target != "static"]
+        for (tg, law), g in moving.groupby(["target", "law"], sort=False):
+            axes[2].semilogy(g.speed, g.steady_rms_px, "o-" if law == "feedforward" else "s:", label=f"{tg} {law}")
+        axes[2].axhline(1.0, color="k", lw=0.6, ls="--")
+        axes[2].set(xlabel="target speed (x the thesis's)", ylabel="steady RMS (full-frame px)",
+                    title="steady error against speed")
         for ax in axes:
-            ax.legend(fontsize=8)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=6)
         save(fig, out / "servo.png")
 
     def report_body(self, folder: Path, root: Path) -> str:
-        """Servo steady error beside look-then-move at T = 5 s (simulated run and thesis)."""
+        """Each run's steady error and depth beside look-then-move at T = 5 s (simulated run
+        and thesis, at the thesis's speed)."""
         from ..reference import thesis_tables
         from ..report import fmt
 
         ref = thesis_tables()
         ref = ref[ref.table == "4.2"].set_index(["row", "quantity"]).value
-        lines = ["| target | servo steady RMS | servo max | time to 1 px (s) | look-then-move T=5, simulated | "
-                 "look-then-move T=5, thesis |", "|---|---|---|---|---|---|"]
+        lines = ["| target | law | speed | servo steady RMS | servo max | time to 1 px (s) | "
+                 "depth error after 1 s (%) | "
+                 "look-then-move T=5, simulated | look-then-move T=5, thesis |",
+                 "|---|---|---|---|---|---|---|---|---|"]
         for r in pd.read_csv(folder / "summary.csv").itertuples():
             sim = th = ""
-            if r.row in LOOK_THEN_MOVE:
-                name, row, qs = LOOK_THEN_MOVE[r.row]
+            if r.target in LOOK_THEN_MOVE and float(r.speed) == 1.0:
+                name, row, qs = LOOK_THEN_MOVE[r.target]
                 f = root / name / "summary.csv"
                 if f.exists():
                     s = pd.read_csv(f).set_index("row")
                     if row in s.index:
                         sim = fmt(float(np.hypot.reduce([s.at[row, q] for q in qs])))
                 th = fmt(float(np.hypot.reduce([ref[(row, q)] for q in qs])))
-            lines.append(f"| {r.row} | {fmt(r.steady_rms_px)} | {fmt(r.steady_max_px)} | {fmt(r.time_to_1px_s)} | "
-                         f"{sim} | {th} |")
+            speed = "" if r.target == "static" else f"{float(r.speed):g}x"
+            lines.append(f"| {r.target} | {r.law} | {speed} | {fmt(r.steady_rms_px)} | {fmt(r.steady_max_px)} | "
+                         f"{fmt(r.time_to_1px_s)} | {fmt(r.depth_err_after_1s_pct)} | {sim} | {th} |")
         return "\n".join(lines) + "\n"
 
     def why(self, folder: Path, root: Path) -> str:
-        s = pd.read_csv(folder / "summary.csv").set_index("row")
-        moving = s.drop(index=[t for t in ("static",) if t in s.index])
+        s = pd.read_csv(folder / "summary.csv")
         text = ("The second source's closed loop on the same plant and motions: the laser follows the disk frame by "
                 "frame, so the error is the loop's steady lag, not a prediction T seconds ahead. The look-then-move "
                 "columns are Table 4.2's mean |error| at T = 5 s (the pure x row for 'linear', the pure y row for "
-                "'linear-y', both along the motion; the vector magnitude of the x and y means for the circle).")
-        if "static" in s.index and len(moving):
-            text += (f" On the still disk the steady RMS is {s.at['static', 'steady_rms_px']:.2g} px; on the moving "
-                     f"targets {moving.steady_rms_px.min():.2g}-{moving.steady_rms_px.max():.2g} px, the lag of a "
-                     f"law with no model of the target's motion; the depth estimate ends at "
-                     f"{moving.final_depth_cm.min():.0f}-{moving.final_depth_cm.max():.0f} cm on them (target "
-                     f"motion reads as depth to the estimator).")
+                "'linear-y', both along the motion; the vector magnitude of the x and y means for the circle). "
+                "A linear target covers the same path at every speed, so its run and steady window shrink with it.")
+        for law, what in (("paper", "the paper's law"), ("feedforward", "the feed-forward law")):
+            g = s[(s.law == law) & (s.target != "static") & (s.speed == 1.0)]
+            if not len(g):
+                continue
+            text += (f" At the thesis's speeds {what} holds the moving targets to "
+                     f"{g.steady_rms_px.min():.2g}-{g.steady_rms_px.max():.2g} px steady RMS, its depth estimate "
+                     f"off by "
+                     f"at most {g.depth_err_after_1s_pct.max():.3g}% after the first second")
+            fast = s[(s.law == law) & (s.target != "static") & (s.speed > 1.0)]
+            if len(fast):
+                text += (f" ({fast.steady_rms_px.min():.2g}-{fast.steady_rms_px.max():.2g} px and "
+                         f"{fast.depth_err_after_1s_pct.max():.3g}% at "
+                         + ", ".join(f"{v:g}x" for v in sorted(set(fast.speed))) + ")")
+            text += "."
+        if {"paper", "feedforward"} <= set(s.law):
+            text += (" The paper's law has no model of the target's motion: it lags, and its depth estimator reads "
+                     "the target's motion as depth. The feed-forward law moves the camera with the target's "
+                     "estimated velocity on the table and takes its depth from the outline's growth during a planned "
+                     "dip of the camera along the ray to the disk, which the target's sliding cannot fake.")
         return text
 
 

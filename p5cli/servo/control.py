@@ -52,6 +52,81 @@ class ControlLaw:
         return u
 
 
+#: R_base_cam of a camera pointing down with its x along base x (camera y = -base y, z = -base z).
+DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+class TargetMotion:
+    """The target's own motion on the table, for the feed-forward law: each frame places the
+    target in the base frame from the camera's position (the encoders) and the feature's
+    normalised coordinates at the estimated depth (camera x = base x, y = -base y, so
+    p = p_cam + Z (x, -y)), and a Kalman filter per base axis on position, velocity and
+    acceleration (a white-noise jerk of intensity ``q``, (cm/s^3)^2 s; a measured position's
+    noise ``r``, cm^2) estimates its velocity.  A constant velocity is followed without
+    lag and a turning one (the circle's) with its rate of change.  What the encoders miss
+    of the camera's motion (the mount's ring after a move) enters as position noise, so it
+    is filtered rather than differentiated.  The feed-forward command is the target's
+    velocity itself: a camera moving with the target keeps it still in the image
+    (Chaumette and Hutchinson's moving-target term, L_t u = -(target's image velocity), is
+    this at the feature's depth)."""
+
+    def __init__(self, q: float, r: float):
+        self.q, self.r = float(q), float(r)
+        self.x: np.ndarray | None = None  # per base axis (rows): position cm, velocity cm/s, acceleration cm/s^2
+        self.P: np.ndarray | None = None
+
+    def velocity(self, ahead: float = 0.0) -> np.ndarray:
+        """The target's base-frame (x, y) velocity, cm/s, predicted ``ahead`` s on (the loop's
+        delay); zero before the first frame."""
+        if self.x is None:
+            return np.zeros(2)
+        return self.x[:, 1] + float(ahead) * self.x[:, 2]
+
+    def camera_command(self, ahead: float = 0.0, R_base_cam=DOWN) -> np.ndarray:
+        """The feed-forward camera velocity (tx, ty) in camera axes, cm/s (``R_base_cam``:
+        the camera's orientation, by default pointing down with x = base x)."""
+        v = self.velocity(ahead)
+        return (np.asarray(R_base_cam, dtype=float).T @ np.array([v[0], v[1], 0.0]))[:2]
+
+    @staticmethod
+    def _model(T: float, q: float) -> tuple[np.ndarray, np.ndarray]:
+        F = np.array([[1.0, T, T * T / 2.0], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
+        Q = q * np.array([[T ** 5 / 20.0, T ** 4 / 8.0, T ** 3 / 6.0],
+                          [T ** 4 / 8.0, T ** 3 / 3.0, T ** 2 / 2.0],
+                          [T ** 3 / 6.0, T ** 2 / 2.0, T]])
+        return F, Q
+
+    def coast(self, T: float) -> np.ndarray:
+        """A frame whose placement is not to be trusted (the object cut by the image's
+        edge): the motion predicted ``T`` s on without a measurement."""
+        if self.x is not None:
+            F, Q = self._model(T, self.q)
+            for i in range(2):
+                self.x[i] = F @ self.x[i]
+                self.P[i] = F @ self.P[i] @ F.T + Q
+        return self.velocity()
+
+    def update(self, p_cam_xy, xy_norm, Z: float, T: float, R_base_cam=DOWN) -> np.ndarray:
+        """One frame: the camera at base ``p_cam_xy`` (cm) with orientation ``R_base_cam``
+        saw the feature at normalised ``xy_norm`` at depth ``Z`` (cm), ``T`` s after the
+        last frame; returns the velocity."""
+        ray = np.asarray(R_base_cam, dtype=float) @ np.array([xy_norm[0], xy_norm[1], 1.0])
+        z = np.asarray(p_cam_xy, dtype=float)[:2] + float(Z) * ray[:2]
+        if self.x is None:
+            self.x = np.stack([[z[0], 0.0, 0.0], [z[1], 0.0, 0.0]])
+            big = 1.0e4
+            self.P = np.stack([np.diag([self.r, big, big])] * 2)
+            return self.velocity()
+        F, Q = self._model(T, self.q)
+        for i in range(2):
+            xi = F @ self.x[i]
+            P = F @ self.P[i] @ F.T + Q
+            k = P[:, 0] / (P[0, 0] + self.r)
+            self.x[i] = xi + k * (z[i] - xi[0])
+            self.P[i] = P - np.outer(k, P[0])
+        return self.velocity()
+
+
 class FrameGap:
     """A closed loop's tolerance of frames without its target (dropped, spoilt, hidden):
     ``missed()`` counts one more in a row and says whether the run is now lost (more than
@@ -68,13 +143,14 @@ class FrameGap:
         self.run = 0
 
 
-def stream_twist(plant, q_cmd: np.ndarray, v_base_cm_s, T: float) -> np.ndarray:
-    """Turn a camera-down translation (base frame, cm/s) into joint rates through the arm's
+def stream_twist(plant, q_cmd: np.ndarray, v_base_cm_s, T: float, w_base_rad_s=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """Turn a camera-down twist (base frame: translation cm/s, rotation rad/s, with the
+    camera pointing down only a turn about the vertical) into joint rates through the arm's
     Jacobian, integrate them over ``T`` s into the next joint target and stream it to the
     drive; returns the new target.  UnreachableError if it leaves the joint limits."""
     from ..kinematics import check_joint_limits, joint_rates
 
-    q_new = np.asarray(q_cmd, dtype=float) + T * joint_rates(q_cmd, v_base_cm_s)
+    q_new = np.asarray(q_cmd, dtype=float) + T * joint_rates(q_cmd, v_base_cm_s, w_base_rad_s)
     check_joint_limits(q_new)
     plant.command(q_new)
     return q_new

@@ -19,6 +19,8 @@ object.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import ndimage
 
@@ -231,3 +233,33 @@ def centred_to_zoomed(XY) -> np.ndarray:
     """Inverse of ``zoomed_to_centred``."""
     XY = np.asarray(XY, dtype=float)
     return np.stack([(XY[..., 0] + 256.0) / 2.0, (XY[..., 1] + 240.0) / 2.0], axis=-1)
+
+
+def find_blob(binary: np.ndarray, min_area: int):
+    """The largest white component with its holes (the texture dots) filled: centroid
+    (col, row) zoomed px, area px, bounding box (r0, r1, c0, c1), and its orientation
+    (angle of the major axis from the image x axis towards y (rows), rad in (-pi/2, pi/2],
+    and the ratio of the second moments' axes, 1 for a round blob); None if none."""
+    lab, n = ndimage.label(binary)
+    if n == 0:
+        return None
+    areas = np.bincount(lab.ravel())[1:]
+    k = int(np.argmax(areas)) + 1
+    if areas[k - 1] < min_area:
+        return None
+    # the holes are filled inside the component's bounding box padded by one background
+    # pixel: everything outside the box is background connected to the image's border, so
+    # this is binary_fill_holes of the whole frame, at the cost of the box
+    r_sl, c_sl = ndimage.find_objects(lab, max_label=k)[k - 1]
+    r0, c0 = r_sl.start, c_sl.start
+    box = np.pad(lab[r_sl, c_sl] == k, 1)
+    rows, cols = np.nonzero(ndimage.binary_fill_holes(box)[1:-1, 1:-1])
+    rows, cols = rows + r0, cols + c0
+    dc, dr = cols - cols.mean(), rows - rows.mean()
+    mxx, myy, mxy = float(np.mean(dc * dc)), float(np.mean(dr * dr)), float(np.mean(dc * dr))
+    angle = 0.5 * math.atan2(2.0 * mxy, mxx - myy)
+    root = math.hypot(0.5 * (mxx - myy), mxy)
+    major, minor = 0.5 * (mxx + myy) + root, 0.5 * (mxx + myy) - root
+    ratio = math.sqrt(major / minor) if minor > 0 else math.inf
+    return (np.array([cols.mean(), rows.mean()]), int(len(rows)),
+            (int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1), (angle, ratio))

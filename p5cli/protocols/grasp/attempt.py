@@ -28,71 +28,89 @@ own geometry and the table plane (a floor for the fingertips), not the object's 
 Failures are classified by the phase they end and how: ``lost`` (object or features out of
 view), ``timeout:PHASE``, ``collision`` (a finger touched the carrier or table before the
 grasp), ``missed`` (the fingers shut without the object), ``dropped`` (it slipped during
-the lift or the hold), ``unreachable``.
+the lift or the hold), ``unreachable``, and for the bar ``askew`` (lifted, but held across
+its long side or a corner: the pads further apart than its short side plus ``askew_cm``).
+
+An elongated object (the bar) is also turned: the wrist's roll (rz) brings its major axis
+onto the image x axis, so the fingers, closing along link-5 y, come across its short side;
+the camera's axes are then link 5's as the encoders give them, not the base's.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy import ndimage
 
 from ...kinematics import UnreachableError, fk, joint_rates, working_joints
 from ...plant import GraspScene, Plant, PlantSpec, Static
-from ...plant.targets import thesis_circular, thesis_linear
-from ...servo.control import ControlLaw, FrameGap, stability_measure, stream_twist
-from ...servo.depth import InverseDepthEstimator
+from ...plant.scene import Shape
+from ...plant.targets import Linear, linear_speed_cm_s, thesis_circular
+from ...servo.control import DOWN, ControlLaw, FrameGap, TargetMotion, stability_measure, stream_twist
+from ...servo.depth import InverseDepthEstimator, OutlineDepth
 from ...servo.interaction import point_interaction
 from ...servo.tracker import FeatureTracker, remove_impulses
-from ...vision import zoomed_to_centred
+from ...vision import find_blob, zoomed_to_centred
 
-TARGETS = ("static", "linear", "circular")
+#: The object's motion; "bar" is a still 4 x 2 cm bar (not round: the hand must roll onto it).
+TARGETS = ("static", "linear", "circular", "bar")
 PHASES = ("align", "coarse reach", "fine features", "fine reach", "grasp", "withdraw")
 
 
-def draw_target(spec: PlantSpec, kind: str, rng: np.random.Generator, t0: float, box_cm: float):
-    """The attempt's object motion from ``rng``: a static place in a ``box_cm`` square
-    around home, a linear start beside home moving along x or y at the thesis's speed, or a
-    start phase on the thesis's circle."""
+#: trials.csv's condition columns, in the order they are drawn.
+CONDITIONS = ("start_dx_cm", "start_dy_cm", "speed", "direction_deg", "circle_radius_cm", "circle_dx_cm",
+              "circle_dy_cm", "phase_deg", "light", "diameter_cm", "mass_kg", "friction", "yaw_deg")
+
+
+def draw_conditions(kind: str, rng: np.random.Generator, s) -> dict:
+    """One attempt's conditions from ``s``'s ranges (experiments/grasp.toml), all drawn for
+    every target in one order (so a target's attempt i sees the same lamp and puck whatever
+    the motion); those a target does not use are NaN."""
+    u = lambda r: float(rng.uniform(*r))  # noqa: E731
+    off = float(s.start_offset_cm)
+    c = {"start_dx_cm": float(rng.uniform(-off, off)), "start_dy_cm": float(rng.uniform(-off, off)),
+         "speed": u(s.speed_range), "direction_deg": float(rng.uniform(0.0, 360.0)),
+         "circle_radius_cm": u(s.circle_radius_cm),
+         "circle_dx_cm": float(rng.uniform(-s.circle_centre_cm, s.circle_centre_cm)),
+         "circle_dy_cm": float(rng.uniform(-s.circle_centre_cm, s.circle_centre_cm)),
+         "phase_deg": float(rng.uniform(0.0, 360.0)), "light": u(s.light_range), "diameter_cm": u(s.diameter_range_cm),
+         "mass_kg": u(s.mass_range_kg), "friction": u(s.friction_range), "yaw_deg": float(rng.uniform(0.0, 360.0))}
+    still = ("speed", "direction_deg", "circle_radius_cm", "circle_dx_cm", "circle_dy_cm", "phase_deg")
+    unused = {"static": still, "bar": still + ("diameter_cm",),
+              "linear": ("circle_radius_cm", "circle_dx_cm", "circle_dy_cm", "phase_deg"),
+              "circular": ("start_dx_cm", "start_dy_cm", "direction_deg")}[kind]
+    return {k: (math.nan if k in unused else v) for k, v in c.items()}
+
+
+def condition_spec(spec: PlantSpec, c: dict) -> PlantSpec:
+    """The plant of an attempt: the lamp scaled, the puck's size, mass and friction."""
+    cam = spec.camera
+    changes = {"camera": {"light_ambient": cam.light_ambient * c["light"],
+                          "light_diffuse": cam.light_diffuse * c["light"]},
+               "gripper": {"object_mass_kg": c["mass_kg"], "object_friction": c["friction"]}}
+    if not math.isnan(c["diameter_cm"]):
+        changes["object"] = {"radius_cm": c["diameter_cm"] / 2.0}
+    return spec.with_overrides(changes)
+
+
+def draw_target(spec: PlantSpec, kind: str, c: dict, t0: float):
+    """The attempt's object motion from its conditions ``c``: a static place off home, a
+    line from a start off home in any direction, or a circle of the drawn radius about a
+    shaft near home; the puck lies at its drawn heading."""
     hx, hy = spec.geometry.home_xyz_cm[:2]
-    if kind == "static":
-        dx, dy = rng.uniform(-box_cm / 2, box_cm / 2, 2)
-        return Static(hx + dx, hy + dy)
+    yaw = math.radians(c["yaw_deg"])
+    if kind in ("static", "bar"):
+        return Static(hx + c["start_dx_cm"], hy + c["start_dy_cm"], yaw)
     if kind == "linear":
-        axis = ("x", "y")[int(rng.integers(2))]
-        direction = float(rng.choice([-1.0, 1.0]))
-        off = rng.uniform(-box_cm / 2, box_cm / 2, 2)
-        start = np.array([hx, hy]) + off
-        k = 0 if axis == "x" else 1
-        start[k] = (hx, hy)[k] - direction * 4.0 + off[k] * 0.3  # starts behind home, crosses it
-        return thesis_linear(spec, axis, start, direction, t0)
+        a = math.radians(c["direction_deg"])
+        v = c["speed"] * linear_speed_cm_s(spec)
+        return Linear(hx + c["start_dx_cm"], hy + c["start_dy_cm"], v * math.cos(a), v * math.sin(a), t0, yaw)
     if kind == "circular":
-        return thesis_circular(spec, float(rng.uniform(0.0, 2.0 * math.pi)), t0)
+        circle = thesis_circular(spec, math.radians(c["phase_deg"]), t0, c["speed"], c["circle_radius_cm"],
+                                 (hx + c["circle_dx_cm"], hy + c["circle_dy_cm"]))
+        return replace(circle, yaw0_rad=yaw)
     raise ValueError(f"unknown grasp target {kind!r}; choose from {', '.join(TARGETS)}")
-
-
-def find_blob(binary: np.ndarray, min_area: int):
-    """The largest white component with its holes (the texture dots) filled: centroid
-    (col, row) zoomed px, area px, bounding box (r0, r1, c0, c1); None if none."""
-    lab, n = ndimage.label(binary)
-    if n == 0:
-        return None
-    areas = np.bincount(lab.ravel())[1:]
-    k = int(np.argmax(areas)) + 1
-    if areas[k - 1] < min_area:
-        return None
-    # the holes are filled inside the component's bounding box padded by one background
-    # pixel: everything outside the box is background connected to the image's border, so
-    # this is binary_fill_holes of the whole frame, at the cost of the box
-    r_sl, c_sl = ndimage.find_objects(lab, max_label=k)[k - 1]
-    r0, c0 = r_sl.start, c_sl.start
-    box = np.pad(lab[r_sl, c_sl] == k, 1)
-    rows, cols = np.nonzero(ndimage.binary_fill_holes(box)[1:-1, 1:-1])
-    rows, cols = rows + r0, cols + c0
-    return (np.array([cols.mean(), rows.mean()]), int(len(rows)),
-            (int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1))
 
 
 @dataclass
@@ -134,12 +152,17 @@ class GraspAttempt:
         # depth (eqs 4.16-4.20) of the object's top from its outline: a point on the outline
         # at the equivalent radius a = sqrt(area / pi) from the centroid moves by
         # da = zeta a tz T as the camera approaches (the centroid's own motion cancels)
-        self.depth = InverseDepthEstimator(1.0 / self.z_ref, s.depth_p0, s.depth_s, s.depth_noise)
-        self.a_prev = None
+        self.depth = OutlineDepth(InverseDepthEstimator(1.0 / self.z_ref, s.depth_p0, s.depth_s, s.depth_noise))
         self.phase, self.status, self.t_grasp = "align", None, math.nan
         self.t0 = self.phase_t0 = plant.now
         self.settled = 0
         self.gap = FrameGap(s.max_missing_frames)
+        # the feed-forward law: the target's own image velocity at the centroid (the servo's filter)
+        self.motion = TargetMotion(s.target_q, s.target_r) if s.law == "feedforward" else None
+        self.R = DOWN  # R_base_cam until the first frame gives the encoders'
+        self.elongated, self.roll_err = False, 0.0
+        self.grip_cm = math.nan  # the pads' gap once both touch the object
+        self.sent = np.zeros(3)  # the camera twist last streamed (the law's and the feed-forward's)
         self.t_prev = self.p_prev = None
         self.contact_since = None
 
@@ -172,6 +195,13 @@ class GraspAttempt:
                 "features": n, "stability": stab, "u_x_cm_s": float(u[0]), "u_y_cm_s": float(u[1]),
                 "u_z_cm_s": float(u[2])}
 
+    def feedforward(self, T: float) -> np.ndarray:
+        """The feed-forward law's lateral camera velocity (tx, ty): the object's estimated
+        velocity on the table, the loop's delay ahead; zero for the paper's law."""
+        if self.motion is None:
+            return np.zeros(2)
+        return self.motion.camera_command(int(self.s.delay) * T, self.R)
+
     # --------------------------------------------------------------- frames
     def look(self) -> Seen | None:
         """Snap, find the object, clean the SSD's window of impulses, update the depth from
@@ -182,8 +212,9 @@ class GraspAttempt:
         now = frame.t_s - self.t0
         T = frame.t_s - self.t_prev if self.t_prev is not None else self.dt_frame
         p_now = frame.T_base_link5[:3, 3]
-        # the camera's actual velocity from the encoders (x = base x, y = -base y, z = -base z)
-        v_cam = np.zeros(3) if self.p_prev is None else np.array([1.0, -1.0, -1.0]) * (p_now - self.p_prev) / T
+        self.R = frame.T_base_link5[:3, :3]  # the camera's axes are link 5's (they turn with the wrist's roll)
+        # the camera's actual velocity from the encoders, in its own axes
+        v_cam = np.zeros(3) if self.p_prev is None else self.R.T @ (p_now - self.p_prev) / T
         blob = find_blob(frame.binary, int(s.min_area_px))
         if blob is None:
             if self.gap.missed():
@@ -201,11 +232,20 @@ class GraspAttempt:
             grey[win] = remove_impulses(frame.grey[win])
         f = self.f
         a = math.sqrt(blob[1] / math.pi) * 2.0 / f  # zoomed px -> full-frame px -> normalised
-        self.depth.advance(v_cam[2] * T)  # the camera's measured approach since the last frame
-        if self.a_prev is not None:
-            self.depth.update(self.a_prev, 0.0, [a - self.a_prev, 0.0], [0.0, 0.0, v_cam[2]], np.zeros(3), T)
-        self.a_prev = a
+        self.depth.observe(a, v_cam[2], T)  # with the camera's measured approach since the last frame
         c = zoomed_to_centred(blob[0]) / f
+        if self.motion is not None:
+            # a blob cut by the image's edge (close in) has its centroid pulled inwards: coast
+            if r0 <= 0 or c0 <= 0 or r1 >= self.h or c1 >= self.w:
+                self.motion.coast(T)
+            else:
+                self.motion.update(p_now[:2], c, self.z_estimate(), T, self.R)
+        # the wrist's roll: an elongated object's major axis turned onto the image x axis, so
+        # the fingers (closing along link-5 y) come across its short side; its image angle
+        # turns at -rz as the camera rolls at rz about its axis
+        angle, ratio = blob[3]
+        self.elongated = ratio > s.elongated_ratio
+        self.roll_err = angle if self.elongated else 0.0
         c_px = float(np.hypot(*(c * f)))
         tol_px = s.align_tol_cm * f / self.z_estimate()  # the hand's play is metric: px at the current depth
         return Seen(T, now, grey, blob, c, c_px, tol_px)
@@ -276,7 +316,7 @@ class GraspAttempt:
         u[:2] = law.command(c, np.zeros(2), J)
         stab = stability_measure(J, law.Gw, law.Gl)
         if self.phase == "align":
-            self.settled = self.settled + 1 if seen.c_px < seen.tol_px else 0
+            self.settled = self.settled + 1 if seen.c_px < seen.tol_px and abs(self.roll_err) < s.roll_tol_rad else 0
             if self.settled >= int(s.settle_frames):
                 self.settled = 0
                 if not self.select(seen.grey, seen.blob, fine=False):
@@ -292,6 +332,7 @@ class GraspAttempt:
                 self.contact_since, self.t_grasp = plant.now, plant.now - self.t0
             if plant.now - self.contact_since >= s.squeeze_s:
                 self.phase = "withdraw"
+                self.grip_cm = 2.0 * self.g.open_half_gap_cm - float(sum(plant.gripper.travel_cm()))
                 return self.end(None), u, stab, z_est
         elif min(plant.gripper.travel_cm()) > self.g.open_half_gap_cm - 0.05:
             return self.end("missed"), u, stab, z_est
@@ -301,18 +342,29 @@ class GraspAttempt:
 
     def stream(self, u: np.ndarray, T: float) -> bool:
         """The speed limits (lateral and approach apart: one norm would let the approach
-        starve the centring), then the camera twist (camera x, y, z = base x, -y, -z) to
-        joint rates through the arm's Jacobian, integrated over the frame; never below the
-        floor that keeps the tips off the table.  False when the target leaves the arm."""
+        starve the centring), then the camera twist (in its own axes, turned into the base's
+        by the camera's orientation; with the roll about its axis) to joint rates through
+        the arm's Jacobian, integrated over the frame; never below the floor that keeps the
+        tips off the table.  False when the target leaves the arm."""
         s = self.s
-        lat = float(np.hypot(u[0], u[1]))
+        # the feed-forward part is added here, not to the law's own array: the law's memory
+        # of the commands in flight (its delay term) must hold only what it sent to correct
+        # the error, or the target's motion the feed-forward cancels reads as a correction
+        total = u.copy()
+        total[:2] += self.feedforward(T)
+        lat = float(np.hypot(total[0], total[1]))
         if lat > s.max_speed_cm_s:
+            total[:2] *= s.max_speed_cm_s / lat
             u[:2] *= s.max_speed_cm_s / lat
-        u[2] = float(np.clip(u[2], -s.max_approach_cm_s, s.max_approach_cm_s))
-        v_base = np.array([u[0], -u[1], -u[2]])
+        total[2] = u[2] = float(np.clip(u[2], -s.max_approach_cm_s, s.max_approach_cm_s))
+        self.sent = total
+        v_base = self.R @ total
         v_base[2] = max(v_base[2], (self.z_floor - self.p_cmd[2]) / T)
+        rz = 0.0
+        if self.phase in ("align", "coarse reach", "fine reach"):
+            rz = float(np.clip(s.roll_gain * self.roll_err, -s.max_roll_rad_s, s.max_roll_rad_s))
         try:
-            self.q_cmd = stream_twist(self.plant, self.q_cmd, v_base, T)
+            self.q_cmd = stream_twist(self.plant, self.q_cmd, v_base, T, self.R @ np.array([0.0, 0.0, rz]))
         except UnreachableError:
             return self.end("unreachable")
         self.p_cmd = fk(self.q_cmd)[:3, 3]
@@ -338,9 +390,13 @@ class GraspAttempt:
             if not self.stream(u, seen.T):
                 break
             self.trace.append(self.row(seen.now, self.phase, seen.c_px, z_est,
-                                       1 if self.phase in ("align", "grasp") else len(self.tracker.points), stab, u))
+                                       1 if self.phase in ("align", "grasp") else len(self.tracker.points), stab,
+                                       self.sent))
         if self.status is None:  # withdraw: lift, then hold for hold_s; no vision needed
             self.status = self.withdraw()
+            if self.status == "ok" and self.task.target == "bar" and \
+                    self.grip_cm > min(self.s.bar_sides_cm) + self.s.askew_cm:
+                self.status = "askew"  # lifted, but held across its long side or a corner
         return self.status
 
     def withdraw(self) -> str:
@@ -374,18 +430,28 @@ class GraspAttempt:
 
 
 def grasp_attempt(task) -> dict:
-    """One grasp attempt (``GraspTask``): the object placed on its path, the phases, the
-    withdraw; the attempt's record, with every frame's row when ``keep_trace``."""
-    spec = task.spec
+    """One grasp attempt (``GraspTask``): its conditions drawn, the object placed on its
+    path, the phases, the withdraw; the attempt's record with its conditions, and every
+    frame's row when ``keep_trace`` (the first attempt of a target) or when it failed (the
+    experiment keeps the first failure's)."""
     rng = np.random.default_rng(task.seed)
-    with Plant(seed=task.seed, spec=spec, scene=GraspScene()) as plant:
+    c = draw_conditions(task.target, rng, task.settings)
+    if task.speed is not None:  # the speed sweep fixes the speed (and the law)
+        c["speed"] = float(task.speed)
+    if task.law is not None:
+        task = replace(task, settings=replace(task.settings, law=task.law))
+    spec = condition_spec(task.spec, c)
+    shape = Shape("bar", "rectangle", sides_cm=tuple(task.settings.bar_sides_cm)) if task.target == "bar" else None
+    with Plant(seed=task.seed, spec=spec, scene=GraspScene(shape=shape)) as plant:
         plant.laser_on = False
         plant.step(0.5)
-        plant.place_object(draw_target(spec, task.target, rng, plant.now, task.settings.start_box_cm))
+        plant.place_object(draw_target(spec, task.target, c, plant.now))
         plant.step(0.2)  # the puck settles on its carrier
-        attempt = GraspAttempt(task, plant)
+        attempt = GraspAttempt(replace(task, spec=spec), plant)
         status = attempt.run()
         sim_s = plant.now
-    return {"trial": task.trial, "seed": task.seed, "target": task.target, "status": status,
+    keep = task.keep_trace or (status != "ok" and not status.startswith("fault:"))
+    return {"trial": task.trial, "seed": task.seed, "target": task.target, "law": task.settings.law, "status": status,
             "time_s": float(attempt.t_grasp) if status == "ok" else math.nan, "phase_reached": attempt.phase,
-            "frames": len(attempt.trace), "sim_s": sim_s, "trace": attempt.trace if task.keep_trace else []}
+            "frames": len(attempt.trace), "sim_s": sim_s, "grip_cm": attempt.grip_cm, **c,
+            "trace": attempt.trace if keep else []}
