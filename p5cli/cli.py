@@ -17,12 +17,14 @@ from .kinematics import UnreachableError, check_joint_limits
 from .calibration import CalibrationError
 from .distributed import SchedulerError
 from .plant.spec import SpecError, load_spec
+from .plant.world import GuiError
+from .record import RecordError
 from .runner import JournalError, RunOptions, UsageError, is_complete, output_folder
 from .settings import SettingsError
 
 #: Errors a user can cause; shown as one line, exit code 1, no traceback (unless --debug).
 _USER_ERRORS = (UnreachableError, SpecError, CalibrationError, FileNotFoundError, PermissionError,
-                IsADirectoryError, SchedulerError, JournalError)
+                IsADirectoryError, SchedulerError, JournalError, RecordError, GuiError)
 
 
 class P5Group(click.Group):
@@ -98,11 +100,26 @@ _PLANT_HELP = "Plant parameter file (default: the package's plant.toml, = experi
 @click.group(cls=P5Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="p5")
 @click.option("--debug", is_flag=True, help="Show full tracebacks for errors.")
+@click.option("--gui", is_flag=True,
+              help="Run the command with PyBullet's window showing the arm and the target (every trial in this "
+                   "process; the camera renders as without it, so the numbers are the same). Needs a display.")
 @click.pass_context
-def cli(ctx, debug):
+def cli(ctx, debug, gui):
     """p5: the 1985 vision-guided GE P-5 robot, rebuilt in PyBullet, and its experiments."""
     ctx.ensure_object(dict)
     ctx.obj["debug"] = debug
+    if gui:
+        if not has_display():
+            raise click.ClickException("--gui needs a display (DISPLAY and WAYLAND_DISPLAY are not set): run the "
+                                       "command without --gui, or under a desktop or xvfb-run")
+        from .plant import world
+
+        world.use_gui(True)
+
+
+def has_display() -> bool:
+    """Whether a window can be opened: always on Windows and macOS, else with DISPLAY or WAYLAND_DISPLAY."""
+    return sys.platform in ("win32", "darwin") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 @cli.command()
@@ -432,8 +449,11 @@ def _quick_help() -> str:
                    "experiments/grasp.toml's sweep_speeds: about 12 minutes on 2 workers).")
 @click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
               help=_PLANT_HELP + " Its [settings.NAME] tables (an identified plant's) fix those settings too.")
+@click.option("--quiet", is_flag=True,
+              help="No progress on stderr (which step of how many, each one's bar and ETA); the results' lines "
+                   "and the closing table still go to stdout.")
 def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, with_grasp_sweep,
-              plant_file):
+              plant_file, quiet):
     """Run every experiment: snapshot, calibration, then each experiment of the registry
     (Table 4.1, repeatability, timing, Table 4.2 linear and circular, the Kalman figures,
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
@@ -444,16 +464,84 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     load_spec(plant_file)  # a bad plant file stops the run before the folder is touched
     root = output_folder(out, force, resume)
     t0 = time.perf_counter()
+    steps = ["snapshot", "calibration", *EXPERIMENTS, "films", *(["grasp-sweep"] if with_grasp_sweep else []),
+             *(["sensitivity"] if with_sensitivity else [])]
+
+    def announce(name):  # "[k/n] name" on stderr as each step starts (a plain line: no control characters)
+        if not quiet and name in steps:
+            click.echo(f"[{steps.index(name) + 1}/{len(steps)}] {name}", err=True)
+
+    def progress(name):
+        announce(name)
+        return _progress(f"[{steps.index(name) + 1}/{len(steps)}] {name}" if name in steps else name)
 
     def step(name, seconds, comp):
         click.echo(f"{name}: {root / name} [{seconds:.0f} s]")
         if comp is not None and name in EXPERIMENTS:
             _echo_comparison(EXPERIMENTS[name].headline(comp))
+        nxt = steps.index(name) + 1 if name in steps else None
+        if nxt is not None and nxt < len(steps) and steps[nxt] in ("calibration", "films", "sensitivity"):
+            announce(steps[nxt])  # the steps without a progress bar of their own
 
+    announce("snapshot")
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
-                           progress=_progress, on_step=step, faults=faults, sensitivity=with_sensitivity,
-                           plant_file=plant_file, grasp_sweep=with_grasp_sweep)
+                           progress=None if quiet else progress, on_step=step, faults=faults,
+                           sensitivity=with_sensitivity, plant_file=plant_file, grasp_sweep=with_grasp_sweep)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
+    from .report import run_table
+
+    click.echo(run_table(root))
+
+
+@cli.command()
+@click.argument("experiment", type=click.Choice(["intercept-linear", "intercept-circular", "servo", "grasp"]))
+@click.option("--row", default=None,
+              help="Which row: a Table 4.2 row (e.g. 'linear y T=5'), a servo run ('circular feedforward 1x') or a "
+                   "grasp target ('bar'); default the experiment's first.")
+@click.option("--trial", default=0, show_default=True, type=click.IntRange(min=0), help="The trial within the row.")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+              help="The run's seed (the trial's own seed derives from it, as in the run).")
+@click.option("--out", "out_file", required=True, type=click.Path(dir_okay=False),
+              help="FILE.gif, or FILE.mp4 with imageio's ffmpeg backend; FILE.trial.csv beside it holds the "
+                   "trial's trials.csv rows.")
+@click.option("--fps", default=15.0, show_default=True, type=click.FloatRange(1.0, 60.0),
+              help="Film frames per sim second.")
+@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), help=_PLANT_HELP)
+@click.option("--settings", "settings_file", type=click.Path(dir_okay=False),
+              help="The experiment's settings file (default: the package's).")
+@click.option("--calibration", "calibration_file", type=click.Path(dir_okay=False),
+              help="calibration.json (default: results/calibration/calibration.json; intercept and servo).")
+@click.option("--grey", is_flag=True, help="Show the wrist camera's grey frames (default: the binary ones, as "
+                                           "the centre finders see them; a GIF of noise-free frames stays small).")
+@click.option("--force", is_flag=True, help="Overwrite FILE if it exists.")
+def record(experiment, row, trial, seed, out_file, fps, plant_file, settings_file, calibration_file, grey, force):
+    """Film one trial: rerun it with its seed (the same numbers as its trials.csv row) and
+    write the wrist camera's frames beside an outside view, at sim time."""
+    from .calibration import load_calibration
+    from .protocols import EXPERIMENTS
+    from .record import check_backend, choose_task, film_trial, write_film
+
+    out = Path(out_file)
+    if out.suffix.lower() not in (".gif", ".mp4"):
+        raise UsageError(f"{out.name}: the film must be a .gif or an .mp4", "--out")
+    check_backend(out)  # before anything is filmed in vain
+    if out.exists() and not force:
+        raise UsageError(f"{out} exists; pass --force to overwrite it", "--out")
+    if not out.parent.exists():
+        raise UsageError(f"no folder {out.parent} for {out.name}", "--out")
+    exp = EXPERIMENTS[experiment]
+    spec = load_spec(plant_file)
+    settings = exp.default_settings(settings_file, spec)
+    cal = load_calibration(calibration_file) if exp.calibration else None
+    ctx = Context(spec, seed, settings, cal, {})
+    task = choose_task(experiment, exp.tasks(ctx), row, trial)
+    t0 = time.perf_counter()
+    record_, frames = film_trial(exp, task, fps, binary=not grey)
+    trial_csv = out.with_name(out.stem + ".trial.csv")
+    exp.summarise(ctx, [record_]).trials.to_csv(trial_csv, index=False)
+    write_film(frames, out, fps)
+    click.echo(f"wrote {out} ({len(frames)} frames at {fps:g}/s of sim time, {time.perf_counter() - t0:.0f} s) "
+               f"and {trial_csv}")
 
 
 def main(argv=None) -> None:

@@ -72,6 +72,7 @@ def write_report(root: Path) -> Path:
             continue
         runs.append((name, read_manifest(d)))
         parts += section(exp, d, root)
+    parts += films_section(root)
     parts += identify_section(root)
     parts += sensitivity_section(root)
     if runs:
@@ -268,6 +269,38 @@ def headline(root: Path) -> str:
             th = f"{g.at['mean_err_x', 'thesis']:.2f}, {g.at['mean_err_y', 'thesis']:.2f}"
             lines.append(f"| 4.2 | {row}: mean \\|error\\| x, y (full-frame px) | {sim} | {th} |")
     return "\n".join(lines) + "\n"
+
+
+def films_section(root: Path) -> list[str]:
+    """The run's films (``root/films``, made by ``p5 reproduce`` as ``p5 record`` makes them)."""
+    f = Path(root) / "films" / "films.csv"
+    if not f.exists():
+        return []
+    films = pd.read_csv(f)
+    text = ["## Films: one trial of each Table 4.2 motion and one grasp per target\n",
+            "Each is the run's own trial 0 of its row, rerun with its seed and filmed at sim time (`p5 record`): the "
+            "wrist camera's binary frames with the blob's centre crossed, beside an outside view.\n"]
+    for r in films.itertuples():
+        text.append(f"\n{r.experiment}, {r.row} (trial {r.trial}: {r.status}, {r.frames} frames at {r.fps:g}/s)\n\n"
+                    f"![{r.film}](films/{r.film})\n")
+    return text
+
+
+def run_table(root: Path) -> str:
+    """A plain-text table of the run in ``root``: experiment, trials, sim s, wall s, from
+    each finished folder's manifest (the registry's, then the grasp sweep's)."""
+    from .protocols import EXPERIMENTS
+
+    root = Path(root)
+    rows = [(n, read_manifest(root / n)) for n in [*EXPERIMENTS, "grasp-sweep"]
+            if (root / n / "manifest.json").exists()]
+    width = max([len("experiment")] + [len(n) for n, _ in rows])
+    lines = [f"{'experiment':<{width}}  {'trials':>7}  {'sim s':>8}  {'wall s':>7}"]
+    for n, m in rows:
+        trials = sum(int(v) for v in m.get("counts_by_status", {}).values())
+        sim, wall = m.get("sim_seconds", 0.0), m.get("wall_seconds", 0.0)
+        lines.append(f"{n:<{width}}  {trials:>7}  {sim:>8.0f}  {wall:>7.0f}")
+    return "\n".join(lines)
 
 
 def _grasp_attempts(root: Path) -> int:

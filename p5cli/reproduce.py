@@ -52,7 +52,7 @@ def quick_counts() -> dict:
 
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
                   progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False,
-                  plant_file: str | Path | None = None, grasp_sweep: bool = False) -> Path:
+                  plant_file: str | Path | None = None, grasp_sweep: bool = False, films: bool = True) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
@@ -62,7 +62,9 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     into ``root/sensitivity`` (kept on resume when finished), around the run's plant;
     ``plant_file``: the plant (default the package's plant.toml), with the settings its
     ``[settings.NAME]`` tables fix; ``grasp_sweep``: also the grasp's speed sweep (``p5 grasp
-    --speed-sweep``, never reduced) into ``root/grasp-sweep`` (kept on resume when finished)."""
+    --speed-sweep``, never reduced) into ``root/grasp-sweep`` (kept on resume when finished);
+    ``films``: one trial of each Table 4.2 motion and one grasp per target filmed into
+    ``root/films`` (``p5 record``'s films, binary wrist frames at 10 per sim second)."""
     from dataclasses import replace
 
     from .calibration import ensure_calibration
@@ -96,6 +98,22 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
                           {i.experiment: root / i.experiment for i in exp.inputs})
             _, comp = run_experiment(exp, d, ctx, replace(run, progress=progress(name) if progress else None))
         done(name, time.perf_counter() - t, comp)
+    if films:
+        from .record import film_reference
+
+        t = time.perf_counter()
+        d = root / "films"
+        if not (run.resume and (d / "films.csv").exists() and made_by(root / "grasp", spec)):
+
+            def settings_of(name):
+                settings = EXPERIMENTS[name].default_settings(spec=clean)
+                return EXPERIMENTS[name].quick_settings(settings) if quick else settings
+
+            def ctx_of(name, settings):
+                return Context(spec, seed, settings, cal if EXPERIMENTS[name].calibration else None, {})
+
+            film_reference(d, settings_of, ctx_of)
+        done("films", time.perf_counter() - t, None)
     if grasp_sweep:
         t = time.perf_counter()
         d = root / "grasp-sweep"

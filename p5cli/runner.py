@@ -223,6 +223,10 @@ def run_tasks(fn: Callable[[dict], Any], tasks: Sequence[dict], workers: int = 1
     if progress and done:
         progress(len(done))
     items = [(i, tasks[i]) for i in range(n) if i not in done]
+    from .plant import world
+
+    if world.gui_on():  # p5 --gui: the window is this process's, so every trial runs here
+        scheduler, workers = None, 1
     if scheduler:
         stream = _dask(_Trial(fn), items, scheduler)
     elif workers > 1 and len(items) > 1:

@@ -63,4 +63,6 @@ def quick_results(tmp_path_factory):
     res = CliRunner().invoke(cli, ["reproduce", "--quick", "--out", str(root), "--workers", "2",
                                    *(["--plant", plant] if plant else [])])
     assert res.exit_code == 0, res.output
+    (root.parent / "stdout.txt").write_text(res.stdout)  # for the progress checks
+    (root.parent / "stderr.txt").write_text(res.stderr)
     return root

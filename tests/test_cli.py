@@ -133,3 +133,72 @@ def test_reproduce_resume_keeps_finished_experiments(run, quick_results, tmp_pat
     for name, mtime in kept.items():
         assert (root / name / "trials.csv").stat().st_mtime_ns == mtime, name
     assert (root / "REPORT.md").exists()
+
+
+def test_reproduce_says_where_it_is_on_stderr_and_tabulates_the_run(quick_results):
+    """Each step announced as [k/n] on stderr, in order, with no control characters when
+    stderr is not a terminal; stdout ends with the run's table (experiment, trials, sim s,
+    wall s) naming every experiment."""
+    from p5cli.protocols import EXPERIMENTS
+
+    err = (quick_results.parent / "stderr.txt").read_text()
+    out = (quick_results.parent / "stdout.txt").read_text()
+    names = ["snapshot", "calibration", *EXPERIMENTS, "films"]
+    n = len(names)
+    positions = [err.find(f"[{k + 1}/{n}] {name}") for k, name in enumerate(names)]
+    assert all(p >= 0 for p in positions) and positions == sorted(positions), err[:2000]
+    assert "\r" not in err and "\x1b" not in err
+    table = out[out.index("experiment  "):].splitlines()
+    assert table[0].split() == ["experiment", "trials", "sim", "s", "wall", "s"]
+    assert [line.split()[0] for line in table[1:]] == list(EXPERIMENTS)
+
+
+def test_reproduce_quiet_keeps_stderr_empty(run, tmp_path, monkeypatch):
+    """--quiet: no progress at all (the run itself stubbed: the CLI's side is what is tested)."""
+    import p5cli.reproduce as rep
+
+    seen = {}
+
+    def fake(root, progress=None, on_step=None, **kw):
+        seen["progress"] = progress
+        for name in ("snapshot", "calibration"):
+            on_step(name, 0.0, None)
+        (root / "REPORT.md").write_text("")
+        return root / "REPORT.md"
+
+    monkeypatch.setattr(rep, "reproduce_all", fake)
+    res = CliRunner().invoke(cli, ["reproduce", "--out", str(tmp_path / "r"), "--quiet"])
+    assert res.exit_code == 0, res.output
+    assert res.stderr == "" and seen["progress"] is None and "wrote" in res.stdout
+    res = CliRunner().invoke(cli, ["reproduce", "--out", str(tmp_path / "s")])
+    assert res.exit_code == 0 and "[1/" in res.stderr and "[2/" in res.stderr
+
+
+def test_reproduce_films_the_run_s_own_trials(quick_results):
+    """films/: a GIF per Table 4.2 motion and grasp target with the frame count films.csv
+    gives, each film's trial the run's own (its status is the one trials.csv holds for trial
+    0 of that row), and REPORT.md shows them."""
+    import pandas as pd
+    from PIL import Image
+
+    from p5cli.record import REFERENCE_FILMS
+
+    films = pd.read_csv(quick_results / "films" / "films.csv")
+    assert list(zip(films.experiment, films.row)) == list(REFERENCE_FILMS)
+    report = (quick_results / "REPORT.md").read_text()
+    for r in films.itertuples():
+        with Image.open(quick_results / "films" / r.film) as im:
+            assert im.n_frames == r.frames > 10
+        t = pd.read_csv(quick_results / r.experiment / "trials.csv")
+        key = "row" if r.experiment.startswith("intercept") else "target"
+        assert t[(t[key] == r.row) & (t.trial == 0)].status.iloc[0] == r.status
+        assert f"(films/{r.film})" in report
+
+
+def test_gui_without_a_display_is_one_line_and_exit_1(tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    res = CliRunner().invoke(cli, ["--gui", "snapshot", "--out", str(tmp_path / "s")])
+    assert res.exit_code == 1 and "--gui needs a display" in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / "s").exists()

@@ -314,3 +314,16 @@ def test_quick_run_repeats_the_committed_trials(quick_results, name):
         else:
             same = a.fillna("").astype(str) == b.fillna("").astype(str)
         assert same.all(), f"{name}.{c}: {(~same).sum()} of {len(m)} differ, first at {m.loc[~same, keys].iloc[0].to_dict()}"
+
+
+def test_readme_embeds_a_committed_film():
+    """The README shows one of the reference run's films, and it is a GIF of many frames."""
+    import re
+
+    from PIL import Image
+
+    root = REFERENCE.parent
+    films = re.findall(r"!\[[^\]]*\]\((results/films/[^)]+\.gif)\)", (root / "README.md").read_text())
+    assert films, "README.md embeds no film from results/films/"
+    with Image.open(root / films[0]) as im:
+        assert im.n_frames > 10

@@ -12,6 +12,8 @@ class's API.  The table top is the plane z = 0 (the thesis places objects at z =
 
 from __future__ import annotations
 
+import contextlib
+
 import functools
 import math
 import os
@@ -45,9 +47,34 @@ _FREE_CLIENTS: list = []
 _MAX_FREE = 4
 
 
+#: ``p5 --gui``: whether the next client opens PyBullet's window, and the one open.
+_GUI = {"wanted": False, "client": None}
+
+
+class GuiError(RuntimeError):
+    """The simulator's window cannot be opened here (one line: why)."""
+
+
+def use_gui(on: bool = True) -> None:
+    """Make the next plant's PyBullet client the GUI window (``p5 --gui``): the same
+    physics and the camera's same TinyRenderer, so the numbers are DIRECT mode's."""
+    _GUI["wanted"] = bool(on)
+
+
+def gui_on() -> bool:
+    return _GUI["wanted"]
+
+
 def _take_client() -> BulletClient:
     if _FREE_CLIENTS:
         return _FREE_CLIENTS.pop()
+    if _GUI["wanted"] and _GUI["client"] is None:
+        try:
+            bc = BulletClient(connection_mode=pb.GUI)
+        except Exception as exc:  # no GL context, no window system
+            raise GuiError(f"--gui could not open PyBullet's window ({exc}); run without --gui") from None
+        _GUI["client"] = bc
+        return bc
     with quiet_fds():
         return BulletClient(connection_mode=pb.DIRECT)
 
@@ -128,6 +155,21 @@ def _quat_z_to(normal) -> list[float]:
     return [*(axis * math.sin(ang / 2)), math.cos(ang / 2)]
 
 
+#: The recorders filming plants made now (``filming``; the last one films).
+_FILMING: list = []
+
+
+@contextlib.contextmanager
+def filming(recorder):
+    """Every plant made inside this block calls ``recorder.tick(plant)`` after each
+    physics step (``p5 record``)."""
+    _FILMING.append(recorder)
+    try:
+        yield recorder
+    finally:
+        _FILMING.remove(recorder)
+
+
 class Plant:
     """The simulated P-5 system.  ``Plant(seed)``; use as a context manager.
 
@@ -148,6 +190,8 @@ class Plant:
         self.vidicon = Vidicon(self.spec, np.random.default_rng(cam_ss))
         self._bc = _take_client()
         self._closed = False
+        self.recorder = _FILMING[-1] if _FILMING else None  # p5 record's, while one films (``filming``)
+        self.last_frame = None  # the last frame snapped
         phys = self.spec.physics
         self.dt = float(phys.dt_s)
         self._bc.setTimeStep(self.dt)
@@ -276,6 +320,8 @@ class Plant:
             self._steps += 1
             if moving:
                 self.scene.update(self.now)
+            if self.recorder is not None:  # p5 record: it looks between steps, never steps or draws noise
+                self.recorder.tick(self)
 
     def step(self, seconds: float) -> None:
         """Advance sim time by ``seconds`` (rounded to whole physics steps), holding the arm."""
@@ -455,6 +501,7 @@ class Plant:
             grey = np.zeros_like(grey)
         fault = "drop" if drop else ("burst" if burst else ("hide" if hide else None))
         frame = Frame(grey, self.vidicon.binarise(grey), t_exp, self._frames, T05, self.laser_on, fault)
+        self.last_frame = frame
         self._frames += 1
         self._advance(fs * int(self.spec.camera.readout_frames))
         return frame

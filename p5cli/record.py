@@ -1,0 +1,225 @@
+"""Films of one trial (``p5 record``): the trial rerun with its own seed, filmed at sim time.
+
+Two panes side by side, a frame every 1/fps sim seconds:
+
+- the wrist camera: the last zoomed frame the system took (binary, as the centre finders
+  see it, or grey as the vidicon gave it), with the object's centre as its blob gives it
+  (a cross) and the sim time;
+- an outside view: a fixed PyBullet camera on the arm, the table and the object, drawn by
+  the same renderer.
+
+The recorder only looks: it renders between physics steps and never steps the world or
+draws on a random stream, so the filmed trial's record is the one its trials.csv row
+holds (``p5 record`` writes it beside the film to compare).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .plant._quiet import quiet_fds
+
+with quiet_fds():
+    import pybullet as pb
+
+#: The experiments ``p5 record`` films.
+FILMABLE = ("intercept-linear", "intercept-circular", "servo", "grasp")
+#: The outside camera: eye and target (base frame, cm), vertical field of view (deg).
+OUTSIDE_EYE_CM = (200.0, -220.0, 160.0)
+OUTSIDE_TARGET_CM = (85.0, 0.0, 20.0)
+OUTSIDE_FOV_DEG = 45.0
+PANE = (320, 240)
+
+
+class RecordError(ValueError):
+    """A film that cannot be made as asked (one line: what was wrong, what is allowed)."""
+
+
+@dataclass
+class Recorder:
+    """Collects the composed frames of one plant's run, every ``1 / fps`` sim seconds."""
+
+    fps: float
+    binary: bool = True
+    frames: list = field(default_factory=list)
+    _next: float | None = None
+    _t0: float | None = None
+
+    def tick(self, plant) -> None:
+        now = plant.now
+        if self._t0 is None:
+            self._t0 = self._next = now
+        if now + 1e-9 < self._next:
+            return
+        self._next += 1.0 / self.fps
+        self.frames.append(compose(wrist_pane(plant, self.binary), outside_pane(plant), now - self._t0))
+
+
+def wrist_pane(plant, binary: bool = True) -> np.ndarray:
+    """The last zoomed frame (binary as the centre finders see it, or grey as the vidicon
+    gave it; as RGB) with its blob's centre crossed; black before the first."""
+    from .vision import find_blob
+
+    w, h = plant.intrinsics.zoom_size
+    frame = plant.last_frame
+    if frame is None:
+        return np.zeros((h, w, 3), np.uint8)
+    pixels = np.where(frame.binary, 255, 0) if binary else np.clip(frame.grey, 0, 255)
+    img = np.repeat(pixels.astype(np.uint8)[..., None], 3, axis=2)
+    blob = find_blob(frame.binary, 20)
+    if blob is not None:
+        c, r = (int(round(v)) for v in blob[0])
+        img[max(r - 6, 0):r + 7, min(max(c, 0), w - 1)] = (255, 40, 40)
+        img[min(max(r, 0), h - 1), max(c - 6, 0):c + 7] = (255, 40, 40)
+    return img
+
+
+def outside_pane(plant) -> np.ndarray:
+    """The fixed outside camera's RGB view of the world as it is now."""
+    plant._sync_scene()  # a kinematic object put where its motion has it now
+    w, h = PANE
+    view = pb.computeViewMatrix([v / 100.0 for v in OUTSIDE_EYE_CM], [v / 100.0 for v in OUTSIDE_TARGET_CM],
+                                [0.0, 0.0, 1.0])
+    proj = pb.computeProjectionMatrixFOV(OUTSIDE_FOV_DEG, w / h, 0.05, 6.0)
+    scene = plant.scene
+    was = scene._ground_shown  # the wrist renders leave out the floor and table when the table fills the view
+    scene.show_ground(True, True)
+    img = plant._bc.getCameraImage(w, h, viewMatrix=view, projectionMatrix=proj, renderer=pb.ER_TINY_RENDERER,
+                                   lightDirection=[0.4, -0.6, 1.0])[2]
+    scene.show_ground(*was)
+    return np.asarray(img, dtype=np.uint8).reshape(h, w, 4)[..., :3]
+
+
+def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float) -> np.ndarray:
+    """The two panes side by side, the sim time on the wrist pane."""
+    from PIL import Image, ImageDraw
+
+    h = max(wrist.shape[0], outside.shape[0])
+    canvas = np.zeros((h, wrist.shape[1] + outside.shape[1], 3), np.uint8)
+    canvas[:wrist.shape[0], :wrist.shape[1]] = wrist
+    canvas[:outside.shape[0], wrist.shape[1]:] = outside
+    im = Image.fromarray(canvas)
+    ImageDraw.Draw(im).text((6, 4), f"t = {t_s:5.2f} s (sim)", fill=(255, 255, 0))
+    return np.asarray(im)
+
+
+def check_backend(path: Path) -> None:
+    """RecordError (one line, naming the extra to install) when ``path``'s format cannot be
+    written here: an MP4 needs imageio with an ffmpeg backend, a GIF only Pillow."""
+    if Path(path).suffix.lower() != ".mp4":
+        return
+    try:
+        import imageio.v2 as imageio
+
+        imageio.get_writer  # noqa: B018
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise RecordError(f"{Path(path).name}: an MP4 needs imageio with an ffmpeg backend (pip install "
+                          f"'imageio[ffmpeg]'); a .gif needs nothing more") from None
+
+
+def write_film(frames: list, path: Path, fps: float) -> Path:
+    """``frames`` as a GIF (Pillow) or, with imageio's ffmpeg backend installed, an MP4."""
+    if not frames:
+        raise RecordError("the trial gave no frames to film")
+    path = Path(path)
+    if path.suffix.lower() == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f).convert("P", palette=Image.Palette.ADAPTIVE, colors=128) for f in frames]
+        tmp = path.with_name(path.name + ".partial")
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=int(round(1000.0 / fps)), loop=0)
+        tmp.replace(path)
+        return path
+    check_backend(path)
+    import imageio.v2 as imageio
+
+    writer = imageio.get_writer(str(path.with_name(path.name + ".partial")), format="FFMPEG", fps=fps)
+    with writer:
+        for f in frames:
+            writer.append_data(f)
+    path.with_name(path.name + ".partial").replace(path)
+    return path
+
+
+def task_key(name: str, task) -> tuple[str, int]:
+    """(row, trial) of an experiment's task: Table 4.2's row, the servo's run label (its
+    target, law and speed), the grasp's target; the trial index within it."""
+    if name in ("intercept-linear", "intercept-circular"):
+        return task.row, int(task.trial)
+    if name == "servo":
+        from .protocols.servo import run_label
+
+        return run_label(task.target, task.law, task.speed), 0
+    return task.target, int(task.trial)
+
+
+def choose_task(name: str, tasks: list, row: str | None, trial: int):
+    """The task ``row`` (default the first task's), trial ``trial``; RecordError naming what exists."""
+    keys = [task_key(name, t) for t in tasks]
+    rows = list(dict.fromkeys(k[0] for k in keys))
+    row = rows[0] if row is None else row
+    if row not in rows:
+        raise RecordError(f"{name} has no row {row!r}; its rows: {', '.join(rows)}")
+    trials = [k[1] for k in keys if k[0] == row]
+    if trial not in trials:
+        raise RecordError(f"{name} row {row!r} has trials 0 to {max(trials)}, not {trial}")
+    return tasks[keys.index((row, trial))]
+
+
+def film_trial(exp, task, fps: float, binary: bool = True):
+    """Run ``exp``'s trial ``task`` with every plant it makes filmed; (record, frames)."""
+    from .plant import world
+
+    rec = Recorder(float(fps), binary)
+    with world.filming(rec):
+        record = exp.trial(task)
+    return record, rec.frames
+
+
+def frame_count(duration_s: float, fps: float) -> int:
+    """Frames a run of ``duration_s`` sim seconds gives at ``fps`` (the first at its start)."""
+    return int(math.floor(duration_s * fps + 1e-9)) + 1
+
+
+#: What ``p5 reproduce`` films into OUT/films: one trial of each Table 4.2 motion, one grasp per target.
+REFERENCE_FILMS = (("intercept-linear", "linear x T=5"), ("intercept-linear", "linear y T=5"),
+                   ("intercept-circular", "circular T=5"), ("grasp", "static"), ("grasp", "linear"),
+                   ("grasp", "circular"), ("grasp", "bar"))
+
+
+def film_name(name: str, row: str) -> str:
+    """A film's file name: the experiment and row, e.g. intercept-linear_linear-x-T5.gif."""
+    slug = "".join(ch if ch.isalnum() else "-" for ch in row.replace("=", "")).strip("-")
+    return f"{name}_{slug}.gif"
+
+
+def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0) -> "pd.DataFrame":
+    """``REFERENCE_FILMS``' trial 0 each into ``folder`` (binary wrist frames, GIF) and
+    films.csv (film, experiment, row, trial, status, frames, sim s); ``settings_of(name)``
+    and ``ctx_of(name, settings)`` give each experiment's settings and context as the run
+    used them, so a film's trial is the run's."""
+    import pandas as pd
+
+    from .protocols import EXPERIMENTS
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name, row in REFERENCE_FILMS:
+        exp = EXPERIMENTS[name]
+        ctx = ctx_of(name, settings_of(name))
+        task = choose_task(name, exp.tasks(ctx), row, 0)
+        record, frames = film_trial(exp, task, fps)
+        f = write_film(frames, folder / film_name(name, row), fps)
+        status = record.get("status", "") if isinstance(record, dict) else record[0].get("status", "")
+        rows.append({"film": f.name, "experiment": name, "row": row, "trial": 0, "status": status,
+                     "frames": len(frames), "fps": fps})
+    table = pd.DataFrame(rows)
+    table.to_csv(folder / "films.csv", index=False)
+    return table

@@ -1,0 +1,64 @@
+"""`p5 record`: one trial filmed at sim time, the same trial as the run's."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from p5cli.cli import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_record_films_the_committed_trial(tmp_path):
+    """A Table 4.2 trial of the reference run (its plant and calibration): the GIF has a
+    frame every 1/fps of the trial's sim time, both panes side by side, and the rerun
+    trial's row is the committed trials.csv row (only wall-clock columns may differ)."""
+    from PIL import Image
+
+    from conftest import reference_plant_file
+
+    plant = reference_plant_file()
+    out = tmp_path / "t3.gif"
+    res = CliRunner().invoke(cli, ["record", "intercept-linear", "--row", "linear y T=3", "--trial", "1",
+                                   "--out", str(out), "--fps", "10",
+                                   "--calibration", str(ROOT / "results" / "calibration" / "calibration.json"),
+                                   *(["--plant", plant] if plant else [])])
+    assert res.exit_code == 0, res.output
+    row = pd.read_csv(tmp_path / "t3.trial.csv")
+    ref = pd.read_csv(ROOT / "results" / "intercept-linear" / "trials.csv")
+    ref = ref[(ref.row == "linear y T=3") & (ref.trial == 1)]
+    assert len(row) == 1 and list(row.columns) == list(ref.columns)
+    for c in row.columns:
+        if c in ("calc_wall_s",):
+            continue
+        a, b = row[c].iloc[0], ref[c].iloc[0]
+        assert (a == b) or (isinstance(a, float) and math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-9)), c
+    with Image.open(out) as im:
+        frames, size = im.n_frames, im.size
+    # the plant's first physics step to its last: sim_s less one step, a frame each 0.1 s from the first
+    expected = math.floor(float(row.sim_s.iloc[0]) * 10) + 1
+    assert abs(frames - expected) <= 1 and size == (256 + 320, 240)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["servo", "--out", "{d}/film.avi"], ".gif or an .mp4"),
+    (["servo", "--out", "{d}/missing/film.gif"], "no folder"),
+    (["servo", "--row", "tumbling", "--out", "{d}/film.gif", "--calibration", "{cal}"], "its rows: static paper"),
+    (["grasp", "--row", "bar", "--trial", "500", "--out", "{d}/film.gif"], "trials 0 to 74"),
+    (["grasp", "--out", "{d}/film.mp4"], "imageio"),
+])
+def test_record_refuses_what_it_cannot_film(tmp_path, calibration_file, args, needle, monkeypatch):
+    import p5cli.record as rec
+
+    if needle == "imageio":  # what an MP4 needs, said in one line before anything is filmed
+        monkeypatch.setitem(sys.modules, "imageio", None)
+        monkeypatch.setitem(sys.modules, "imageio.v2", None)
+        monkeypatch.setattr(rec, "film_trial", lambda *a: pytest.fail("filmed before the backend check"))
+    args = [a.format(d=tmp_path, cal=calibration_file) for a in args]
+    res = CliRunner().invoke(cli, ["record", *args])
+    assert res.exit_code != 0 and needle in res.output and "Traceback" not in res.output, res.output
