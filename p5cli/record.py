@@ -8,6 +8,10 @@ Two panes side by side, a frame every 1/fps sim seconds:
 - an outside view: a fixed PyBullet camera on the arm, the table and the object, drawn by
   the same renderer.
 
+A Table 4.2 trial's film also names its three look images as they are taken, crosses the
+predicted point on the table in the outside view once it is predicted, and gives the
+final error at the last snap (from the trial's record, drawn after the run).
+
 The recorder only looks: it renders between physics steps and never steps the world or
 draws on a random stream, so the filmed trial's record is the one its trials.csv row
 holds (``p5 record`` writes it beside the film to compare).
@@ -41,11 +45,12 @@ class RecordError(ValueError):
 
 @dataclass
 class Recorder:
-    """Collects the composed frames of one plant's run, every ``1 / fps`` sim seconds."""
+    """Collects one plant's panes every ``1 / fps`` sim seconds; ``films(notes)`` composes
+    them, with what the trial's record says drawn on (``notes``: see ``trial_notes``)."""
 
     fps: float
     binary: bool = True
-    frames: list = field(default_factory=list)
+    raw: list = field(default_factory=list)
     _next: float | None = None
     _t0: float | None = None
 
@@ -56,7 +61,34 @@ class Recorder:
         if now + 1e-9 < self._next:
             return
         self._next += 1.0 / self.fps
-        self.frames.append(compose(wrist_pane(plant, self.binary), outside_pane(plant), now - self._t0))
+        self.raw.append((now, wrist_pane(plant, self.binary), outside_pane(plant)))
+
+    def films(self, notes=None) -> list:
+        notes = notes or (lambda t, last: ([], []))
+        n = len(self.raw)
+        return [compose(w, o, t - self._t0, *notes(t, k == n - 1)) for k, (t, w, o) in enumerate(self.raw)]
+
+
+def trial_notes(name: str, record):
+    """What a filmed frame at plant time t (``last``: the film's last) shows of the trial's
+    record: a Table 4.2 trial's three look images (as they are taken), the predicted point
+    on the table (a cross in the outside view, once predicted) and the final error (at the
+    last snap); (lines, points)."""
+    if not (name.startswith("intercept") and isinstance(record, dict) and "t3_s" in record):
+        return None
+    looks = list(record.get("t_images_s") or [])
+    t3, t_final = record.get("t3_s", math.inf), record.get("t_final_s", math.inf)
+    target = (record.get("target_x_cm"), record.get("target_y_cm"))
+
+    def notes(t, last=False):
+        lines = [f"look image {k + 1}" for k, tk in enumerate(looks) if abs(t - tk) < 0.1]
+        points = [target] if t >= t3 and all(v is not None and v == v for v in target) else []
+        if t >= t3:
+            lines.append(f"predicted ({target[0]:.1f}, {target[1]:.1f}) cm")
+        if t >= t_final or last:  # the last frame is the final snap's (it may end between two film frames)
+            lines.append(f"final error ({record.get('err_x', math.nan):.1f}, {record.get('err_y', math.nan):.1f}) px")
+        return lines, points
+    return notes
 
 
 def wrist_pane(plant, binary: bool = True) -> np.ndarray:
@@ -82,9 +114,7 @@ def outside_pane(plant) -> np.ndarray:
     """The fixed outside camera's RGB view of the world as it is now."""
     plant._sync_scene()  # a kinematic object put where its motion has it now
     w, h = PANE
-    view = pb.computeViewMatrix([v / 100.0 for v in OUTSIDE_EYE_CM], [v / 100.0 for v in OUTSIDE_TARGET_CM],
-                                [0.0, 0.0, 1.0])
-    proj = pb.computeProjectionMatrixFOV(OUTSIDE_FOV_DEG, w / h, 0.05, 6.0)
+    view, proj = _outside_matrices()
     scene = plant.scene
     was = scene._ground_shown  # the wrist renders leave out the floor and table when the table fills the view
     scene.show_ground(True, True)
@@ -94,8 +124,25 @@ def outside_pane(plant) -> np.ndarray:
     return np.asarray(img, dtype=np.uint8).reshape(h, w, 4)[..., :3]
 
 
-def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float) -> np.ndarray:
-    """The two panes side by side, the sim time on the wrist pane."""
+def _outside_matrices():
+    w, h = PANE
+    view = pb.computeViewMatrix([v / 100.0 for v in OUTSIDE_EYE_CM], [v / 100.0 for v in OUTSIDE_TARGET_CM],
+                                [0.0, 0.0, 1.0])
+    return view, pb.computeProjectionMatrixFOV(OUTSIDE_FOV_DEG, w / h, 0.05, 6.0)
+
+
+def outside_pixel(x_cm: float, y_cm: float, z_cm: float = 0.0) -> tuple[float, float]:
+    """Where a base-frame point falls in the outside view (col, row)."""
+    view, proj = (np.asarray(m, dtype=float).reshape(4, 4).T for m in _outside_matrices())
+    clip = proj @ view @ np.array([x_cm / 100.0, y_cm / 100.0, z_cm / 100.0, 1.0])
+    ndc = clip[:3] / clip[3]
+    w, h = PANE
+    return (ndc[0] + 1.0) / 2.0 * w, (1.0 - ndc[1]) / 2.0 * h
+
+
+def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points=()) -> np.ndarray:
+    """The two panes side by side, the sim time and ``lines`` on the wrist pane, ``points``
+    (base cm on the table) crossed in the outside view."""
     from PIL import Image, ImageDraw
 
     h = max(wrist.shape[0], outside.shape[0])
@@ -103,7 +150,15 @@ def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float) -> np.ndarray:
     canvas[:wrist.shape[0], :wrist.shape[1]] = wrist
     canvas[:outside.shape[0], wrist.shape[1]:] = outside
     im = Image.fromarray(canvas)
-    ImageDraw.Draw(im).text((6, 4), f"t = {t_s:5.2f} s (sim)", fill=(255, 255, 0))
+    draw = ImageDraw.Draw(im)
+    draw.text((6, 4), f"t = {t_s:5.2f} s (sim)", fill=(255, 255, 0))
+    for k, line in enumerate(lines):
+        draw.text((6, 18 + 12 * k), line, fill=(255, 255, 0))
+    for x, y in points:
+        c, r = outside_pixel(x, y)
+        c += wrist.shape[1]
+        draw.line([(c - 6, r), (c + 6, r)], fill=(0, 220, 0), width=2)
+        draw.line([(c, r - 6), (c, r + 6)], fill=(0, 220, 0), width=2)
     return np.asarray(im)
 
 
@@ -179,7 +234,7 @@ def film_trial(exp, task, fps: float, binary: bool = True):
     rec = Recorder(float(fps), binary)
     with world.filming(rec):
         record = exp.trial(task)
-    return record, rec.frames
+    return record, rec.films(trial_notes(exp.name, record))
 
 
 def frame_count(duration_s: float, fps: float) -> int:
