@@ -4,9 +4,10 @@ Two panes side by side, a frame every 1/fps sim seconds:
 
 - the wrist camera: the last zoomed frame the system took (binary, as the centre finders
   see it, or grey as the vidicon gave it), with the object's centre as its blob gives it
-  (a cross) and the sim time;
+  (a cross), the calibrated laser pixel the error is measured to (an orange ring) and the
+  sim time;
 - an outside view: a fixed PyBullet camera on the arm, the table and the object, drawn by
-  the same renderer.
+  the same renderer, the laser's spot ringed while the laser is on.
 
 A Table 4.2 trial's film also names its three look images as they are taken, crosses the
 predicted point on the table in the outside view once it is predicted, and gives the
@@ -50,6 +51,7 @@ class Recorder:
 
     fps: float
     binary: bool = True
+    laser_zoomed: tuple | None = None  # the calibrated laser pixel (zoomed col, row), ringed on the wrist pane
     raw: list = field(default_factory=list)
     _next: float | None = None
     _t0: float | None = None
@@ -61,12 +63,13 @@ class Recorder:
         if now + 1e-9 < self._next:
             return
         self._next += 1.0 / self.fps
-        self.raw.append((now, wrist_pane(plant, self.binary), outside_pane(plant)))
+        self.raw.append((now, wrist_pane(plant, self.binary), outside_pane(plant), laser_point(plant)))
 
     def films(self, notes=None) -> list:
         notes = notes or (lambda t, last: ([], []))
         n = len(self.raw)
-        return [compose(w, o, t - self._t0, *notes(t, k == n - 1)) for k, (t, w, o) in enumerate(self.raw)]
+        return [compose(w, o, t - self._t0, *notes(t, k == n - 1), laser=spot, aim=self.laser_zoomed)
+                for k, (t, w, o, spot) in enumerate(self.raw)]
 
 
 def trial_notes(name: str, record):
@@ -89,6 +92,15 @@ def trial_notes(name: str, record):
             lines.append(f"final error ({record.get('err_x', math.nan):.1f}, {record.get('err_y', math.nan):.1f}) px")
         return lines, points
     return notes
+
+
+def laser_point(plant):
+    """Where the laser's spot is (base cm), when the laser is on; None when it is off."""
+    if not plant.laser_on:
+        return None
+    plant._place_laser_spot()  # a visual-only body put where the beam meets the world (as before a snap)
+    pos = plant._bc.getBasePositionAndOrientation(plant.spot)[0]
+    return None if pos[2] < -1.0 else tuple(100.0 * v for v in pos)
 
 
 def wrist_pane(plant, binary: bool = True) -> np.ndarray:
@@ -140,9 +152,12 @@ def outside_pixel(x_cm: float, y_cm: float, z_cm: float = 0.0) -> tuple[float, f
     return (ndc[0] + 1.0) / 2.0 * w, (1.0 - ndc[1]) / 2.0 * h
 
 
-def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points=()) -> np.ndarray:
+def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points=(), laser=None,
+            aim=None) -> np.ndarray:
     """The two panes side by side, the sim time and ``lines`` on the wrist pane, ``points``
-    (base cm on the table) crossed in the outside view."""
+    (base cm on the table) crossed in the outside view, the laser's spot (base cm) ringed
+    there when it is on, and ``aim`` (the calibrated laser pixel, zoomed col, row: where the
+    error is measured to) ringed on the wrist pane."""
     from PIL import Image, ImageDraw
 
     h = max(wrist.shape[0], outside.shape[0])
@@ -152,6 +167,9 @@ def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points
     im = Image.fromarray(canvas)
     draw = ImageDraw.Draw(im)
     draw.text((6, 4), f"t = {t_s:5.2f} s (sim)", fill=(255, 255, 0))
+    if aim is not None:
+        c, r = aim
+        draw.ellipse([(c - 4, r - 4), (c + 4, r + 4)], outline=(255, 140, 0), width=1)
     for k, line in enumerate(lines):
         draw.text((6, 18 + 12 * k), line, fill=(255, 255, 0))
     for x, y in points:
@@ -159,6 +177,11 @@ def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points
         c += wrist.shape[1]
         draw.line([(c - 6, r), (c + 6, r)], fill=(0, 220, 0), width=2)
         draw.line([(c, r - 6), (c, r + 6)], fill=(0, 220, 0), width=2)
+    if laser is not None:
+        c, r = outside_pixel(*laser)
+        c += wrist.shape[1]
+        draw.ellipse([(c - 5, r - 5), (c + 5, r + 5)], outline=(255, 40, 40), width=2)
+        draw.text((c + 7, r - 6), "laser", fill=(255, 40, 40))
     return np.asarray(im)
 
 
@@ -231,7 +254,11 @@ def film_trial(exp, task, fps: float, binary: bool = True):
     """Run ``exp``'s trial ``task`` with every plant it makes filmed; (record, frames)."""
     from .plant import world
 
-    rec = Recorder(float(fps), binary)
+    from .vision import centred_to_zoomed
+
+    cal = getattr(task, "calibration", None)
+    aim = tuple(float(v) for v in centred_to_zoomed(np.asarray(cal.laser_px))) if cal is not None else None
+    rec = Recorder(float(fps), binary, aim)
     with world.filming(rec):
         record = exp.trial(task)
     return record, rec.films(trial_notes(exp.name, record))
