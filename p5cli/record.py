@@ -66,7 +66,7 @@ class Recorder:
         self.raw.append((now, wrist_pane(plant, self.binary), outside_pane(plant), laser_point(plant)))
 
     def films(self, notes=None) -> list:
-        notes = notes or (lambda t, last: ([], []))
+        notes = notes or (lambda t, last: ([], [], []))
         n = len(self.raw)
         return [compose(w, o, t - self._t0, *notes(t, k == n - 1), laser=spot, aim=self.laser_zoomed)
                 for k, (t, w, o, spot) in enumerate(self.raw)]
@@ -75,13 +75,17 @@ class Recorder:
 def trial_notes(name: str, record):
     """What a filmed frame at plant time t (``last``: the film's last) shows of the trial's
     record: a Table 4.2 trial's three look images (as they are taken), the predicted point
-    on the table (a cross in the outside view, once predicted) and the final error (at the
-    last snap); (lines, points)."""
+    on the table (a cross in the outside view, once predicted) and in the third look image
+    (a cross on the wrist pane, which shows it until the final snap), and the final error
+    (at the last snap); (lines, points, wrist points)."""
+    from .vision import centred_to_zoomed
+
     if not (name.startswith("intercept") and isinstance(record, dict) and "t3_s" in record):
         return None
     looks = list(record.get("t_images_s") or [])
     t3, t_final = record.get("t3_s", math.inf), record.get("t_final_s", math.inf)
     target = (record.get("target_x_cm"), record.get("target_y_cm"))
+    pred = (record.get("pred_x"), record.get("pred_y"))  # full-frame centred px of the look's own image
 
     def notes(t, last=False):
         lines = [f"look image {k + 1}" for k, tk in enumerate(looks) if abs(t - tk) < 0.1]
@@ -90,7 +94,9 @@ def trial_notes(name: str, record):
             lines.append(f"predicted ({target[0]:.1f}, {target[1]:.1f}) cm")
         if t >= t_final or last:  # the last frame is the final snap's (it may end between two film frames)
             lines.append(f"final error ({record.get('err_x', math.nan):.1f}, {record.get('err_y', math.nan):.1f}) px")
-        return lines, points
+        # on the third look image, shown until the final snap, where the estimate puts the object
+        seen = [pred] if t3 <= t < t_final and not last and all(v is not None and v == v for v in pred) else []
+        return lines, points, [tuple(float(v) for v in centred_to_zoomed(np.asarray(p, dtype=float))) for p in seen]
     return notes
 
 
@@ -152,12 +158,13 @@ def outside_pixel(x_cm: float, y_cm: float, z_cm: float = 0.0) -> tuple[float, f
     return (ndc[0] + 1.0) / 2.0 * w, (1.0 - ndc[1]) / 2.0 * h
 
 
-def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points=(), laser=None,
-            aim=None) -> np.ndarray:
+def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points=(), wrist_points=(),
+            laser=None, aim=None) -> np.ndarray:
     """The two panes side by side, the sim time and ``lines`` on the wrist pane, ``points``
     (base cm on the table) crossed in the outside view, the laser's spot (base cm) ringed
     there when it is on, and ``aim`` (the calibrated laser pixel, zoomed col, row: where the
-    error is measured to) ringed on the wrist pane."""
+    error is measured to) ringed on the wrist pane, ``wrist_points`` (zoomed col, row)
+    crossed in green there."""
     from PIL import Image, ImageDraw
 
     h = max(wrist.shape[0], outside.shape[0])
@@ -167,6 +174,9 @@ def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points
     im = Image.fromarray(canvas)
     draw = ImageDraw.Draw(im)
     draw.text((6, 4), f"t = {t_s:5.2f} s (sim)", fill=(255, 255, 0))
+    for c, r in wrist_points:
+        draw.line([(c - 5, r), (c + 5, r)], fill=(0, 220, 0), width=1)
+        draw.line([(c, r - 5), (c, r + 5)], fill=(0, 220, 0), width=1)
     if aim is not None:
         c, r = aim
         draw.ellipse([(c - 4, r - 4), (c + 4, r + 4)], outline=(255, 140, 0), width=1)
