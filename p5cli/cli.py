@@ -18,7 +18,7 @@ from .calibration import CalibrationError
 from .distributed import SchedulerError
 from .plant.spec import SpecError, load_spec
 from .plant.world import GuiError
-from .record import RecordError
+from .record import FILMABLE, RecordError
 from .runner import JournalError, RunOptions, UsageError, is_complete, output_folder
 from .settings import SettingsError
 
@@ -494,7 +494,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
 
 
 @cli.command()
-@click.argument("experiment", type=click.Choice(["intercept-linear", "intercept-circular", "servo", "grasp"]))
+@click.argument("experiment", type=click.Choice(list(FILMABLE)))
 @click.option("--row", default=None,
               help="Which row: a Table 4.2 row (e.g. 'linear y T=5'), a servo run ('circular feedforward 1x') or a "
                    "grasp target ('bar'); default the experiment's first.")

@@ -274,11 +274,6 @@ def film_trial(exp, task, fps: float, binary: bool = True):
     return record, rec.films(trial_notes(exp.name, record))
 
 
-def frame_count(duration_s: float, fps: float) -> int:
-    """Frames a run of ``duration_s`` sim seconds gives at ``fps`` (the first at its start)."""
-    return int(math.floor(duration_s * fps + 1e-9)) + 1
-
-
 #: What ``p5 reproduce`` films into OUT/films: one trial of each Table 4.2 motion, one grasp per target.
 REFERENCE_FILMS = (("intercept-linear", "linear x T=5"), ("intercept-linear", "linear y T=5"),
                    ("intercept-circular", "circular T=5"), ("grasp", "static"), ("grasp", "linear"),
