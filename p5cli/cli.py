@@ -459,34 +459,29 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
     write REPORT.md."""
     from .protocols import EXPERIMENTS
-    from .reproduce import reproduce_all
+    from .reproduce import reproduce_all, reproduce_steps
 
     load_spec(plant_file)  # a bad plant file stops the run before the folder is touched
     root = output_folder(out, force, resume)
     t0 = time.perf_counter()
-    steps = ["snapshot", "calibration", *EXPERIMENTS, "films", *(["grasp-sweep"] if with_grasp_sweep else []),
-             *(["sensitivity"] if with_sensitivity else [])]
+    steps = reproduce_steps(with_sensitivity, with_grasp_sweep)
+
+    def label(name):
+        return f"[{steps.index(name) + 1}/{len(steps)}] {name}"
 
     def announce(name):  # "[k/n] name" on stderr as each step starts (a plain line: no control characters)
-        if not quiet and name in steps:
-            click.echo(f"[{steps.index(name) + 1}/{len(steps)}] {name}", err=True)
-
-    def progress(name):
-        announce(name)
-        return _progress(f"[{steps.index(name) + 1}/{len(steps)}] {name}" if name in steps else name)
+        if not quiet:
+            click.echo(label(name), err=True)
 
     def step(name, seconds, comp):
         click.echo(f"{name}: {root / name} [{seconds:.0f} s]")
         if comp is not None and name in EXPERIMENTS:
             _echo_comparison(EXPERIMENTS[name].headline(comp))
-        nxt = steps.index(name) + 1 if name in steps else None
-        if nxt is not None and nxt < len(steps) and steps[nxt] in ("calibration", "films", "sensitivity"):
-            announce(steps[nxt])  # the steps without a progress bar of their own
 
-    announce("snapshot")
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
-                           progress=None if quiet else progress, on_step=step, faults=faults,
-                           sensitivity=with_sensitivity, plant_file=plant_file, grasp_sweep=with_grasp_sweep)
+                           progress=None if quiet else (lambda name: _progress(label(name))), on_step=step,
+                           on_start=announce, faults=faults, sensitivity=with_sensitivity, plant_file=plant_file,
+                           grasp_sweep=with_grasp_sweep)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
     from .report import run_table
 

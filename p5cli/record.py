@@ -158,6 +158,12 @@ def outside_pixel(x_cm: float, y_cm: float, z_cm: float = 0.0) -> tuple[float, f
     return (ndc[0] + 1.0) / 2.0 * w, (1.0 - ndc[1]) / 2.0 * h
 
 
+def _cross(draw, c: float, r: float, half: int, width: int) -> None:
+    """A green cross of ``half`` px arms at (col ``c``, row ``r``)."""
+    draw.line([(c - half, r), (c + half, r)], fill=(0, 220, 0), width=width)
+    draw.line([(c, r - half), (c, r + half)], fill=(0, 220, 0), width=width)
+
+
 def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points=(), wrist_points=(),
             laser=None, aim=None) -> np.ndarray:
     """The two panes side by side, the sim time and ``lines`` on the wrist pane, ``points``
@@ -175,8 +181,7 @@ def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points
     draw = ImageDraw.Draw(im)
     draw.text((6, 4), f"t = {t_s:5.2f} s (sim)", fill=(255, 255, 0))
     for c, r in wrist_points:
-        draw.line([(c - 5, r), (c + 5, r)], fill=(0, 220, 0), width=1)
-        draw.line([(c, r - 5), (c, r + 5)], fill=(0, 220, 0), width=1)
+        _cross(draw, c, r, 5, 1)
     if aim is not None:
         c, r = aim
         draw.ellipse([(c - 4, r - 4), (c + 4, r + 4)], outline=(255, 140, 0), width=1)
@@ -184,9 +189,7 @@ def compose(wrist: np.ndarray, outside: np.ndarray, t_s: float, lines=(), points
         draw.text((6, 18 + 12 * k), line, fill=(255, 255, 0))
     for x, y in points:
         c, r = outside_pixel(x, y)
-        c += wrist.shape[1]
-        draw.line([(c - 6, r), (c + 6, r)], fill=(0, 220, 0), width=2)
-        draw.line([(c, r - 6), (c, r + 6)], fill=(0, 220, 0), width=2)
+        _cross(draw, c + wrist.shape[1], r, 6, 2)
     if laser is not None:
         c, r = outside_pixel(*laser)
         c += wrist.shape[1]
@@ -201,9 +204,7 @@ def check_backend(path: Path) -> None:
     if Path(path).suffix.lower() != ".mp4":
         return
     try:
-        import imageio.v2 as imageio
-
-        imageio.get_writer  # noqa: B018
+        import imageio.v2  # noqa: F401
         import imageio_ffmpeg  # noqa: F401
     except ImportError:
         raise RecordError(f"{Path(path).name}: an MP4 needs imageio with an ffmpeg backend (pip install "

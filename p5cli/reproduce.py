@@ -50,14 +50,24 @@ def quick_counts() -> dict:
     return {name: exp.quick for name, exp in EXPERIMENTS.items() if exp.quick}
 
 
+def reproduce_steps(sensitivity: bool = False, grasp_sweep: bool = False, films: bool = True) -> list[str]:
+    """The steps ``reproduce_all`` takes, in its order."""
+    from .protocols import EXPERIMENTS
+
+    return ["snapshot", "calibration", *EXPERIMENTS, *(["films"] if films else []),
+            *(["grasp-sweep"] if grasp_sweep else []), *(["sensitivity"] if sensitivity else [])]
+
+
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
                   progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False,
-                  plant_file: str | Path | None = None, grasp_sweep: bool = False, films: bool = True) -> Path:
+                  plant_file: str | Path | None = None, grasp_sweep: bool = False, films: bool = True,
+                  on_start=None) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
-    ``on_step(name, seconds, comparison)`` after each (``run.resume`` keeps an experiment only
-    when its manifest holds the run's plant); ``sensitivity``: also ``p5
+    ``on_start(name)`` as each step (``reproduce_steps``) starts and ``on_step(name, seconds,
+    comparison)`` after it (``run.resume`` keeps an experiment only when its manifest holds
+    the run's plant); ``sensitivity``: also ``p5
     sensitivity`` (experiments/sensitivity.toml, never reduced: its counts are its own)
     into ``root/sensitivity`` (kept on resume when finished), around the run's plant;
     ``plant_file``: the plant (default the package's plant.toml), with the settings its
@@ -74,17 +84,21 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     clean = load_spec(plant_file)
     spec = clean.with_faults(faults or {})  # the experiments run under the faults, the calibration clean
     done = on_step or (lambda name, seconds, comp: None)
+    start = on_start or (lambda name: None)
 
+    start("snapshot")
     t = time.perf_counter()
     snap = root / "snapshot"
     if not (run.resume and (snap / "snapshot.json").exists()):
         snap.mkdir(parents=True, exist_ok=True)
         run_snapshot(snap, clean, seed)
     done("snapshot", time.perf_counter() - t, None)
+    start("calibration")
     t = time.perf_counter()
     cal = ensure_calibration(root / "calibration", clean, seed, run.resume)
     done("calibration", time.perf_counter() - t, None)
     for name, exp in EXPERIMENTS.items():
+        start(name)
         t = time.perf_counter()
         d = root / name
         d.mkdir(parents=True, exist_ok=True)
@@ -101,6 +115,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     if films:
         from .record import film_reference
 
+        start("films")
         t = time.perf_counter()
         d = root / "films"
         if not (run.resume and (d / "films.csv").exists() and made_by(root / "grasp", spec)):
@@ -115,6 +130,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
             film_reference(d, settings_of, ctx_of)
         done("films", time.perf_counter() - t, None)
     if grasp_sweep:
+        start("grasp-sweep")
         t = time.perf_counter()
         d = root / "grasp-sweep"
         d.mkdir(parents=True, exist_ok=True)
@@ -127,6 +143,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     if sensitivity:
         from .sensitivity import load_sensitivity, run_sensitivity
 
+        start("sensitivity")
         t = time.perf_counter()
         d = root / "sensitivity"
         if not (run.resume and (d / "manifest.json").exists() and made_by(d, clean)):

@@ -159,9 +159,10 @@ def test_reproduce_quiet_keeps_stderr_empty(run, tmp_path, monkeypatch):
 
     seen = {}
 
-    def fake(root, progress=None, on_step=None, **kw):
+    def fake(root, progress=None, on_step=None, on_start=None, **kw):
         seen["progress"] = progress
         for name in ("snapshot", "calibration"):
+            on_start(name)
             on_step(name, 0.0, None)
         (root / "REPORT.md").write_text("")
         return root / "REPORT.md"

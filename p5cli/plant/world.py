@@ -13,7 +13,6 @@ class's API.  The table top is the plane z = 0 (the thesis places objects at z =
 from __future__ import annotations
 
 import contextlib
-
 import functools
 import math
 import os

@@ -160,6 +160,9 @@ def servo_run(task: ServoTask) -> dict:
         else:
             depth = InverseDepthEstimator(1.0 / s.depth0_cm, s.depth_p0, s.depth_s, s.depth_noise)
         motion = TargetMotion(s.target_q, s.target_r)
+
+        def usable(z: float) -> float:  # an estimate the law can use, else the estimator's start
+            return z if math.isfinite(z) and z > 1.0 else s.depth0_cm
         q_cmd = working_joints(*spec.geometry.home_xyz_cm)  # the joint target streamed to the drive
         dip = 0.0  # the excursion commanded so far (cm, + down)
         t_prev, y_prev, p_prev = None, None, None
@@ -189,12 +192,12 @@ def servo_run(task: ServoTask) -> dict:
                 # zoomed px -> full-frame px -> normalised: the outline's equivalent radius
                 z_start = p_now[2] if z_start is None else z_start
                 depth.observe(math.sqrt(blob[1] / math.pi) * 2.0 / f, z_start - p_now[2], float(np.hypot(*y)))
-            Z = depth.depth if math.isfinite(depth.depth) and depth.depth > 1.0 else s.depth0_cm
+            Z = usable(depth.depth)
             if ff:
                 motion.update(p_now[:2], y, Z, T)
             elif y_prev is not None:
                 depth.update(y_prev[0], y_prev[1], y - y_prev, t_cam, np.zeros(3), T)
-                Z = depth.depth if math.isfinite(depth.depth) and depth.depth > 1.0 else s.depth0_cm
+                Z = usable(depth.depth)
             L_t = point_interaction(y[0], y[1], Z)[:, :2]
             J = T * L_t
             u = law.command(y, y_des, J)

@@ -7,5 +7,5 @@ from .depth import InverseDepthEstimator, OutlineDepth
 from .interaction import (P5_COLUMNS, SingularityError, check_configuration, interaction_matrix,
                           point_interaction, reduced)
 
-__all__ = ["ControlLaw", "stability_measure", "InverseDepthEstimator", "OutlineDepth", "P5_COLUMNS", "SingularityError",
-           "check_configuration", "interaction_matrix", "point_interaction", "reduced"]
+__all__ = ["ControlLaw", "stability_measure", "InverseDepthEstimator", "OutlineDepth", "P5_COLUMNS",
+           "SingularityError", "check_configuration", "interaction_matrix", "point_interaction", "reduced"]

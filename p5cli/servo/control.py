@@ -100,11 +100,14 @@ class TargetMotion:
         """A frame whose placement is not to be trusted (the object cut by the image's
         edge): the motion predicted ``T`` s on without a measurement."""
         if self.x is not None:
-            F, Q = self._model(T, self.q)
-            for i in range(2):
-                self.x[i] = F @ self.x[i]
-                self.P[i] = F @ self.P[i] @ F.T + Q
+            self._predict(T)
         return self.velocity()
+
+    def _predict(self, T: float) -> None:
+        F, Q = self._model(T, self.q)
+        for i in range(2):
+            self.x[i] = F @ self.x[i]
+            self.P[i] = F @ self.P[i] @ F.T + Q
 
     def update(self, p_cam_xy, xy_norm, Z: float, T: float, R_base_cam=DOWN) -> np.ndarray:
         """One frame: the camera at base ``p_cam_xy`` (cm) with orientation ``R_base_cam``
@@ -117,12 +120,11 @@ class TargetMotion:
             big = 1.0e4
             self.P = np.stack([np.diag([self.r, big, big])] * 2)
             return self.velocity()
-        F, Q = self._model(T, self.q)
+        self._predict(T)
         for i in range(2):
-            xi = F @ self.x[i]
-            P = F @ self.P[i] @ F.T + Q
+            P = self.P[i]
             k = P[:, 0] / (P[0, 0] + self.r)
-            self.x[i] = xi + k * (z[i] - xi[0])
+            self.x[i] = self.x[i] + k * (z[i] - self.x[i][0])
             self.P[i] = P - np.outer(k, P[0])
         return self.velocity()
 

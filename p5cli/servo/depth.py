@@ -100,8 +100,8 @@ class ScaleDepth:
     factor (1 + kappa rho), kappa = h / (pi R) (a 2 mm disk of 1.25 cm radius: 5%, 1% at the
     edge of the view), which the camera's own approach must not be confused with.  To first
     order 1 / a = alpha - beta s - gamma rho with theta = (Z_0 / R, 1 / R, kappa Z_0 / R):
-    linear in theta, estimated by a Kalman filter on that constant (recursive least squares;
-    ``drift`` lets Z_0 / R wander for an object whose height changes), and Z = alpha / beta - s.
+    linear in theta, estimated by a Kalman filter on that constant (recursive least
+    squares), and Z = alpha / beta - s.
     Every frame is compared with every other, so the radius's frame noise does not
     accumulate; a flat object sliding on the table keeps its size, so its motion cannot read
     as depth; until the camera has approached, the prior ``z0`` stands.
@@ -109,10 +109,9 @@ class ScaleDepth:
     ``rel_noise``: the radius's relative standard deviation per frame; ``rel_p0``: the
     prior's relative standard deviation on 1 / R; ``kappa_p0``: the prior's on kappa."""
 
-    def __init__(self, z0: float, rel_noise: float, rel_p0: float = 0.5, kappa_p0: float = 0.2,
-                 drift: float = 0.0):
-        self.z0, self.rel_noise, self.rel_p0 = float(z0), float(rel_noise), float(rel_p0)
-        self.kappa_p0, self.drift = float(kappa_p0), float(drift)
+    def __init__(self, z0: float, rel_noise: float, rel_p0: float = 0.5, kappa_p0: float = 0.2):
+        self.z0, self.rel_noise = float(z0), float(rel_noise)
+        self.rel_p0, self.kappa_p0 = float(rel_p0), float(kappa_p0)
         self.theta: np.ndarray | None = None
         self.P: np.ndarray | None = None
         self.s = 0.0
@@ -139,7 +138,6 @@ class ScaleDepth:
             G = np.array([[0.0, self.s, float(rho)], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
             self.P = G @ prior @ G.T + np.diag([r, 0.0, 0.0])
             return self.depth
-        self.P[0, 0] += (self.drift * self.theta[0]) ** 2
         S = float(H @ self.P @ H) + r
         K = self.P @ H / S
         self.theta = self.theta + K * (y - float(H @ self.theta))

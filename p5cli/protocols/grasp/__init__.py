@@ -21,7 +21,7 @@ from ...plant import PlantSpec
 from ...seeding import derive_seed
 from ...settings import SettingsError
 from ..servo import LAWS
-from .attempt import CONDITIONS, PHASES, TARGETS, GraspAttempt, draw_conditions, draw_target, grasp_attempt
+from .attempt import CONDITIONS, PHASES, TARGETS, GraspAttempt, draw_conditions, draw_target, failed, grasp_attempt
 
 __all__ = ["EXPERIMENT", "CONDITIONS", "GraspSettings", "GraspTask", "GraspAttempt", "PHASES", "TARGETS",
            "draw_conditions", "draw_target", "grasp_attempt", "wilson"]
@@ -152,9 +152,6 @@ def summarise_sweep(trials: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     return summary, pd.DataFrame(limits)
 
 
-#: summary.csv's first columns, then the interval, the spread of the times and the failures by class.
-SUMMARY_COLUMNS = ["target", "condition", "bin", "trials", "successes", "success_rate", "ci_low", "ci_high",
-                   "mean_time_s"]
 TRIAL_COLUMNS = ["trial", "seed", "target", "status", "time_s", "phase_reached", "frames", "sim_s", "grip_cm",
                  *CONDITIONS]
 #: The conditions summary.csv bins the success rate by (three equal bins over each's range).
@@ -173,6 +170,11 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
     return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _wilson_bars(g: pd.DataFrame) -> list:
+    """matplotlib's yerr for summary rows: each rate's distance to its interval's ends."""
+    return [(g.success_rate - g.ci_low).clip(lower=0), (g.ci_high - g.success_rate).clip(lower=0)]
 
 
 def _line(tg: str, condition: str, bin_: str, g: pd.DataFrame) -> dict:
@@ -282,8 +284,7 @@ class Grasp(Experiment):
             # every frame of the first failure of each target and law (the slowest speed that failed)
             kept = {}
             for r in sorted(records, key=lambda r: (r["target"], r["law"], r["speed"], r["trial"])):
-                failed = r["status"] != "ok" and not r["status"].startswith("fault:")
-                if failed and r["trace"] and (r["target"], r["law"]) not in kept:
+                if failed(r["status"]) and r["trace"] and (r["target"], r["law"]) not in kept:
                     kept[(r["target"], r["law"])] = r
             trace = pd.DataFrame([{"target": r["target"], "law": r["law"], "speed": r["speed"], "trial": r["trial"],
                                    "status": r["status"], **row} for r in kept.values() for row in r["trace"]])
@@ -296,8 +297,7 @@ class Grasp(Experiment):
         # other than ok or by an injected fault)
         kept = {}
         for r in sorted(records, key=lambda r: (r["target"], r["trial"])):
-            failed = r["status"] != "ok" and not r["status"].startswith("fault:")
-            for role, wanted in (("first", r["trial"] == 0), ("first failure", failed)):
+            for role, wanted in (("first", r["trial"] == 0), ("first failure", failed(r["status"]))):
                 if wanted and r["trace"] and (r["target"], role) not in kept:
                     kept[(r["target"], role)] = r
         trace = pd.DataFrame([{"target": r["target"], "trial": r["trial"], "kept_as": role, **row}
@@ -324,8 +324,7 @@ class Grasp(Experiment):
             if ax2.get_legend_handles_labels()[0]:
                 ax2.legend(fontsize=6)
             for (tg, law), g in outcome.summary.groupby(["target", "law"], sort=False):
-                ax.errorbar(g.speed, g.success_rate, yerr=[(g.success_rate - g.ci_low).clip(lower=0),
-                                                           (g.ci_high - g.success_rate).clip(lower=0)],
+                ax.errorbar(g.speed, g.success_rate, yerr=_wilson_bars(g),
                             fmt="o-" if law == "feedforward" else "s:", capsize=3, label=f"{tg} {law}")
             ax.axhline(0.5, color="k", lw=0.6, ls="--")
             ax.set(xlabel="target speed (x the thesis's)", ylabel="success rate (Wilson 95%)", ylim=(0.0, 1.05),
@@ -351,9 +350,7 @@ class Grasp(Experiment):
         sp = summary[summary.condition == "speed"]
         for tg, g in sp.groupby("target", sort=False):
             mid = [np.mean([float(x) for x in b.split("-")]) for b in g["bin"]]
-            err = [(g.success_rate - g.ci_low).clip(lower=0), (g.ci_high - g.success_rate).clip(lower=0)]
-            axes[2].errorbar(mid, g.success_rate, yerr=err,
-                             fmt="o-", capsize=3, label=tg)
+            axes[2].errorbar(mid, g.success_rate, yerr=_wilson_bars(g), fmt="o-", capsize=3, label=tg)
         axes[2].set(xlabel="target speed (x the thesis's), bin centre", ylabel="success rate (Wilson 95%)",
                     title="success against speed", ylim=(0.0, 1.05))
         ok = trials[trials.status == "ok"]
@@ -407,7 +404,7 @@ class Grasp(Experiment):
         s = pd.read_csv(folder / "summary.csv", keep_default_na=False, na_values=[""])
         s = s[s.condition == "all"]
         t = pd.read_csv(folder / "trials.csv")
-        fails = t[(t.status != "ok") & ~t.status.str.startswith("fault:")]
+        fails = t[t.status.map(failed)]
         seen = ", ".join(f"{k} {v}" for k, v in fails.status.value_counts().items()) or "none"
         return (f"The second source's phases on the grasp world: align on the centroid, reach on SSD features with "
                 f"the depth estimated on line from the outline's expansion and the encoders' approach, fine features "

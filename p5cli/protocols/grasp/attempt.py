@@ -429,6 +429,12 @@ class GraspAttempt:
         return "dropped"
 
 
+def failed(status: str) -> bool:
+    """An attempt that ended other than ok and not by an injected fault (those count in
+    neither the rate nor the failures)."""
+    return status != "ok" and not status.startswith("fault:")
+
+
 def grasp_attempt(task) -> dict:
     """One grasp attempt (``GraspTask``): its conditions drawn, the object placed on its
     path, the phases, the withdraw; the attempt's record with its conditions, and every
@@ -450,7 +456,7 @@ def grasp_attempt(task) -> dict:
         attempt = GraspAttempt(replace(task, spec=spec), plant)
         status = attempt.run()
         sim_s = plant.now
-    keep = task.keep_trace or (status != "ok" and not status.startswith("fault:"))
+    keep = task.keep_trace or failed(status)
     return {"trial": task.trial, "seed": task.seed, "target": task.target, "law": task.settings.law, "status": status,
             "time_s": float(attempt.t_grasp) if status == "ok" else math.nan, "phase_reached": attempt.phase,
             "frames": len(attempt.trace), "sim_s": sim_s, "grip_cm": attempt.grip_cm, **c,
