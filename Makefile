@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test reproduce identify bench clean
+.PHONY: setup test test-fast fuzz reproduce identify bench clean
 
 setup: $(STAMP)
 
@@ -15,8 +15,17 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The whole suite on both cores (pytest-xdist; the quick reproduction's tests share one
+# worker), the 25 slowest tests listed at the end.  test-fast leaves out the slow ones.
 test: setup
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n 2 --dist loadgroup --durations=25
+
+test-fast: setup
+	$(BIN)/pytest -q -n 2 -m "not slow"
+
+# Hypothesis with new random examples (make test draws the same ones every run).
+fuzz: setup
+	HYPOTHESIS_PROFILE=random $(BIN)/pytest -q tests/test_fuzz.py
 
 reproduce: setup
 	$(BIN)/p5 reproduce --out results --force --with-sensitivity --plant experiments/plant-identified.toml
@@ -26,6 +35,7 @@ identify: setup
 
 bench: setup
 	$(BIN)/python benchmarks/bench_plant.py
+	$(BIN)/python benchmarks/bench_frames.py
 	$(BIN)/python benchmarks/bench_runs.py
 
 clean:

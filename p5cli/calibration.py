@@ -30,7 +30,7 @@ import numpy as np
 from .kinematics import fk, working_joints
 from .output import manifest, write_json_atomic
 from .seeding import derive_seed
-from .vision import centres, zoomed_to_centred
+from .vision import MAX_OBJECTS, UnusableFrame, centres, zoomed_to_centred
 
 #: The 12 pattern offsets, cm (Appendix A): rings r = 12, 9, 6.
 RING_OFFSETS_CM = np.array([
@@ -196,8 +196,18 @@ def clear_calibration(out: Path) -> None:
 
 
 # ------------------------------------------------------------- procedure
-def _blob_centres(frame) -> list[np.ndarray]:
-    return [zoomed_to_centred(np.array(c)) for c in centres(frame.binary, method="crosshairs")]
+def _blob_centres(frame) -> list[np.ndarray] | None:
+    """The cross-hairs centres (full-frame centred px) of every object in the frame, or
+    None when it holds more than a frame can (UnusableFrame: snapped again)."""
+    try:
+        found = centres(frame.binary, method="crosshairs")
+    except UnusableFrame:
+        return None
+    return [zoomed_to_centred(np.array(c)) for c in found]
+
+
+def _count(blobs) -> str:
+    return f"more than {MAX_OBJECTS}" if blobs is None else str(len(blobs))
 
 
 #: Frames the calibration may snap per frame it needs (the laser's, each point's).
@@ -214,13 +224,13 @@ def measure_laser(spec, seed: int, frames: int = 5) -> tuple[np.ndarray, float]:
         found, counts = [], []
         for _ in range(LASER_TRIES * frames):  # a frame whose noise hides the spot or adds a blob is snapped again
             blobs = _blob_centres(plant.snap())
-            counts.append(len(blobs))
-            if len(blobs) == 1:
+            counts.append(_count(blobs))
+            if blobs is not None and len(blobs) == 1:
                 found.append(blobs[0])
                 if len(found) == frames:
                     return np.mean(found, axis=0), plant.now
         raise CalibrationError(f"expected only the laser spot at home in {frames} of {len(counts)} frames, found "
-                               f"it alone in {len(found)} (objects per frame: {sorted(set(counts))})")
+                               f"it alone in {len(found)} (objects per frame: {', '.join(sorted(set(counts)))})")
 
 
 def measure_point(spec, seed: int, index: int, object_xy, laser_xy, settle_s: float) -> dict:
@@ -236,8 +246,8 @@ def measure_point(spec, seed: int, index: int, object_xy, laser_xy, settle_s: fl
         counts = []
         for _ in range(LASER_TRIES):  # a frame whose noise hides a blob or adds one is snapped again
             blobs = _blob_centres(plant.snap())
-            counts.append(len(blobs))
-            if len(blobs) == 2:
+            counts.append(_count(blobs))
+            if blobs is not None and len(blobs) == 2:
                 break
         else:
             raise CalibrationError(f"point {index + 1}: expected the laser spot and the disk, found "
@@ -335,6 +345,8 @@ def base_error_cm(cal: Calibration, spec, seed: int, object_xy, robot_xy, settle
         plant.move_to(q)
         plant.step(settle_s)
         plant.laser_on = False
-        (blob,) = _blob_centres(plant.snap())
-        p0 = cal.table_point(blob, fk(q))
+        blobs = _blob_centres(plant.snap())
+        if blobs is None or len(blobs) != 1:
+            raise CalibrationError(f"expected the disk alone in the frame, found {_count(blobs)} objects")
+        p0 = cal.table_point(blobs[0], fk(q))
         return float(math.hypot(p0[0] - object_xy[0], p0[1] - object_xy[1]))

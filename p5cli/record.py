@@ -287,27 +287,36 @@ def film_name(name: str, row: str) -> str:
     return f"{name}_{slug}.gif"
 
 
-def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0) -> "pd.DataFrame":
+def _film_one(job: dict) -> dict:
+    """One reference film (a runner task: runs in whichever worker takes it): the trial
+    filmed, its GIF written, its films.csv row returned."""
+    from .protocols import EXPERIMENTS
+
+    record, frames = film_trial(EXPERIMENTS[job["name"]], job["task"], job["fps"])
+    f = write_film(frames, Path(job["path"]), job["fps"])
+    status = record.get("status", "") if isinstance(record, dict) else record[0].get("status", "")
+    return {"film": f.name, "experiment": job["name"], "row": job["row"], "trial": 0, "status": status,
+            "frames": len(frames), "fps": job["fps"]}
+
+
+def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0, workers: int = 1) -> "pd.DataFrame":
     """``REFERENCE_FILMS``' trial 0 each into ``folder`` (binary wrist frames, GIF) and
     films.csv (film, experiment, row, trial, status, frames, sim s); ``settings_of(name)``
     and ``ctx_of(name, settings)`` give each experiment's settings and context as the run
-    used them, so a film's trial is the run's."""
+    used them, so a film's trial is the run's.  The films are made on ``workers``
+    processes (each film is its trial rerun: the same bytes on any worker)."""
     import pandas as pd
 
     from .protocols import EXPERIMENTS
+    from .runner import run_tasks
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    rows = []
+    jobs = []
     for name, row in REFERENCE_FILMS:
         exp = EXPERIMENTS[name]
-        ctx = ctx_of(name, settings_of(name))
-        task = choose_task(name, exp.tasks(ctx), row, 0)
-        record, frames = film_trial(exp, task, fps)
-        f = write_film(frames, folder / film_name(name, row), fps)
-        status = record.get("status", "") if isinstance(record, dict) else record[0].get("status", "")
-        rows.append({"film": f.name, "experiment": name, "row": row, "trial": 0, "status": status,
-                     "frames": len(frames), "fps": fps})
-    table = pd.DataFrame(rows)
+        task = choose_task(name, exp.tasks(ctx_of(name, settings_of(name))), row, 0)
+        jobs.append({"name": name, "row": row, "task": task, "fps": fps, "path": str(folder / film_name(name, row))})
+    table = pd.DataFrame(run_tasks(_film_one, jobs, workers=workers))
     table.to_csv(folder / "films.csv", index=False)
     return table

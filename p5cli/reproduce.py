@@ -127,7 +127,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
             def ctx_of(name, settings):
                 return Context(spec, seed, settings, cal if EXPERIMENTS[name].calibration else None, {})
 
-            film_reference(d, settings_of, ctx_of)
+            film_reference(d, settings_of, ctx_of, workers=run.workers)
         done("films", time.perf_counter() - t, None)
     if grasp_sweep:
         start("grasp-sweep")

@@ -1,6 +1,27 @@
+import os
+
 import pytest
+from hypothesis import HealthCheck, settings
 
 from p5cli.plant import Plant, load_spec
+
+# Hypothesis profiles.  "ci" (the default: `make test`, CI, a contributor's clone) draws
+# the same examples every run and times nothing, so the suite cannot turn red by chance
+# or by a loaded machine; HYPOTHESIS_PROFILE=random (`make fuzz`) explores new examples.
+settings.register_profile("ci", derandomize=True, deadline=None, database=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("random", deadline=None, max_examples=1000, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test of the quick reproduction is slow and joins one xdist group, so under
+    `pytest -n 2 --dist loadgroup` (`make test`) the reproduction runs once, on one worker."""
+    for item in items:
+        if "quick_results" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)
+            item.add_marker(pytest.mark.xdist_group("quick-reproduction"))
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,7 @@ import types
 from pathlib import Path
 
 import pandas as pd
+import pytest
 from click.testing import CliRunner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,6 +28,7 @@ def _blocks(text: str) -> list[str]:
     return out
 
 
+@pytest.mark.slow
 def test_the_recipe_makes_a_working_experiment(tmp_path, monkeypatch):
     from p5cli.cli import make_command
 

@@ -1,14 +1,17 @@
-"""Issue 8: fuzzing with hypothesis.  The centre finders, the grasp's blob and SSD
-tracker, the calibration fit and the predictors get random and adversarial inputs
-(empty, full, striped, checkerboard and noise images; NaN, huge and duplicate values)
-and must return a valid answer or raise their documented error, never crash or hang
-(every example has a deadline)."""
+"""Fuzzing with hypothesis.  The centre finders, the grasp's blob and SSD tracker, the
+calibration fit and the predictors get random and adversarial inputs (empty, full,
+striped, checkerboard and noise images; NaN, huge and duplicate values) and must return
+a valid answer or raise their documented error, never crash.  Examples come from the
+profile conftest.py loads (derandomised and without a deadline unless
+HYPOTHESIS_PROFILE=random): no test here times itself; what a frame costs is
+benchmarks/bench_frames.py's figure, and that it is bounded is checked by counting work
+in test_vision.py."""
 
 import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -18,12 +21,8 @@ from p5cli.estimation.thesis import thesis_predict
 from p5cli.vision import find_blob
 from p5cli.servo.tracker import FeatureTracker, TrackerError, match, select_features
 from p5cli.vision import centres
-from p5cli.vision.centres import METHODS
+from p5cli.vision.centres import MAX_OBJECTS, METHODS, UnusableFrame
 
-# derandomize: the same examples on every run, so CI cannot turn red by chance (a run with
-# --hypothesis-seed=random explores further)
-FUZZ = settings(max_examples=100, deadline=3000, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.too_slow])
 H, W = 240, 256
 
 
@@ -55,12 +54,15 @@ def _pattern(kind: str, seed: int, period: int) -> np.ndarray:
 KINDS = st.sampled_from(["empty", "full", "rows", "cols", "checker", "noise", "disk", "pixel"])
 
 
-@FUZZ
 @given(kind=KINDS, seed=st.integers(0, 2 ** 16), period=st.integers(1, 40), method=st.sampled_from(METHODS))
 def test_centre_finders_return_points_in_the_image_or_nothing(kind, seed, period, method):
     img = _pattern(kind, seed, period)
-    found = centres(img, method=method)
-    assert isinstance(found, list)
+    try:
+        found = centres(img, method=method)
+    except UnusableFrame:  # the documented refusal of a frame no centre can be read from
+        assert kind not in ("empty", "disk", "pixel")
+        return
+    assert isinstance(found, list) and len(found) <= MAX_OBJECTS
     for x, y in found:
         assert math.isfinite(x) and math.isfinite(y)
         assert -0.5 <= x <= W - 0.5 and -0.5 <= y <= H - 0.5
@@ -68,7 +70,6 @@ def test_centre_finders_return_points_in_the_image_or_nothing(kind, seed, period
         assert found == []
 
 
-@FUZZ
 @given(shape=st.sampled_from([(0, 0), (5,), (3, 4, 2), (1, 1), (2, 300)]), method=st.sampled_from(METHODS))
 def test_centre_finders_on_odd_shapes(shape, method):
     img = np.zeros(shape, bool)
@@ -80,7 +81,6 @@ def test_centre_finders_on_odd_shapes(shape, method):
         assert found == []
 
 
-@FUZZ
 @given(kind=KINDS, seed=st.integers(0, 2 ** 16), period=st.integers(1, 40))
 def test_grasp_blob_and_tracker_on_adversarial_frames(kind, seed, period):
     binary = _pattern(kind, seed, period)
@@ -98,7 +98,6 @@ def test_grasp_blob_and_tracker_on_adversarial_frames(kind, seed, period):
     assert np.all(np.isfinite(moved)) and len(moved) <= len(tr.kept)
 
 
-@FUZZ
 @given(p=st.tuples(st.one_of(st.floats(-1e9, 1e9), st.just(float("nan"))),
                   st.one_of(st.floats(-1e9, 1e9), st.just(float("nan")))))
 def test_match_refuses_points_it_cannot_use(p):
@@ -118,7 +117,6 @@ finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
 wild = st.one_of(finite, st.just(float("nan")), st.just(float("inf")), st.just(1e300), st.just(-1e300))
 
 
-@FUZZ
 @given(n=st.integers(0, 14), data=st.data())
 def test_calibration_fit_answers_or_says_why(n, data):
     cam = np.array(data.draw(st.lists(st.tuples(wild, wild), min_size=n, max_size=n)), dtype=float).reshape(-1, 2)
@@ -134,7 +132,6 @@ def test_calibration_fit_answers_or_says_why(n, data):
     assert len(fit.map.coefficients) == 6
 
 
-@FUZZ
 @given(name=st.sampled_from(PREDICTORS), n=st.integers(0, 10), data=st.data())
 def test_predictors_answer_or_raise_value_error(name, n, data):
     times = data.draw(st.lists(st.one_of(st.floats(-5, 0, allow_nan=False), st.just(float("nan"))),
@@ -155,7 +152,6 @@ def test_predictors_answer_or_raise_value_error(name, n, data):
     assert np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)  # only clean times get an answer
 
 
-@FUZZ
 @given(obs=arrays(float, (3, 2), elements=wild), dt=st.one_of(st.floats(-1, 1), st.just(float("nan"))),
        horizon=st.floats(-10, 60))
 def test_thesis_estimator_answers_or_raises_value_error(obs, dt, horizon):

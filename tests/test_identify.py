@@ -169,6 +169,7 @@ def _fit(tmp_path, name, candidates, resume=False, heldout=False):
     return pd.read_csv(out / "candidates.csv").drop(columns="wall_s")
 
 
+@pytest.mark.slow
 def test_a_resumed_fit_replays_the_uninterrupted_one(tmp_path):
     whole = _fit(tmp_path, "whole", 3)
     part = _fit(tmp_path, "part", 2)
@@ -200,6 +201,7 @@ def test_a_candidate_the_experiments_refuse_gets_the_worst_loss(tmp_path, monkey
     assert record["failed"].startswith("SpecError: targets.linear_speed_px_s")
 
 
+@pytest.mark.slow
 def test_p5_identify_writes_the_fit_and_the_predictions(tmp_path):
     p = tmp_path / "i.toml"
     p.write_text(TINY.replace("candidates = 3", "candidates = 2"))

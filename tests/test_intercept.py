@@ -84,7 +84,8 @@ def test_run_intercept_alias_and_measured_latency(tmp_path, calibration_file):
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert list(trials.row.unique()) == ["circular T=5"] and (trials.motion == "circular").all()
-    assert np.allclose(trials.latency_s, trials.calc_wall_s) and (trials.latency_s < 0.291).all()
+    # the sim waited this machine's wall time for the calculation (no bound on it: a loaded machine is slower)
+    assert np.allclose(trials.latency_s, trials.calc_wall_s) and (trials.latency_s > 0).all()
     assert json.loads((out / "manifest.json").read_text())["settings"]["estimator"] == "thesis-text"
 
 

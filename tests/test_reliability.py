@@ -244,6 +244,7 @@ def _echo(task):
     return {"status": "ok", "value": task.value}
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_replaced_and_its_trial_run_again(tmp_path):
     tasks = [_kill_task(s) for s in range(12)]
     doomed = [faults.kill_decided(t) for t in tasks]
@@ -258,6 +259,7 @@ def test_a_killed_worker_is_replaced_and_its_trial_run_again(tmp_path):
     assert [r["status"] for r in pooled] == ["fault:kill" if k else "ok" for k in doomed]
 
 
+@pytest.mark.slow
 def test_a_faulty_sweep_accounts_for_every_trial_once(tmp_path):
     spec_file = tmp_path / "sweep.toml"
     spec_file.write_text('experiment = "intercept"\nmotions = ["linear-x", "circular"]\ntrials = 6\nseed = 3\n'

@@ -2,11 +2,9 @@
 giving the same trials as one worker."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
-import time
 
 import pandas as pd
 import pytest
@@ -55,6 +53,7 @@ def test_journal_of_another_run_is_refused(tmp_path):
         run_tasks(square, TASKS, journal=tmp_path / "junk.jsonl")
 
 
+@pytest.mark.slow
 def test_processes_and_dask_give_the_serial_results(tmp_path, calibration_file):
     pytest.importorskip("distributed")
     from distributed import LocalCluster
@@ -83,23 +82,35 @@ def test_bad_scheduler_address_is_a_usage_error(tmp_path):
     assert res.exit_code == 2 and "tcp://HOST:PORT" in res.output
 
 
+#: The CLI in a process that SIGKILLs itself right after the first journal sync holding
+#: more than 12 trials: a kill mid-run at a point the test chooses, not a race between a
+#: polling loop and the run (which a loaded machine could lose either way).
+_DIE_AFTER_SYNC = """
+import os, signal, sys
+from p5cli import runner
+real = runner._Journal._sync
+def sync(self):
+    real(self)
+    if self.path is not None and self.path.read_text().count(chr(10)) > 13:
+        os.kill(os.getpid(), signal.SIGKILL)
+runner._Journal._sync = sync
+from p5cli.cli import main
+sys.argv[0] = "p5"
+main()
+"""
+
+
+@pytest.mark.slow
 def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path, calibration_file):
-    n = 40
-    base = [sys.executable, "-m", "p5cli.cli", "repeatability", "--trials", str(n), "--seed", "3",
-            "--calibration", str(calibration_file)]
+    n = 30
+    args = ["repeatability", "--trials", str(n), "--seed", "3", "--calibration", str(calibration_file)]
+    base = [sys.executable, "-m", "p5cli.cli", *args]
     whole = tmp_path / "whole"
     subprocess.run([*base, "--out", str(whole)], check=True, capture_output=True)
     cut = tmp_path / "cut"
-    proc = subprocess.Popen([*base, "--out", str(cut)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.run([sys.executable, "-c", _DIE_AFTER_SYNC, *args, "--out", str(cut)], capture_output=True)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr[-2000:]
     journal = cut / "trials.partial.jsonl"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if journal.exists() and journal.read_text().count("\n") > 12:
-            break
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
     kept = journal.read_text().count("\n") - 1
     assert 0 < kept < n and not (cut / "trials.csv").exists()
     # without --resume the folder is refused, nothing is lost

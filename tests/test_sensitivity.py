@@ -83,6 +83,7 @@ def test_factors_set_the_elements_they_name(tmp_path):
     assert settings_path("sensitivity").exists()
 
 
+@pytest.mark.slow
 def test_a_small_sensitivity_run_end_to_end(tmp_path):
     """Two conditions that touch disjoint rows: with common random numbers the circle's
     speed has no effect at all on the linear rows, nor the line's on the circular ones."""

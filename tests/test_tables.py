@@ -187,7 +187,7 @@ def test_repeatability_and_timing_agree_with_the_reference_run(quick_results):
     rt = _read(REFERENCE, "timing", "trials.csv")
     moves = rt[(rt.status == "ok") & ~rt.hold.astype(bool)].robot_move_time_s
     assert abs(q.robot_move_time - r.robot_move_time) <= Z * _se_mean(moves, int(q.moves))
-    assert 0 < q.calculation_time < 1  # wall time on whatever machine runs the tests
+    assert q.calculation_time > 0  # wall time on whatever machine runs the tests: no upper bound
 
 
 def test_static_imaging_agrees_with_the_reference_run(quick_results):

@@ -117,3 +117,87 @@ def test_coordinate_conversion_round_trip():
     XY = zoomed_to_centred(xy)
     assert np.allclose(XY[1], [0.0, 0.0]) and np.allclose(XY[0], [-256, -240])
     assert np.allclose(centred_to_zoomed(XY), xy)
+
+
+# ------------------------------------------------------------ bounded cost per frame
+def _listing_walk(line, i, gap):
+    """The listing's chord walk pixel by pixel: the specification the array scan meets."""
+    def end(pos, step):
+        while True:
+            j = pos + step
+            k = 0
+            while k < gap and 0 <= j < len(line) and not line[j]:
+                j, k = j + step, k + 1
+            if 0 <= j < len(line) and line[j]:
+                pos = j
+            else:
+                return pos
+    return end(i, -1), end(i, 1)
+
+
+def test_the_array_scan_finds_the_listing_s_chords():
+    from p5cli.vision.centres import _runs
+
+    rng = np.random.default_rng(4)
+    for _ in range(400):
+        rows = rng.random((int(rng.integers(1, 6)), int(rng.integers(1, 40)))) < rng.uniform(0.1, 0.9)
+        for gap in (0, 1, 2):
+            got = sorted(zip(*(a.tolist() for a in _runs(rows, gap))))
+            want = sorted({(r, *_listing_walk(rows[r], int(i), gap)) for r in range(len(rows))
+                           for i in np.flatnonzero(rows[r])})
+            assert got == want
+
+
+def _checker():
+    yy, xx = np.mgrid[:H, :W]
+    return (yy + xx) % 2 == 0
+
+
+@pytest.mark.parametrize("method", ["crosshairs", "turtle"])
+def test_a_checkerboard_is_refused_after_a_bounded_number_of_scans(method, monkeypatch):
+    """A 1-pixel checkerboard once cost seconds (every white pixel an object, the scan
+    restarted from the top for each): now the scan resumes where it stopped and gives up
+    past MAX_OBJECTS, so the work is counted, not timed."""
+    import sys
+
+    from p5cli.vision import MAX_OBJECTS, UnusableFrame
+
+    mod = sys.modules["p5cli.vision.centres"]
+    calls = []
+    real = mod._first_chord
+    monkeypatch.setattr(mod, "_first_chord", lambda img, y_from=0: calls.append(y_from) or real(img, y_from))
+    with pytest.raises(UnusableFrame, match=f"more than {MAX_OBJECTS} objects"):
+        centres(_checker(), method=method)
+    assert len(calls) == MAX_OBJECTS + 1
+    assert calls == sorted(calls)  # never back to the top
+
+
+@pytest.mark.parametrize("method", ["crosshairs", "turtle", "filtered-turtle", "moments"])
+def test_max_objects_are_read_and_one_more_refuses_the_frame(method):
+    from p5cli.vision import MAX_OBJECTS, UnusableFrame
+
+    spots = [(20 + 28 * k, 30 + 20 * (k % 3)) for k in range(MAX_OBJECTS + 1)]
+    img = np.zeros((H, W), bool)
+    for cx, cy in spots[:MAX_OBJECTS]:
+        img |= disk(cx, cy, 6)
+    assert len(centres(img, method=method)) == MAX_OBJECTS
+    img |= disk(*spots[-1], 6)
+    with pytest.raises(UnusableFrame):
+        centres(img, method=method)
+    assert len(centres(img, method=method, first=True)) == 1  # the first object alone is always read
+
+
+def test_the_turtle_walks_a_frame_filling_object_and_refuses_a_longer_outline():
+    from p5cli.vision import UnusableFrame
+    from p5cli.vision.centres import turtle_budget
+
+    full = np.ones((H, W), bool)
+    b = turtle_boundary(full, 0, 0)
+    assert len(b) == 2 * (H + W) - 4  # the frame's border, every pixel once
+    comb = np.zeros((H, W), bool)
+    comb[:, ::2] = True
+    comb[0, :] = True  # one object whose outline runs down and up every tooth
+    with pytest.raises(UnusableFrame, match=f"{turtle_budget((H, W))}-step budget"):
+        turtle_boundary(comb, 0, 0)
+    with pytest.raises(UnusableFrame):
+        centres(comb, method="turtle", first=True)

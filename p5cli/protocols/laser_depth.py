@@ -23,7 +23,7 @@ from ..output import read_manifest
 from ..kinematics import fk, working_joints
 from ..plant import Plant, PlantSpec, Static, Surface, TableScene
 from ..seeding import derive_seed
-from ..vision import METHODS, centres, zoomed_to_centred
+from ..vision import METHODS, UnusableFrame, centres, zoomed_to_centred
 from .static_imaging import rows_of
 
 
@@ -59,7 +59,10 @@ class DepthTask:
 
 
 def _spot_u(plant: Plant, method: str) -> float:
-    found = centres(plant.snap().binary, method=method)
+    try:
+        found = centres(plant.snap().binary, method=method)
+    except UnusableFrame:  # more objects than a frame can hold: no spot read
+        return math.nan
     if len(found) != 1:
         return math.nan
     return float(zoomed_to_centred(np.array(found[0]))[0])

@@ -21,7 +21,7 @@ from ..plant import Plant, PlantSpec, Static
 from ..reference import thesis_tables
 from ..seeding import derive_seed
 from ..settings import SettingsError
-from ..vision import METHODS, centres, crosshairs_centre
+from ..vision import METHODS, UnusableFrame, centres, crosshairs_centre
 
 NAME = "static-imaging"
 TABLE = "4.1"
@@ -113,7 +113,10 @@ def centre_of(binary, method: str):
     """The first object's centre by ``method`` (zoomed px), or None."""
     if method in ("crosshairs", "crosshairs-half"):
         return crosshairs_centre(binary, integer=method == "crosshairs")
-    found = centres(binary, method=method, first=True)
+    try:
+        found = centres(binary, method=method, first=True)
+    except UnusableFrame:  # outlines past the turtle's budget: no centre in this frame
+        return None
     return found[0] if found else None
 
 

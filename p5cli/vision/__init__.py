@@ -1,9 +1,9 @@
 """Image processing of the thesis's ch. II and V: centres of objects in binary frames."""
 
 from .centres import (
-    METHODS, average_filter, centred_to_zoomed, centres, crosshairs_centre, find_blob, turtle_boundary,
-    zoomed_to_centred,
+    MAX_OBJECTS, METHODS, UnusableFrame, average_filter, centred_to_zoomed, centres, crosshairs_centre, find_blob,
+    turtle_boundary, zoomed_to_centred,
 )
 
-__all__ = ["METHODS", "average_filter", "centres", "crosshairs_centre", "find_blob", "turtle_boundary",
+__all__ = ["MAX_OBJECTS", "METHODS", "UnusableFrame", "average_filter", "centres", "crosshairs_centre", "find_blob", "turtle_boundary",
            "zoomed_to_centred", "centred_to_zoomed"]

@@ -15,6 +15,13 @@ object.
 - ``filtered-turtle``: Fig 5.1's 3 x 3 averaging of the 0/250 image and re-threshold at
   80 first, then the turtle.
 - ``moments``: the area centroid (scipy.ndimage), the modern baseline.
+
+Cost per frame is bounded whatever the frame holds: the scan and every chord are whole-
+array passes (the listing walks pixel by pixel; the chords found are the same), a frame
+gives at most ``MAX_OBJECTS`` objects and the turtle at most ``turtle_budget`` steps,
+past which the frame is refused as ``UnusableFrame`` (a vidicon full of noise, a wrong
+threshold, a lamp that saturates the frame).  ``benchmarks/bench_frames.py`` prints the
+worst frame's cost against a clean frame's.
 """
 
 from __future__ import annotations
@@ -29,6 +36,23 @@ MIN_CHORD = 4          # a first chord shorter than this is noise (p. 28)
 MIN_ACENT_CHORD = 3    # ACENT skips refinement chords shorter than this (listing)
 CHORD_GAP = 1          # a chord walks across one background pixel: an impulse-noise hole, not an edge
 METHODS = ("crosshairs", "turtle", "filtered-turtle", "moments")
+#: The most objects ``centres`` reads from one frame.  A scene of the thesis holds the
+#: disk and the laser spot (the calibration's frames, pp. 35-37); eight leaves room for
+#: noise blobs the scan also meets.  A frame with more is not a scene the method can read.
+MAX_OBJECTS = 8
+
+
+class UnusableFrame(ValueError):
+    """A frame no centre can be read from at a bounded cost: more objects than
+    ``MAX_OBJECTS``, or outlines longer than the turtle's budget.  Callers treat it as a
+    frame in which the object was not found."""
+
+
+def turtle_budget(shape) -> int:
+    """The turtle's steps per frame: twice its walk round an object that fills the frame
+    (4 (h + w) steps, measured), so any convex object fits with room to spare."""
+    h, w = shape
+    return 8 * (h + w)
 
 
 def _as_bool(binary) -> np.ndarray:
@@ -38,39 +62,71 @@ def _as_bool(binary) -> np.ndarray:
     return img != 0
 
 
-def _run(line: np.ndarray, i: int, gap: int = 0) -> tuple[int, int]:
-    """Inclusive ends of the run of object pixels through index ``i`` of ``line``,
-    bridging holes of up to ``gap`` background pixels."""
-    n = len(line)
+def _runs(rows: np.ndarray, gap: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every run of object pixels along the rows of the 2-D bool array ``rows``, a run
+    walking across holes of up to ``gap`` background pixels between object pixels:
+    (row, first, last) index arrays in raster order, ends inclusive.  A few whole-array
+    passes whatever the content."""
+    n, w = rows.shape
+    padded = np.zeros((n, w + 2), dtype=bool)
+    padded[:, 1:-1] = rows
+    # a row's changes alternate run start, run end; raster order keeps each pair together
+    change = np.flatnonzero(padded[:, 1:] != padded[:, :-1])
+    r, first = np.divmod(change[0::2], w + 1)
+    last = change[1::2] % (w + 1) - 1
+    if gap > 0 and len(first) > 1:
+        # a run joins the one before it when both are on one row with a hole of <= gap between
+        joins = np.zeros(len(first), dtype=bool)
+        joins[1:] = (r[1:] == r[:-1]) & (first[1:] - last[:-1] - 1 <= gap)
+        head = ~joins
+        tail = np.ones(len(first), dtype=bool)
+        tail[:-1] = head[1:]
+        r, first, last = r[head], first[head], last[tail]
+    return r, first, last
 
-    def walk(pos: int, step: int) -> int:
+
+def _walk(px: list, i: int, gap: int) -> tuple[int, int]:
+    """The listing's chord walk along the pixel list ``px`` from object pixel ``i``, each
+    way, across holes of up to ``gap`` background pixels: the run's inclusive ends."""
+    n = len(px)
+
+    def end(pos: int, step: int) -> int:
         while True:
             nxt = pos + step
             k = 0
-            while k < gap and 0 <= nxt + k * step < n and not line[nxt + k * step]:
+            while k < gap and 0 <= nxt + k * step < n and not px[nxt + k * step]:
                 k += 1
             j = nxt + k * step
-            if 0 <= j < n and line[j]:
+            if 0 <= j < n and px[j]:
                 pos = j
             else:
                 return pos
 
-    return walk(i, -1), walk(i, 1)
+    return end(i, -1), end(i, 1)
 
 
-def _first_chords(img: np.ndarray):
-    """Yield (row, start, end) of every horizontal chord of >= MIN_CHORD px met by the
-    scan of every 5th line, in scan order."""
-    h, _ = img.shape
-    for y in range(0, h, SCAN_STEP):
-        row = img[y]
-        xs = np.flatnonzero(row)  # the scan's walk, jumping straight to each object pixel
-        k = 0
-        while k < len(xs):
-            a, b = _run(row, int(xs[k]), CHORD_GAP)
-            if b - a + 1 >= MIN_CHORD:
-                yield y, a, b
-            k = int(np.searchsorted(xs, b + 1))
+def _run(line: np.ndarray, i: int, gap: int = 0) -> tuple[int, int]:
+    """Inclusive ends of the run of object pixels through index ``i`` (an object pixel)
+    of the 1-D ``line``, walking across holes of up to ``gap`` background pixels.  The
+    walk reads a Python list (one conversion, then no numpy scalar per pixel): its cost is
+    the chord's length, at most the line's."""
+    return _walk(line.tolist(), i, gap)
+
+
+def _scan(img: np.ndarray, y_from: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(row, start, end) arrays of every horizontal chord of >= MIN_CHORD px that the scan
+    of every 5th line meets from line ``y_from`` (a multiple of SCAN_STEP) on, in scan
+    order (p. 27)."""
+    lines = np.arange(y_from, img.shape[0], SCAN_STEP)
+    r, first, last = _runs(img[lines], CHORD_GAP)
+    keep = last - first + 1 >= MIN_CHORD
+    return lines[r[keep]], first[keep], last[keep]
+
+
+def _first_chord(img: np.ndarray, y_from: int = 0) -> tuple[int, int, int] | None:
+    """The scan's first chord from line ``y_from`` on, (row, start, end), or None."""
+    ys, a, b = _scan(img, y_from)
+    return (int(ys[0]), int(a[0]), int(b[0])) if len(ys) else None
 
 
 def _vchord(img, x: int, y: int):
@@ -95,7 +151,8 @@ def _hchord(img, x: int, y: int):
 
 
 def _crosshairs_from(img, y0: int, a: int, b: int, integer: bool):
-    """Cross-hairs + ACENT from the first chord (row y0, columns a..b)."""
+    """Cross-hairs + ACENT from the first chord (row y0, columns a..b); None when the
+    chord's midpoint is a hole it walked across."""
     rnd = (lambda v: float(int(v))) if integer else float  # listing: INTEGER truncates
     L = b - a + 1
     xc = rnd((a + b) / 2.0)
@@ -125,48 +182,59 @@ def crosshairs_centre(binary, integer: bool = False) -> tuple[float, float] | No
     """Centre (x, y) of the first object the thesis's scan meets, or None (pp. 27-30).
 
     ``integer=True`` truncates every midpoint and average toward zero as the listing's
-    INTEGER variables do; the default keeps the half-pixel midpoints.
+    INTEGER variables do; the default keeps the half-pixel midpoints.  The scan skips a
+    chord whose midpoint is a hole it walked across (no vertical chord passes there), as
+    the listing's scan goes on past it.
     """
     img = _as_bool(binary)
-    for y, a, b in _first_chords(img):
-        c = _crosshairs_from(img, y, a, b, integer)
-        if c is not None:
-            return c
-    return None
+    ys, a, b = _scan(img)
+    usable = np.flatnonzero(img[ys, (a + b) // 2])  # the midpoint pixel is object
+    if len(usable) == 0:
+        return None
+    k = int(usable[0])
+    return _crosshairs_from(img, int(ys[k]), int(a[k]), int(b[k]), integer)
 
 
 # ------------------------------------------------------------------ turtle
 _DIRS = ((0, 1), (1, 0), (0, -1), (-1, 0))  # (dy, dx): east, south, west, north (clockwise)
 
 
+def _turtle_walk(img: np.ndarray, y0: int, x0: int, max_steps: int) -> tuple[np.ndarray, int]:
+    """The turtle's boundary pixels (N, 2) as (y, x) from object pixel (y0, x0) and the
+    steps it took; UnusableFrame when it is not back at its start within ``max_steps``.
+
+    The walk runs on the frame with a one-pixel background border, as flat byte indices:
+    off an object the turtle only turns right, so it never goes more than a pixel past
+    the frame, and no step needs a bounds check or a numpy scalar."""
+    h, w = img.shape
+    w2 = w + 2
+    px = np.pad(np.asarray(img, dtype=bool), 1).tobytes()
+    step = (1, w2, -1, -w2)  # _DIRS as flat offsets: east, south, west, north
+    p0 = (y0 + 1) * w2 + x0 + 1
+    p, d = p0, 0
+    seen = []
+    for n in range(1, max_steps + 1):
+        if px[p]:
+            seen.append(p)
+            d = (d - 1) & 3   # left
+        else:
+            d = (d + 1) & 3   # right
+        p += step[d]
+        if p == p0 and d == 0 and len(seen) > 1:
+            flat = np.unique(np.array(seen))  # sorted distinct pixels, row-major = sorted (y, x)
+            return np.stack([flat // w2 - 1, flat % w2 - 1], axis=1).astype(int), n
+    raise UnusableFrame(f"the turtle's outlines in this frame are longer than its {max_steps}-step budget")
+
+
 def turtle_boundary(img: np.ndarray, y0: int, x0: int, max_steps: int | None = None) -> np.ndarray:
     """Boundary pixels (N, 2) as (y, x) found by the turtle from object pixel (y0, x0).
 
     On an object pixel turn left, on a background pixel turn right, then step; stop when
-    the turtle is back at the start pixel heading the way it started.
+    the turtle is back at the start pixel heading the way it started.  A walk that has not
+    closed within ``max_steps`` (default ``turtle_budget``) raises UnusableFrame.
     """
-    h, w = img.shape
-    max_steps = 8 * (h + w) * 4 if max_steps is None else max_steps
-    y, x, d = y0, x0, 0
-    seen = []
-    for _ in range(max_steps):
-        inside = 0 <= y < h and 0 <= x < w and img[y, x]
-        if inside:
-            seen.append((y, x))
-            d = (d - 1) % 4   # left
-        else:
-            d = (d + 1) % 4   # right
-        dy, dx = _DIRS[d]
-        y, x = y + dy, x + dx
-        if (y, x, d) == (y0, x0, 0) and len(seen) > 1:
-            break
-    # sorted distinct (y, x) pairs: np.unique(..., axis=0)'s rows, without its sort of a structured view
-    return np.array(sorted(set(seen)), dtype=int) if seen else np.empty((0, 2), dtype=int)
-
-
-def _turtle_centre(img, y0: int, x0: int) -> tuple[float, float]:
-    pts = turtle_boundary(img, y0, x0)
-    return float(pts[:, 1].mean()), float(pts[:, 0].mean())
+    img = _as_bool(img)
+    return _turtle_walk(img, y0, x0, turtle_budget(img.shape) if max_steps is None else max_steps)[0]
 
 
 def average_filter(binary, size: int = 3, high: float = 250.0, threshold: float = 80.0) -> np.ndarray:
@@ -176,15 +244,33 @@ def average_filter(binary, size: int = 3, high: float = 250.0, threshold: float 
 
 
 # ------------------------------------------------------------------ all objects
+def _moments(img: np.ndarray, min_area: int, max_objects: int | None) -> list[tuple[float, float]]:
+    # ndimage.label numbers components in raster order of their first pixel: scan order
+    lab, n = ndimage.label(img)
+    if n == 0:
+        return []
+    flat = lab.ravel()
+    rows, cols = np.divmod(np.arange(flat.size), img.shape[1])
+    area = np.bincount(flat, minlength=n + 1)[1:]
+    big = np.flatnonzero(area >= min_area)
+    if max_objects is not None and len(big) > max_objects:
+        raise UnusableFrame(f"{len(big)} objects of >= {min_area} px in the frame, more than {max_objects}")
+    sum_y = np.bincount(flat, weights=rows, minlength=n + 1)[1:]
+    sum_x = np.bincount(flat, weights=cols, minlength=n + 1)[1:]
+    return [(float(sum_x[k] / area[k]), float(sum_y[k] / area[k])) for k in big]
+
+
 def centres(binary, method: str = "crosshairs", integer: bool = False,
-            min_area: int = 6, first: bool = False) -> list[tuple[float, float]]:
+            min_area: int = 6, first: bool = False, max_objects: int = MAX_OBJECTS) -> list[tuple[float, float]]:
     """Centres (x, y) of every object in the image, in the thesis's scan order.
 
     For the scan-based methods (cross-hairs, turtle) each object found is erased (its
     connected component) and the scan resumes, as the calibration needs both the laser
     spot and the disk.  ``moments`` returns the area centroid of every connected
-    component of at least ``min_area`` px.  ``first``: the turtle methods stop at the
-    first object (the same centre, without labelling the image to erase it).
+    component of at least ``min_area`` px.  ``first``: the first object only
+    (``crosshairs_centre`` for the cross-hairs; no labelling to erase it).  A frame in which the scan meets
+    more than ``max_objects`` objects (or ``moments`` finds more), or whose outlines
+    exhaust the turtle's budget, raises UnusableFrame.
     """
     if method not in METHODS:
         raise ValueError(f"unknown centre method {method!r}; choose from {', '.join(METHODS)}")
@@ -192,34 +278,41 @@ def centres(binary, method: str = "crosshairs", integer: bool = False,
     if method == "filtered-turtle":
         img = average_filter(img)
     if method == "moments":
-        # ndimage.label numbers components in raster order of their first pixel: scan order
-        lab, n = ndimage.label(img)
-        if n == 0:
+        found = _moments(img, min_area, None if first else max_objects)
+        return found[:1] if first else found
+    budget = turtle_budget(img.shape)
+    if first and method == "crosshairs":
+        c = crosshairs_centre(img, integer)
+        return [] if c is None else [c]
+    if first:  # the turtle's first object: no erasing needed
+        hit = _first_chord(img)
+        if hit is None:
             return []
-        flat = lab.ravel()
-        rows, cols = np.divmod(np.arange(flat.size), img.shape[1])
-        area = np.bincount(flat, minlength=n + 1)[1:]
-        sum_y = np.bincount(flat, weights=rows, minlength=n + 1)[1:]
-        sum_x = np.bincount(flat, weights=cols, minlength=n + 1)[1:]
-        return [(float(sum_x[k] / area[k]), float(sum_y[k] / area[k])) for k in np.flatnonzero(area >= min_area)]
-    if first and method != "crosshairs":  # the turtle's first object: no erasing needed
-        hit = next(_first_chords(img), None)
-        return [] if hit is None else [_turtle_centre(img, hit[0], hit[1])]
+        pts, _ = _turtle_walk(img, hit[0], hit[1], budget)
+        return [(float(pts[:, 1].mean()), float(pts[:, 0].mean()))]
     work = img.copy()
     lab, _ = ndimage.label(work)
-    out = []
+    out: list[tuple[float, float]] = []
+    y_from, met = 0, 0
     while True:
-        hit = next(_first_chords(work), None)
+        # Lines above the last hit had no chord then, and erasing makes none: the scan resumes there
+        hit = _first_chord(work, y_from)
         if hit is None:
             return out
+        met += 1
+        if met > max_objects:
+            raise UnusableFrame(f"the scan meets more than {max_objects} objects in the frame")
         y, a, b = hit
         if method == "crosshairs":
             c = _crosshairs_from(work, y, a, b, integer)
         else:
-            c = _turtle_centre(work, y, a)
+            pts, used = _turtle_walk(work, y, a, budget)
+            budget -= used
+            c = (float(pts[:, 1].mean()), float(pts[:, 0].mean()))
         if c is not None:
             out.append(c)
         work[lab == lab[y, a]] = False
+        y_from = y
 
 
 def zoomed_to_centred(xy) -> np.ndarray:
