@@ -279,6 +279,8 @@ def film_trial(exp, task, fps: float, binary: bool = True):
 REFERENCE_FILMS = (("intercept-linear", "linear x T=5"), ("intercept-linear", "linear y T=5"),
                    ("intercept-circular", "circular T=5"), ("grasp", "static"), ("grasp", "linear"),
                    ("grasp", "circular"), ("grasp", "bar"))
+#: What ``p5 reproduce --quick`` films: one Table 4.2 trial and one grasp (what a film shows is the same).
+QUICK_FILMS = (("intercept-linear", "linear x T=5"), ("grasp", "linear"))
 
 
 def film_name(name: str, row: str) -> str:
@@ -299,8 +301,9 @@ def _film_one(job: dict) -> dict:
             "frames": len(frames), "fps": job["fps"]}
 
 
-def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0, workers: int = 1) -> "pd.DataFrame":
-    """``REFERENCE_FILMS``' trial 0 each into ``folder`` (binary wrist frames, GIF) and
+def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0, workers: int = 1,
+                   films=REFERENCE_FILMS) -> "pd.DataFrame":
+    """``films``' (experiment, row) trial 0 each into ``folder`` (binary wrist frames, GIF) and
     films.csv (film, experiment, row, trial, status, frames, sim s); ``settings_of(name)``
     and ``ctx_of(name, settings)`` give each experiment's settings and context as the run
     used them, so a film's trial is the run's.  The films are made on ``workers``
@@ -313,7 +316,7 @@ def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0, workers
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     jobs = []
-    for name, row in REFERENCE_FILMS:
+    for name, row in films:
         exp = EXPERIMENTS[name]
         task = choose_task(name, exp.tasks(ctx_of(name, settings_of(name))), row, 0)
         jobs.append({"name": name, "row": row, "task": task, "fps": fps, "path": str(folder / film_name(name, row))})

@@ -74,7 +74,8 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     ``[settings.NAME]`` tables fix; ``grasp_sweep``: also the grasp's speed sweep (``p5 grasp
     --speed-sweep``, never reduced) into ``root/grasp-sweep`` (kept on resume when finished);
     ``films``: one trial of each Table 4.2 motion and one grasp per target filmed into
-    ``root/films`` (``p5 record``'s films, binary wrist frames at 10 per sim second)."""
+    ``root/films`` (``p5 record``'s films, binary wrist frames at 10 per sim second; ``quick``:
+    one Table 4.2 trial and one grasp)."""
     from dataclasses import replace
 
     from .calibration import ensure_calibration
@@ -113,7 +114,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
             _, comp = run_experiment(exp, d, ctx, replace(run, progress=progress(name) if progress else None))
         done(name, time.perf_counter() - t, comp)
     if films:
-        from .record import film_reference
+        from .record import QUICK_FILMS, REFERENCE_FILMS, film_reference
 
         start("films")
         t = time.perf_counter()
@@ -127,7 +128,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
             def ctx_of(name, settings):
                 return Context(spec, seed, settings, cal if EXPERIMENTS[name].calibration else None, {})
 
-            film_reference(d, settings_of, ctx_of, workers=run.workers)
+            film_reference(d, settings_of, ctx_of, workers=run.workers, films=QUICK_FILMS if quick else REFERENCE_FILMS)
         done("films", time.perf_counter() - t, None)
     if grasp_sweep:
         start("grasp-sweep")

@@ -176,16 +176,16 @@ def test_reproduce_quiet_keeps_stderr_empty(run, tmp_path, monkeypatch):
 
 
 def test_reproduce_films_the_run_s_own_trials(quick_results):
-    """films/: a GIF per Table 4.2 motion and grasp target with the frame count films.csv
+    """films/: a GIF per filmed trial (a quick run: one Table 4.2 row, one grasp) with the frame count films.csv
     gives, each film's trial the run's own (its status is the one trials.csv holds for trial
     0 of that row), and REPORT.md shows them."""
     import pandas as pd
     from PIL import Image
 
-    from p5cli.record import REFERENCE_FILMS
+    from p5cli.record import QUICK_FILMS
 
     films = pd.read_csv(quick_results / "films" / "films.csv")
-    assert list(zip(films.experiment, films.row)) == list(REFERENCE_FILMS)
+    assert list(zip(films.experiment, films.row)) == list(QUICK_FILMS)
     report = (quick_results / "REPORT.md").read_text()
     for r in films.itertuples():
         with Image.open(quick_results / "films" / r.film) as im:

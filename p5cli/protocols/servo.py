@@ -281,7 +281,7 @@ class Servo(Experiment):
     settings_class = ServoSettings
     settings_name = "servo"
     calibration = True
-    quick = {"duration_s": 6.0}
+    quick = {"duration_s": 6.0, "speeds": (1.0,)}
     plots = ("servo.png",)
     units = "full-frame px (error = disk centre minus the laser's calibrated pixel); cm/s; cm"
     why_label = "Why it matters"
