@@ -24,6 +24,18 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group("quick-reproduction"))
 
 
+@pytest.fixture
+def dead_scheduler():
+    """tcp://127.0.0.1:PORT with nothing listening: a port the OS just handed out and took
+    back (a fixed port such as 9 may have a listener on some machine)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    return f"tcp://127.0.0.1:{port}"
+
+
 @pytest.fixture(scope="session")
 def spec():
     return load_spec()

@@ -139,10 +139,10 @@ def test_bad_input_is_one_line_and_leaves_nothing(files, tmp_path, case, code, n
     assert left == [], left
 
 
-def test_a_dask_scheduler_that_does_not_answer(tmp_path):
+def test_a_dask_scheduler_that_does_not_answer(tmp_path, dead_scheduler):
     res = CliRunner().invoke(cli, ["repeatability", "--trials", "2", "--out", str(tmp_path / "o"),
-                                   "--scheduler", "tcp://127.0.0.1:1"])
-    assert res.exit_code == 1 and "no Dask scheduler answers at tcp://127.0.0.1:1" in res.output
+                                   "--scheduler", dead_scheduler])
+    assert res.exit_code == 1 and f"no Dask scheduler answers at {dead_scheduler}" in res.output
     assert not (tmp_path / "o" / "trials.csv").exists()
 
 

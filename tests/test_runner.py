@@ -70,9 +70,9 @@ def test_processes_and_dask_give_the_serial_results(tmp_path, calibration_file):
     assert len(pd.read_csv(tmp_path / "dask" / "trials.csv")) == 6
 
 
-def test_unanswered_scheduler_is_a_one_line_error(tmp_path, calibration_file):
+def test_unanswered_scheduler_is_a_one_line_error(tmp_path, calibration_file, dead_scheduler):
     res = CliRunner().invoke(cli, ["repeatability", "--trials", "1", "--out", str(tmp_path / "o"), "--calibration",
-                                   str(calibration_file), "--scheduler", "tcp://127.0.0.1:9"])
+                                   str(calibration_file), "--scheduler", dead_scheduler])
     assert res.exit_code == 1 and "no Dask scheduler answers" in res.output and "Traceback" not in res.output
     assert not (tmp_path / "o" / "trials.csv").exists()
 
