@@ -6,7 +6,12 @@ other gears' model (play.model).
 The estimator multiplies ERR by T/dT (12 at T = 3 s, 36 at T = 9 s), so any ERR != 0 on
 the inactive axis puts tens of pixels of error there (docs/experiments.md, Table 4.2).
 
-    .venv/bin/python scripts/second_difference.py [--tracks 6] [--frames 15]
+A rate, not one phase: each track starts at a random point (uniform over 4 x 4 cm of the
+table, so over every sub-pixel phase of the INTEGER centres) with its own seed, and each
+fraction comes with its Wilson 95% interval over the image triples (a track's triples
+overlap, so the interval is somewhat narrower than the truth).
+
+    .venv/bin/python scripts/second_difference.py [--tracks 120] [--frames 15] [--plant FILE] [--all-cases]
 """
 
 from __future__ import annotations
@@ -22,12 +27,25 @@ from p5cli.vision import crosshairs_centre, zoomed_to_centred
 DISTURBANCES = ("tach_bias_std_rad_s", "mount_drift_std_rad", "vibration_accel_std_rad_s2")
 
 
-def nonzero_fraction(spec, axis: str, tracks: int, frames: int) -> tuple[float, float]:
-    """(inactive, active) fraction of image triples with ERR != 0 (listing: centres truncated)."""
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of k successes in n."""
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    mid = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(mid - half), float(mid + half)
+
+
+def nonzero_fraction(spec, axis: str, tracks: int, frames: int, seed: int = 0) -> dict:
+    """Fractions of image triples with ERR != 0 on the inactive and the active axis
+    (listing: centres truncated), with their Wilson intervals and the triple count."""
+    rng = np.random.default_rng([seed, ord(axis)])
     d2 = []
     for s in range(tracks):
-        start = (82.0 + s, -8.0 + s) if axis == "x" else (86.0 + s, -8.0 + s)
-        with Plant(seed=s, spec=spec) as p:
+        x0 = (82.0 if axis == "x" else 86.0) + rng.uniform(0.0, 4.0)
+        start = (x0, -8.0 + rng.uniform(0.0, 4.0))
+        with Plant(seed=int(rng.integers(2 ** 31)), spec=spec) as p:
             p.laser_on = False
             p.step(1.0)
             p.place_object(thesis_linear(spec, axis, start, 1.0, p.now))
@@ -41,28 +59,45 @@ def nonzero_fraction(spec, axis: str, tracks: int, frames: int) -> tuple[float, 
         d2.append(cs[2:] - 2 * cs[1:-1] + cs[:-2])
     d2 = np.concatenate(d2)
     active = 0 if axis == "x" else 1
-    return float((d2[:, 1 - active] != 0).mean()), float((d2[:, active] != 0).mean())
+    out = {"triples": len(d2)}
+    for name, col in (("inactive", 1 - active), ("active", active)):
+        k = int((d2[:, col] != 0).sum())
+        out[name] = k / len(d2)
+        out[name + "_ci"] = wilson(k, len(d2))
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--tracks", type=int, default=6)
-    ap.add_argument("--frames", type=int, default=15)
+    ap.add_argument("--tracks", type=int, default=120, help="random tracks per motion and case")
+    ap.add_argument("--frames", type=int, default=15, help="images per track, 0.25 s apart")
+    ap.add_argument("--plant", default=None, help="a plant file (default: the package's plant.toml)")
+    ap.add_argument("--all-cases", action="store_true",
+                    help="also each disturbance alone, all off, the other hold mode and gears' model")
     args = ap.parse_args()
-    spec = load_spec()
+    spec = load_spec(args.plant)
     off = {k: 0.0 for k in DISTURBANCES}
-    cases = [("plant as plant.toml", spec), ("all held-pose disturbances off", spec.with_overrides({"disturbance": off}))]
+    cases = [(f"plant as {args.plant or 'plant.toml'}", spec)]
+    if not args.all_cases:
+        return _print(cases, args)
+    cases.append(("all held-pose disturbances off", spec.with_overrides({"disturbance": off})))
     for k in DISTURBANCES:
         cases.append((f"only {k}", spec.with_overrides({"disturbance": {**off, k: spec.disturbance.get(k)}})))
     other = "continuous" if spec.controller.hold == "deadband" else "deadband"
     cases.append((f"controller.hold = {other}", spec.with_overrides({"controller": {"hold": other}})))
     model = "rigid" if spec.play.model == "gear" else "gear"
     cases.append((f"play.model = {model}", spec.with_overrides({"play": {"model": model}})))
-    print(f"{'case':<42} {'motion':<9} {'inactive ERR!=0':>16} {'active ERR!=0':>14}")
+    _print(cases, args)
+
+
+def _print(cases, args) -> None:
+    print(f"{'case':<42} {'motion':<9} {'triples':>7} {'inactive ERR!=0 (95%)':>24} {'active ERR!=0 (95%)':>22}")
     for name, sp in cases:
         for axis in ("x", "y"):
-            ina, act = nonzero_fraction(sp, axis, args.tracks, args.frames)
-            print(f"{name:<42} {'linear ' + axis:<9} {ina:16.2f} {act:14.2f}")
+            f = nonzero_fraction(sp, axis, args.tracks, args.frames)
+            ina = f"{f['inactive']:.3f} ({f['inactive_ci'][0]:.3f}-{f['inactive_ci'][1]:.3f})"
+            act = f"{f['active']:.3f} ({f['active_ci'][0]:.3f}-{f['active_ci'][1]:.3f})"
+            print(f"{name:<42} {'linear ' + axis:<9} {f['triples']:7d} {ina:>24} {act:>22}", flush=True)
 
 
 if __name__ == "__main__":

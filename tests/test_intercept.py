@@ -11,6 +11,9 @@ from click.testing import CliRunner
 
 from p5cli.cli import cli
 
+# one xdist worker runs this module, so its reduced Table 4.2 (a module fixture) is made once
+pytestmark = pytest.mark.xdist_group("test_intercept")
+
 TRIAL_COLUMNS = {"trial", "seed", "motion", "axis", "horizon", "status", "err_x", "err_y"}
 
 
