@@ -128,3 +128,18 @@ def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path, calib
     # resuming a complete run changes nothing
     res = CliRunner().invoke(cli, [*map(str, base[3:]), "--out", str(cut), "--resume"])
     assert res.exit_code == 0 and "nothing to resume" in res.output
+
+
+def test_a_refused_scheduler_port_is_told_from_one_that_listens(dead_scheduler):
+    """A port nothing listens on is refused at once (no 10 s of Client retries); a
+    listening one, or an address the probe cannot judge, is left to the Client."""
+    import socket
+
+    from p5cli.distributed import _refused
+
+    assert _refused(dead_scheduler, 1.0)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        assert not _refused(f"tcp://127.0.0.1:{s.getsockname()[1]}", 1.0)
+    assert not _refused("tcp://127.0.0.1:notaport", 1.0)
