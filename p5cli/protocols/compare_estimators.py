@@ -86,7 +86,7 @@ class CompareEstimators(Experiment):
     calibration = True
     count = "trials"
     count_help = "Trials per cell (default 16)."
-    quick = {"trials": 2}
+    quick = {"trials": 1}
     plots = ("estimators.png",)
     inputs = (Input("--static", "static-imaging", ("summary.csv", "allan.csv"),
                     "Folder of a `p5 static-imaging` run (sigma for the bound)."),)
