@@ -5,5 +5,5 @@ from .centres import (
     turtle_boundary, zoomed_to_centred,
 )
 
-__all__ = ["MAX_OBJECTS", "METHODS", "UnusableFrame", "average_filter", "centres", "crosshairs_centre", "find_blob", "turtle_boundary",
-           "zoomed_to_centred", "centred_to_zoomed"]
+__all__ = ["MAX_OBJECTS", "METHODS", "UnusableFrame", "average_filter", "centres", "crosshairs_centre", "find_blob",
+           "turtle_boundary", "zoomed_to_centred", "centred_to_zoomed"]

@@ -16,9 +16,10 @@ object.
   80 first, then the turtle.
 - ``moments``: the area centroid (scipy.ndimage), the modern baseline.
 
-Cost per frame is bounded whatever the frame holds: the scan and every chord are whole-
-array passes (the listing walks pixel by pixel; the chords found are the same), a frame
-gives at most ``MAX_OBJECTS`` objects and the turtle at most ``turtle_budget`` steps,
+Cost per frame is bounded whatever the frame holds: the scan is a whole-array pass (the
+listing walks pixel by pixel; the chords found are the same), a chord through a point a
+walk over a Python list (at most the line's length), a frame gives at most
+``MAX_OBJECTS`` objects and the turtle at most ``turtle_budget`` steps,
 past which the frame is refused as ``UnusableFrame`` (a vidicon full of noise, a wrong
 threshold, a lamp that saturates the frame).  ``benchmarks/bench_frames.py`` prints the
 worst frame's cost against a clean frame's.
@@ -245,6 +246,8 @@ def average_filter(binary, size: int = 3, high: float = 250.0, threshold: float 
 
 # ------------------------------------------------------------------ all objects
 def _moments(img: np.ndarray, min_area: int, max_objects: int | None) -> list[tuple[float, float]]:
+    """Area centroids (x, y) of the components of >= ``min_area`` px, in scan order;
+    UnusableFrame past ``max_objects`` of them (None: no limit)."""
     # ndimage.label numbers components in raster order of their first pixel: scan order
     lab, n = ndimage.label(img)
     if n == 0:
@@ -268,9 +271,9 @@ def centres(binary, method: str = "crosshairs", integer: bool = False,
     connected component) and the scan resumes, as the calibration needs both the laser
     spot and the disk.  ``moments`` returns the area centroid of every connected
     component of at least ``min_area`` px.  ``first``: the first object only
-    (``crosshairs_centre`` for the cross-hairs; no labelling to erase it).  A frame in which the scan meets
-    more than ``max_objects`` objects (or ``moments`` finds more), or whose outlines
-    exhaust the turtle's budget, raises UnusableFrame.
+    (``crosshairs_centre`` for the cross-hairs; no labelling to erase it).  A frame in
+    which the scan meets more than ``max_objects`` objects (or ``moments`` finds more),
+    or whose outlines exhaust the turtle's budget, raises UnusableFrame.
     """
     if method not in METHODS:
         raise ValueError(f"unknown centre method {method!r}; choose from {', '.join(METHODS)}")
