@@ -21,7 +21,7 @@ test: setup
 	$(BIN)/pytest -q -n 2 --dist loadgroup --durations=25
 
 test-fast: setup
-	$(BIN)/pytest -q -n 2 -m "not slow"
+	$(BIN)/pytest -q -n 2 --dist loadgroup -m "not slow"
 
 # Hypothesis with new random examples (make test draws the same ones every run).
 fuzz: setup
