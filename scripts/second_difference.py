@@ -22,19 +22,10 @@ import numpy as np
 
 from p5cli.plant import Plant, load_spec
 from p5cli.plant.targets import thesis_linear
+from p5cli.protocols.grasp import wilson
 from p5cli.vision import crosshairs_centre, zoomed_to_centred
 
 DISTURBANCES = ("tach_bias_std_rad_s", "mount_drift_std_rad", "vibration_accel_std_rad_s2")
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval of k successes in n."""
-    if n == 0:
-        return float("nan"), float("nan")
-    p = k / n
-    mid = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return float(mid - half), float(mid + half)
 
 
 def nonzero_fraction(spec, axis: str, tracks: int, frames: int, seed: int = 0) -> dict:
