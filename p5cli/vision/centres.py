@@ -227,6 +227,12 @@ def _turtle_walk(img: np.ndarray, y0: int, x0: int, max_steps: int) -> tuple[np.
     raise UnusableFrame(f"the turtle's outlines in this frame are longer than its {max_steps}-step budget")
 
 
+def _turtle_centre(img: np.ndarray, y0: int, x0: int, max_steps: int) -> tuple[tuple[float, float], int]:
+    """The mean (x, y) of the turtle's boundary pixels from (y0, x0), and the steps it took."""
+    pts, steps = _turtle_walk(img, y0, x0, max_steps)
+    return (float(pts[:, 1].mean()), float(pts[:, 0].mean())), steps
+
+
 def turtle_boundary(img: np.ndarray, y0: int, x0: int, max_steps: int | None = None) -> np.ndarray:
     """Boundary pixels (N, 2) as (y, x) found by the turtle from object pixel (y0, x0).
 
@@ -291,8 +297,7 @@ def centres(binary, method: str = "crosshairs", integer: bool = False,
         hit = _first_chord(img)
         if hit is None:
             return []
-        pts, _ = _turtle_walk(img, hit[0], hit[1], budget)
-        return [(float(pts[:, 1].mean()), float(pts[:, 0].mean()))]
+        return [_turtle_centre(img, hit[0], hit[1], budget)[0]]
     work = img.copy()
     lab, _ = ndimage.label(work)
     out: list[tuple[float, float]] = []
@@ -309,9 +314,8 @@ def centres(binary, method: str = "crosshairs", integer: bool = False,
         if method == "crosshairs":
             c = _crosshairs_from(work, y, a, b, integer)
         else:
-            pts, used = _turtle_walk(work, y, a, budget)
+            c, used = _turtle_centre(work, y, a, budget)
             budget -= used
-            c = (float(pts[:, 1].mean()), float(pts[:, 0].mean()))
         if c is not None:
             out.append(c)
         work[lab == lab[y, a]] = False
