@@ -169,7 +169,13 @@ def test_a_checkerboard_is_refused_after_a_bounded_number_of_scans(method, monke
     with pytest.raises(UnusableFrame, match=f"more than {MAX_OBJECTS} objects"):
         centres(_checker(), method=method)
     assert len(calls) == MAX_OBJECTS + 1
-    assert calls == sorted(calls)  # never back to the top
+    # disks down the frame: after each hit the scan resumes on that hit's line, never back at the top
+    calls.clear()
+    img = np.zeros((H, W), bool)
+    for k in range(5):
+        img |= disk(40 + 40 * k, 20 + 45 * k, 8)
+    assert len(centres(img, method=method)) == 5
+    assert calls[0] == 0 and all(0 < a < b for a, b in zip(calls[1:], calls[2:])) and len(calls) == 6
 
 
 @pytest.mark.parametrize("method", ["crosshairs", "turtle", "filtered-turtle", "moments"])
