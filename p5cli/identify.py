@@ -64,6 +64,15 @@ def _candidate_errors() -> tuple:
 
 
 CANDIDATE_ERRORS = _candidate_errors()
+#: The move time as a training statistic: the mean sim time of the training rows' moves (the
+#: timing experiment's statistic, which averages every row, is held out with those rows).
+MOVE_TIME = "timing | 1000 runs | robot_move_time"
+#: Its sampling variance of log: a move time's spread over moves of a few to twenty cm,
+#: about a fifth of its mean (cv), over n moves of a row ...
+MOVE_TIME_CV = 0.2
+#: ... plus the difference between the training rows' moves and the thesis's average over
+#: every row and horizon (longer horizons, longer moves): a tenth, as a log's std.
+MOVE_TIME_ROWS = 0.1
 #: Counts keys of the [counts] and [heldout_counts] tables.
 COUNT_KEYS = ("static_measurements", "static_runs", "repeatability_trials", "intercept_trials")
 #: A fitted value this close to a bound (a fraction of its range) is "at the bound".
@@ -178,6 +187,8 @@ def log_variance(stat: str, counts: dict) -> float:
         v = float(np.var(per_run, ddof=1))
         return v / (5 * len(counts["static_runs"])) + v / len(per_run)
     n = counts["repeatability_trials"] if exp == "repeatability" else counts["intercept_trials"]
+    if stat == MOVE_TIME:
+        return MOVE_TIME_CV ** 2 * (1 / n + 1 / 1000) + MOVE_TIME_ROWS ** 2
     if q.startswith("std"):
         return 1 / (2 * (n - 1)) + 1 / (2 * (THESIS_TRIALS - 1))
     if q.startswith("mean_err_"):
@@ -215,6 +226,8 @@ def training_runs(training) -> dict[str, dict]:
     runs: dict[str, dict] = {}
     for stat in training:
         exp, row, _ = stat.split(" | ")
+        if stat == MOVE_TIME:
+            continue  # from the interception rows' moves (training_move_time)
         runs.setdefault(exp, {})
         if exp.startswith("intercept"):
             T = float(re.search(r"T=([\d.]+)", row).group(1))
@@ -222,12 +235,42 @@ def training_runs(training) -> dict[str, dict]:
     return runs
 
 
-def run_candidate(factors, x, counts: dict, experiments: dict, seed: int, folder: Path, run, base=None) -> pd.Series:
+def run_candidate(factors, x, counts: dict, experiments: dict, seed: int, folder: Path, run, base=None,
+                  training=(), prune_above: float = math.inf) -> tuple[pd.Series, bool]:
     """A candidate's plant (``factors`` at ``x`` around ``base``) calibrated, then
-    ``experiments`` at ``counts`` with ``seed``, into ``folder``; its statistics, every Table
-    4.1 run's sigmas included.  Finished experiments are kept on resume."""
+    ``experiments`` at ``counts`` with ``seed``, into ``folder``; (its statistics, every
+    Table 4.1 run's sigmas included; whether it was pruned).  Finished experiments are kept
+    on resume.
+
+    Pruning on a partial evaluation: the cheap experiments (the static and repeatability
+    runs) go first; when the loss of the ``training`` statistics they give already exceeds
+    ``prune_above`` (the best complete candidate's loss so far: every term is >= 0, so such
+    a candidate cannot be the best) the interception runs are skipped and the statistics
+    are those of the cheap runs alone.  Which candidate is best is unchanged."""
+    cheap = {k: v for k, v in experiments.items() if not k.startswith("intercept")}
+    rest = {k: v for k, v in experiments.items() if k.startswith("intercept")}
+    if cheap and rest and math.isfinite(prune_above):
+        run_plant_point(factors, x, counts, cheap, seed, folder, run, base)
+        part = point_statistics(folder, cheap, static_rows="all")
+        given = [t for t in training if t in part.index and math.isfinite(part[t])]
+        if given and float(loss_terms(part, given, counts).term.sum()) > prune_above:
+            return part, True
     run_plant_point(factors, x, counts, experiments, seed, folder, run, base)
-    return point_statistics(folder, experiments, static_rows="all")
+    stats = point_statistics(folder, experiments, static_rows="all")
+    stats[MOVE_TIME] = training_move_time(folder, experiments)
+    return stats, False
+
+
+def training_move_time(folder: Path, experiments) -> float:
+    """The mean sim time of the moves (ok, not held by the catch-up guard) in the
+    interception runs of ``folder``, s: the timing experiment's statistic on those rows."""
+    moves = []
+    for name in experiments:
+        if name.startswith("intercept"):
+            t = pd.read_csv(Path(folder) / name / "trials.csv")
+            moves.append(t[(t.status == "ok") & ~t.hold.astype(bool)].move_s)
+    moves = pd.concat(moves) if moves else pd.Series(dtype=float)
+    return float(moves.mean()) if len(moves) else math.nan
 
 
 def _values(factors, params: dict) -> list:
@@ -299,19 +342,23 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
             done = _read_candidate(folder, params, key) if run.resume else None
             if done is None:
                 t_c = time.perf_counter()
-                failed = ""
+                failed, pruned = "", False
+                complete = [r["loss"] for r in records if not r["pruned"] and not r["failed"]]
                 try:
-                    stats = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs,
-                                          cfg.seed, folder, run, base)
+                    stats, pruned = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs,
+                                                  cfg.seed, folder, run, base, cfg.training,
+                                                  min(complete) if complete else math.inf)
                 except CANDIDATE_ERRORS as exc:  # a plant the experiments refuse (its field, its reach): the worst loss
                     stats, failed = pd.Series(dtype=float), f"{type(exc).__name__}: {exc}"
-                terms = loss_terms(stats, cfg.training, cfg.counts)
+                given = [t for t in cfg.training if t in stats.index] if pruned else list(cfg.training)
+                terms = loss_terms(stats, given, cfg.counts)
                 done = {"params": params, "plant_key": key, "loss": float(terms.term.sum()), "failed": failed,
-                        "statistics": {s: float(stats.get(s, math.nan)) for s in cfg.training},
+                        "pruned": pruned, "statistics": {s: float(stats.get(s, math.nan)) for s in cfg.training},
                         "wall_s": round(time.perf_counter() - t_c, 2)}
                 folder.mkdir(parents=True, exist_ok=True)
                 write_json_atomic(folder / "candidate.json", done)
-            records.append({"candidate": k, "loss": done["loss"], **params, **done["statistics"],
+            records.append({"candidate": k, "loss": done["loss"], "pruned": bool(done.get("pruned", False)),
+                            "failed": bool(done["failed"]), **params, **done["statistics"],
                             "wall_s": done["wall_s"]})  # a failed candidate: its loss, and why in candidate.json
             study.tell(trial, done["loss"])
             if on_candidate:
@@ -337,8 +384,9 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     from .sensitivity import POINT_EXPERIMENTS, points_wall_s
 
     every = {name: {} for name in POINT_EXPERIMENTS}
-    stats_doc = run_candidate((), [], cfg.heldout_counts, every, cfg.seed, out / "heldout" / "documented", run, base)
-    stats_id = run_candidate((), [], cfg.heldout_counts, every, cfg.seed, out / "heldout" / "identified", run, spec_id)
+    stats_doc, _ = run_candidate((), [], cfg.heldout_counts, every, cfg.seed, out / "heldout" / "documented", run, base)
+    stats_id, _ = run_candidate((), [], cfg.heldout_counts, every, cfg.seed, out / "heldout" / "identified", run,
+                                spec_id)
     heldout_wall = sum(points_wall_s(out / "heldout" / p) for p in ("documented", "identified"))
 
     thesis = thesis_statistics()
@@ -403,7 +451,8 @@ def parameters_table(cfg: IdentifyConfig, cands: pd.DataFrame, x_doc) -> pd.Data
     max, and its width over the range: how loosely the data fix the value), whether the
     fitted value sits at a bound, and then a comment: the range's own reason, why it is
     kept rather than widened."""
-    top = cands.nsmallest(cfg.best, "loss")
+    complete = cands[~cands.pruned.astype(bool)] if "pruned" in cands else cands  # a pruned loss is a lower bound
+    top = complete.nsmallest(cfg.best, "loss")
     rows = []
     best = cands.loc[cands.loss.idxmin()]
     for f, doc in zip(cfg.parameters, x_doc):

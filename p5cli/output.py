@@ -104,12 +104,22 @@ def comparison(experiment: str, table: str, summary: pd.DataFrame) -> pd.DataFra
     ref = thesis_tables()
     sim = summary.set_index("row")
     ref = ref[(ref.table == table) & ref.row.isin(sim.index)]
+    beside = [c for c in BESIDE if any(f"{c}_{a}" in sim.columns for a in "xy")]
     lines = []
     for r in ref.itertuples():
         val = float(sim.at[r.row, r.quantity]) if (r.row in sim.index and r.quantity in sim.columns) else np.nan
-        lines.append({"experiment": experiment, "row": r.row, "quantity": r.quantity, "simulated": val,
-                      "thesis": float(r.value), "ratio": val / r.value if r.value else np.nan})
-    return pd.DataFrame(lines, columns=COMPARISON_COLUMNS)
+        line = {"experiment": experiment, "row": r.row, "quantity": r.quantity, "simulated": val,
+                "thesis": float(r.value), "ratio": val / r.value if r.value else np.nan}
+        axis = r.quantity[-1] if r.quantity.startswith("mean_err_") else ""
+        for c in beside:  # a mean |error|'s line also carries the same axis's median and event fraction
+            line[BESIDE[c]] = float(sim.at[r.row, f"{c}_{axis}"]) if axis and f"{c}_{axis}" in sim.columns else np.nan
+        lines.append(line)
+    return pd.DataFrame(lines, columns=COMPARISON_COLUMNS + [BESIDE[c] for c in beside])
+
+
+#: Summary columns (NAME_x, NAME_y) a comparison carries beside each axis's mean |error|:
+#: summary name -> comparison column (the interception's; other experiments have none).
+BESIDE = {"median_err": "median_simulated", "events": "event_fraction"}
 
 
 def status_counts(trials: pd.DataFrame) -> dict[str, int]:

@@ -249,7 +249,13 @@ def task_key(name: str, task) -> tuple[str, int]:
 
 
 def choose_task(name: str, tasks: list, row: str | None, trial: int):
-    """The task ``row`` (default the first task's), trial ``trial``; RecordError naming what exists."""
+    """The task ``row`` (default the first task's), trial ``trial``; RecordError naming what exists.
+    A Table 4.2 row's chain (``RowTask``) offers its loops, each filmed as run alone: the
+    chain's first loop is exactly that (its plant has the first loop's seed), a later
+    loop's film starts from an exact home with PREV at home."""
+    from .protocols.intercept import RowTask
+
+    tasks = [t for task in tasks for t in (task.loops if isinstance(task, RowTask) else (task,))]
     keys = [task_key(name, t) for t in tasks]
     rows = list(dict.fromkeys(k[0] for k in keys))
     row = rows[0] if row is None else row

@@ -221,7 +221,7 @@ def point_settings(exp, counts: dict, changes: dict, spec=None):
     s = exp.default_settings(spec=spec)
     c = counts
     counts = {"static-imaging": {"measurements": c["static_measurements"], "runs": tuple(c["static_runs"]),
-                                 "methods": ("crosshairs",), "held_series_s": (0.0, 0.0)},
+                                 "methods": ("crosshairs",), "held_series_s": (0.0, 0.0), "bursts": 0},
               "repeatability": {"trials": c["repeatability_trials"]},
               "intercept-linear": {"trials": c["intercept_trials"]},
               "intercept-circular": {"trials": c["intercept_trials"]},

@@ -6,16 +6,22 @@ Two loops, as on the real arm:
    (zero at Table 3.1's home angles).  With e_i the count error of joint i and
    E = max_i |e_i|, every joint is sent the velocity
 
-       v_i = v_max * (e_i / E) * min(1, E / E_ramp)
+       v_i = v_max * e_i / E
 
-   so all joints arrive together (the ratio law of p. 60).  The min(1, E/E_ramp) slow-
-   down zone is this project's addition (see ``plant.toml``).  A move is complete when
-   E <= ``tolerance_counts``; inside the tolerance the CAMAC commands zero velocity.
-   While holding (``controller.hold``): "continuous" (the default), the same law acts on
-   every count of error, so the held pose is a smooth proportional hold, v_i = (v_max /
-   E_ramp) e_i inside the slow-down zone; "deadband" (an option), a joint that creeps out
-   of the tolerance is driven back until E <= ``hold_tolerance_counts`` (hysteresis: a
-   sawtooth).
+   so all joints arrive together: the ratio law of p. 60, "applied repetitively as the
+   move progresses", the leading joint at the settable maximum velocity until the move
+   is complete, E <= ``tolerance_counts`` (the settable completion tolerance).  Then the
+   CAMAC commands zero velocity and the drives coast to a stop through their velocity
+   loops' lag: the overshoot and the ring "at the conclusion of the move" (ch. IV) are
+   the drive's, and where in the tolerance window the move ended sets where the arm
+   stops.  ``ramp_rad`` > 0 adds a slow-down zone, v_i scaled by min(1, E / E_ramp), an
+   option the thesis does not describe (off in plant.toml).
+   While holding (``controller.hold``): "tolerance" (the default), the completion test
+   applied repetitively: a joint that creeps out of the tolerance is driven back by the
+   same law until E <= ``tolerance_counts`` again (a slow sawtooth, and the overshoot of
+   each correction); "deadband", the same but back to within ``hold_tolerance_counts``
+   (hysteresis); "continuous" (needs ``ramp_rad`` > 0), the law acts on every count of
+   error, a smooth proportional hold v_i = (v_max / E_ramp) e_i.
 2. The analogue drive, every physics step: a tachometer velocity loop with integral
    action, torque clipped at the motor's limit,
 
@@ -23,7 +29,7 @@ Two loops, as on the real arm:
 
    with gains set from each joint's inertia at home so every joint has the same
    bandwidth (with gears the rotor's inertia included).  b_i is the tachometer's slowly
-   wandering offset, which the hold answers with a small count offset.
+   wandering offset (``Smooth``: band-limited, so a held pose drifts on a smooth curve).
 
 With gears (plant.toml [play] model = "gear") the encoders and tachometers are on the
 motors: each joint's rotor is a disk on an axle of its own in the URDF's base (``urdf``),
@@ -36,14 +42,16 @@ tau_gear and the rotor -tau_gear (PyBullet integrates both).  So a move ends whe
 encoders say and the link where the gears let it.  Without gears ("rigid") the encoders
 are on the links.
 
-Each encoder may wander slowly against its link (``disturbance.hold_wander_std_rad``, an
-Ornstein-Uhlenbeck process over minutes; off at 0): the CAMAC sees its drive's side plus
+Each encoder may wander slowly against its link (``disturbance.hold_wander_std_rad``, a
+band-limited process over minutes, ``Smooth``; off at 0): the CAMAC sees its drive's side plus
 the wander, so a held pose moves while its counts stand still.
 
 The camera bracket hangs on two revolute joints driven as a spring-damper about a
 slowly drifting rest angle, shaken by broadband motor vibration:
 
     tau_m = -k (q_m - q_rest(t)) - c qdot_m + I_m * a_vib(t)
+
+(q_rest a ``Smooth`` process, a_vib white per CAMAC tick.)
 
 PyBullet integrates everything; nothing here sets a position except ``teleport``.
 """
@@ -81,22 +89,36 @@ def movable_joints(bc, body: int) -> list[int]:
     return [j for j in range(bc.getNumJoints(body)) if bc.getJointInfo(body, j)[2] != pb.JOINT_FIXED]
 
 
-class OU:
-    """Ornstein-Uhlenbeck process sampled exactly at a fixed step (std ``sigma``, time
-    constant ``tau_s``), started from its stationary distribution.  ``step(z)`` takes the
-    step's standard normals (one per component) and keeps ``x`` as Python floats: the drive
-    advances it every CAMAC tick with its own arithmetic, x = a x + (b sigma) z."""
+class Smooth:
+    """A band-limited slow process: an Ornstein-Uhlenbeck process (time constant ``tau_s``)
+    filtered once more by a first-order lag of the same time constant, sampled exactly at a
+    fixed step and started from its stationary distribution.  ``x`` (the filtered stage) has
+    std ``sigma`` and a continuous derivative, (u - x) / tau with u the inner stage: no white
+    part, so over a 0.5 s three-image burst it moves on a smooth curve (a second difference
+    of order (dt / tau)^1.5 sigma, not the first-order process's (dt / tau)^0.5 sigma).  Thermal
+    drift, creep and an analogue offset are of this kind; broadband vibration is modelled
+    separately.  ``step(z)`` takes the step's standard normals (one per component, driving the
+    inner stage) and keeps the state as Python floats, advanced every CAMAC tick:
+    u' = a u + s z, x' = a x + (1 - a) u."""
 
     def __init__(self, rng: np.random.Generator, sigma, tau_s: float, dt_s: float, size: int):
+        from scipy.linalg import solve_discrete_lyapunov
+
         sig = np.broadcast_to(np.asarray(sigma, dtype=float), (size,)).copy()
-        self.a = math.exp(-dt_s / tau_s)
-        self.b = math.sqrt(1.0 - self.a * self.a)
-        self.scale = (self.b * sig).tolist()  # b sigma, per component
-        self.x = (sig * rng.standard_normal(size)).tolist()
+        a = math.exp(-dt_s / tau_s)
+        A = np.array([[a, 0.0], [1.0 - a, a]])  # (u, x) -> (u', x'), x' from the old u
+        P1 = solve_discrete_lyapunov(A, np.diag([1.0, 0.0]))  # stationary covariance for s = 1
+        L = np.linalg.cholesky(P1 / P1[1, 1])  # ... scaled to a unit std of x
+        self.a, self.c = a, 1.0 - a
+        self.scale = (sig / math.sqrt(P1[1, 1])).tolist()  # s per component: x's std is sigma
+        z0 = rng.standard_normal((2, size))
+        u0, x0 = (L @ z0) * sig
+        self.u, self.x = u0.tolist(), x0.tolist()
 
     def step(self, z) -> list[float]:
-        a = self.a
-        self.x = [a * x + s * zi for x, s, zi in zip(self.x, self.scale, z)]
+        a, c = self.a, self.c
+        self.x = [a * x + c * u for x, u in zip(self.x, self.u)]
+        self.u = [a * u + s * zi for u, s, zi in zip(self.u, self.scale, z)]
         return self.x
 
 
@@ -124,7 +146,8 @@ class CamacDrive:
         self.tick_s = self.tick_steps * dt_s
         self.cpr = float(c.counts_per_rad)
         self.tol = int(c.tolerance_counts)
-        self.hold_tol = int(c.hold_tolerance_counts)
+        # "tolerance": back inside the completion tolerance; "deadband": to hold_tolerance_counts
+        self.hold_tol = self.tol if c.hold == "tolerance" else int(c.hold_tolerance_counts)
         self.continuous_hold = c.hold == "continuous"  # the hold mode is checked with the plant (spec.check_plant)
         self._correcting = False
         self.v_max = float(c.v_max_rad_s)
@@ -146,14 +169,14 @@ class CamacDrive:
         self.k_mount = self.mount_inertia * w_m * w_m
         self.c_mount = 2 * float(m.damping_ratio) * w_m * self.mount_inertia
         # disturbances, updated every CAMAC tick
-        self.tach_bias = OU(rng, d.tach_bias_std_rad_s, d.tach_bias_tau_s, self.tick_s, 5)
-        self.mount_rest = OU(rng, d.mount_drift_std_rad, d.mount_drift_tau_s, self.tick_s, 2)
+        self.tach_bias = Smooth(rng, d.tach_bias_std_rad_s, d.tach_bias_tau_s, self.tick_s, 5)
+        self.mount_rest = Smooth(rng, d.mount_drift_std_rad, d.mount_drift_tau_s, self.tick_s, 2)
         self.vib_std = float(d.vibration_accel_std_rad_s2)
         # the encoders' slow wander against their links (off at std 0: then its stream is never drawn)
         w_std = float(d.hold_wander_std_rad)
         if w_std > 0 and wander_rng is None:
             raise ValueError("a held-pose wander (disturbance.hold_wander_std_rad > 0) needs its seeded stream")
-        self.wander = OU(wander_rng, w_std, float(d.hold_wander_tau_s), self.tick_s, 5) if w_std > 0 else None
+        self.wander = Smooth(wander_rng, w_std, float(d.hold_wander_tau_s), self.tick_s, 5) if w_std > 0 else None
         self._wander_rng = wander_rng
         self.rng = rng
         self._z, self._zi = [], 0  # the tick's standard normals, drawn from rng in blocks (see _normals)
@@ -330,8 +353,8 @@ class CamacDrive:
             elif E <= self.hold_tol:
                 self._correcting = False
             drive = self._correcting
-        if drive:
-            s = self.v_max * min(1.0, E / self.ramp_counts)
+        if drive:  # the ratio law; with a slow-down zone (ramp_rad > 0) the lead slows inside it
+            s = self.v_max if self.ramp_counts <= 0 else self.v_max * min(1.0, E / self.ramp_counts)
             self._v = [s * e / E for e in err]
         else:
             self._v = [0.0] * 5

@@ -107,6 +107,16 @@ class PlantSpec:
 
     as_plain = as_dict
 
+    def streaming(self) -> "PlantSpec":
+        """The plant as a streaming (visual-servo) program sets the CAMAC up by command (p. 60:
+        the maximum velocity and the move's law are settable): ``[controller]``'s
+        ``servo_v_max_rad_s`` and ``servo_ramp_rad`` with the continuous hold, a proportional
+        position law for targets streamed every frame.  The thesis's look-then-move
+        programs run the plant as it is (the ratio law, no slow-down zone)."""
+        c = self.controller
+        return self.with_overrides({"controller": {"v_max_rad_s": c.servo_v_max_rad_s, "ramp_rad": c.servo_ramp_rad,
+                                                   "hold": "continuous"}})
+
     def with_overrides(self, overrides: dict[str, dict[str, Any]]) -> "PlantSpec":
         """A copy with some keys replaced, e.g. ``{"camera": {"impulse_prob": 0}}``."""
         data = self.as_dict()
@@ -144,7 +154,7 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
 
 
 #: How a held joint is corrected (plant.toml [controller] hold; see p5cli.plant.arm).
-HOLD_MODES = ("deadband", "continuous")
+HOLD_MODES = ("tolerance", "deadband", "continuous")
 #: How the gears sit between motors and links (plant.toml [play] model; see p5cli.plant.arm).
 PLAY_MODELS = ("gear", "rigid")
 
@@ -260,6 +270,10 @@ def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> No
     hold = data["controller"]["hold"]
     if hold not in HOLD_MODES:
         raise SpecError(f"{source}: [controller] hold must be one of {', '.join(HOLD_MODES)}, not {hold!r}")
+    if hold == "continuous" and not data["controller"]["ramp_rad"] > 0:
+        raise SpecError(f"{source}: [controller] hold = \"continuous\" acts on every count with the slow-down law, so it "
+                        f"needs ramp_rad > 0 (not {data['controller']['ramp_rad']!r}); use hold = \"tolerance\" with the "
+                        f"thesis's ratio law (ramp_rad = 0)")
     model = data["play"]["model"]
     if model not in PLAY_MODELS:
         raise SpecError(f"{source}: [play] model must be one of {', '.join(PLAY_MODELS)}, not {model!r}")

@@ -60,6 +60,8 @@ class LookSettings:
     trials: int
     change_px: int                  # the listing's change test, INTEGER zoomed px (illegible in the scan; see the TOML)
     motions: tuple[str, ...] = ("linear-y", "linear-x")
+    loops: str = "chain"            # "chain": a row's loops in order on one plant, PREV carried (the thesis's run);
+                                    # "independent": every trial on a plant of its own from home, PREV = home
 
     def __post_init__(self):
         check_estimator(self.estimator, self.images)
@@ -74,6 +76,12 @@ class LookSettings:
                 raise SettingsError(f"unknown motion {m!r}; choose from {', '.join(MOTIONS)}")
         if self.trials < 1:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
+        if self.loops not in LOOPS:
+            raise SettingsError(f"loops must be one of {', '.join(LOOPS)}, not {self.loops!r}")
+
+
+#: How a row's trials run (LookSettings.loops).
+LOOPS = ("chain", "independent")
 
 
 def check_estimator(estimator: str, images: int) -> None:
@@ -170,7 +178,7 @@ def listing_path(task: LookTask) -> bool:
     return task.estimator == "thesis"
 
 
-def calculate(frames, cal: Calibration, T_base_link5, task: LookTask):
+def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm=None):
     """The images to joint angles (the timed part): centres, estimate, calibration, IK.
 
     Estimator "thesis" is the listing as it ran (``estimation.thesis.listing_estimate``):
@@ -178,9 +186,12 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask):
     P vector's full-frame px; a still object goes to the catch-up mode (``catch_up``),
     whose PREV starts at home, the program's initial value.  The others work on the
     fractional centres' full-frame px with the frames' exposure times.  The prediction is
-    for ``horizon_s`` after the last image.  Returns (q, predicted px, base target,
-    status, branch): branch "estimate", "catch-up" (the arm sent where the object was
-    last seen) or "catch-up hold" (that point within the box of PREV: the arm stays)."""
+    for ``horizon_s`` after the last image.  ``prev_xy_cm``: the listing's PREV, where the
+    program last sent the arm (base x, y cm; None: the pose of ``T_base_link5``, home,
+    the program's initial value).  Returns (q, predicted px, base target, status,
+    branch): branch "estimate", "catch-up" (the arm sent to PREV, or where the object was
+    last seen when that is outside PREV's box) or "catch-up hold" (that point is where the
+    arm already is: it stays)."""
     if listing_path(task):
         pbuf = [crosshairs_centre(f.binary, integer=True) for f in frames]
         if any(c is None for c in pbuf):
@@ -189,9 +200,10 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask):
         pred = listing_p(eav)
         target = cal.pointer_target(pred, T_base_link5)
         if branch == "still":
-            prev = T_base_link5[:2, 3]  # PREV: home, where the program starts
+            here = T_base_link5[:2, 3]
+            prev = here if prev_xy_cm is None else np.asarray(prev_xy_cm, dtype=float)
             target, _prev = catch_up(target, prev)
-            branch = "catch-up hold" if np.array_equal(target, prev) else "catch-up"
+            branch = "catch-up hold" if np.array_equal(target, here) else "catch-up"
     else:
         branch, obs = "estimate", []
         for f in frames:
@@ -210,10 +222,14 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask):
     return q, pred, target, "ok", branch
 
 
-def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None) -> dict:
+def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None,
+                  prev_xy_cm=None) -> dict:
     """Setup, images, calculation, latency, guard and move; leaves the plant after the move.
     The look's clean images are left in ``plant.frames_seen``; given ``look_frames`` (those
-    of a run with the same seed), the look uses them instead of rendering again."""
+    of a run with the same seed), the look uses them instead of rendering again.
+    ``prev_xy_cm``: the listing's PREV (None: home).  The record's ``prev_x_cm``,
+    ``prev_y_cm`` are the PREV the loop leaves: where the arm was sent (unchanged when it
+    was not sent anywhere)."""
     spec, cal = plant.spec, task.calibration
     plant.frames_seen, plant.frames_given = [], list(look_frames or [])
     plant.laser_on = False  # the pointer's pixel is known from the calibration
@@ -230,8 +246,9 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
-    q, pred, target, status, branch = calculate(frames, cal, T05, task)
+    q, pred, target, status, branch = calculate(frames, cal, T05, task, prev_xy_cm)
     calc_wall_s = time.perf_counter() - t_wall
+    look = look_differences(frames)
     latency = calc_wall_s if task.latency_s == "measured" else float(task.latency_s)
     plant.step(latency)
     # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
@@ -246,9 +263,12 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
            "pred_x": pred[0] if pred is not None else math.nan, "pred_y": pred[1] if pred is not None else math.nan,
            "target_x_cm": target[0] if target is not None else math.nan,
            "target_y_cm": target[1] if target is not None else math.nan,
-           "hold": False, "move_s": math.nan, "settled": False, "branch": branch}
+           "hold": False, "move_s": math.nan, "settled": False, "branch": branch, **look}
+    prev = T05[:2, 3] if prev_xy_cm is None else np.asarray(prev_xy_cm, dtype=float)
+    rec.update(prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]))
     if status != "ok":
         return rec
+    rec.update(prev_x_cm=float(target[0]), prev_y_cm=float(target[1]))  # UPDATE PREV VALUES: where the arm is sent
     if branch == "catch-up hold" or (not listing_path(task) and catch_up_hold(target, T05[:2, 3])):
         rec.update(hold=True, move_s=0.0, settled=True)
         return rec
@@ -257,10 +277,73 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     return rec
 
 
+def look_differences(frames) -> dict:
+    """The look's INTEGER cross-hairs centres (zoomed px, the listing's) as the estimator
+    sees them: ``d2_x``, ``d2_y``, the second difference c_last - 2 c_mid + c_first of the
+    last three images (non-zero: an "event", which the thesis's estimator multiplies by
+    T/dT), and ``d13_x``, ``d13_y``, the displacement from the first image to the last;
+    NaN when a frame lost the disk."""
+    cs = [crosshairs_centre(f.binary, integer=True) for f in frames[-3:]]
+    if len(cs) < 3 or any(c is None for c in cs):
+        return {"d2_x": math.nan, "d2_y": math.nan, "d13_x": math.nan, "d13_y": math.nan}
+    (x1, y1), (x2, y2), (x3, y3) = cs
+    return {"d2_x": x3 - 2 * x2 + x1, "d2_y": y3 - 2 * y2 + y1, "d13_x": x3 - x1, "d13_y": y3 - y1}
+
+
 def intercept_trial(task: LookTask) -> dict:
     """One Table 4.2 trial: look, move, wait until ``horizon_s`` after the last image, snap;
     err = object centre minus the laser's calibrated pixel (full-frame px)."""
     return _intercept(task)[0]
+
+
+@dataclass(frozen=True)
+class RowTask:
+    """A row's loops run as the thesis's modified program ran them (ch. IV): one after
+    another on one plant, "the robot directed back to its home position" after each, the
+    listing's PREV carried from loop to loop.  The plant is seeded with the first loop's
+    seed, so the chain's first loop is that trial run alone."""
+
+    loops: tuple[LookTask, ...]
+
+    @property
+    def spec(self) -> PlantSpec:
+        return self.loops[0].spec
+
+    @property
+    def seed(self) -> int:
+        return self.loops[0].seed
+
+
+def row_tasks(tasks: list[LookTask], loops: str) -> list:
+    """``tasks`` (in row order) as ``loops`` runs them: one RowTask per row ("chain") or
+    the trials themselves ("independent")."""
+    if loops == "independent":
+        return list(tasks)
+    rows: dict[str, list[LookTask]] = {}
+    for t in tasks:
+        rows.setdefault(t.row, []).append(t)
+    return [RowTask(tuple(v)) for v in rows.values()]
+
+
+def row_or_trial(task) -> list[dict] | dict:
+    """A runner task of the Table 4.2 commands: a row's chain (its records) or one trial."""
+    return row_chain(task) if isinstance(task, RowTask) else intercept_trial(task)
+
+
+def row_chain(task: RowTask) -> list[dict]:
+    """The row's records in loop order.  Between loops the arm moves home (a real move;
+    ``home_s``) and the next loop's setup waits its ``settle_s`` there as the first did; each
+    loop draws its own target motion from its own seed (the object set going again), so a
+    loop differs from its trial run alone only by where the plant was left and by PREV."""
+    q_home = home_joints()
+    records, prev = [], None
+    with Plant(seed=task.seed, spec=task.spec) as plant:
+        for k, loop in enumerate(task.loops):
+            home_s = plant.move_to(q_home).duration_s if k else 0.0
+            rec, _seen = _loop(loop, plant, None, prev)
+            prev = (rec["prev_x_cm"], rec["prev_y_cm"])
+            records.append({**rec, "home_s": home_s})
+    return records
 
 
 @dataclass(frozen=True)
@@ -293,24 +376,31 @@ def branch_trial(task: BranchTask) -> list[dict]:
 
 
 def _intercept(task: LookTask, look_frames: list | None = None) -> tuple[dict, list]:
-    """The trial's record, and the look's clean images."""
+    """The trial's record, and the look's clean images: one loop on a plant of its own."""
+    with Plant(seed=task.seed, spec=task.spec) as plant:
+        return _loop(task, plant, look_frames)
+
+
+def _loop(task: LookTask, plant: Plant, look_frames: list | None = None, prev_xy_cm=None) -> tuple[dict, list]:
+    """One loop of the program on ``plant`` with the arm at home: look, move, wait until
+    ``horizon_s`` after the last image, snap, the error; the record and the look's images."""
     cal = task.calibration
     rng = np.random.default_rng([task.seed, 1])
-    with Plant(seed=task.seed, spec=task.spec) as plant:
-        rec = look_and_move(task, plant, rng, look_frames)
-        seen, plant.frames_seen = plant.frames_seen, None
-        err = (math.nan, math.nan)
-        if rec["status"] == "ok":
-            plant.step(max(0.0, rec["t3_s"] + task.horizon_s - plant.now))
-            frame = plant.snap()
-            c = centre_px(frame, integer=listing_path(task))
-            if c is None:
-                rec["status"] = "lost"
-            else:
-                err = tuple(c - cal.laser_px)
-            rec["t_final_s"] = frame.t_s
-        ox, oy = plant.object_xy()
-        sim_s = plant.now
+    t0 = plant.now
+    rec = look_and_move(task, plant, rng, look_frames, prev_xy_cm)
+    seen, plant.frames_seen = plant.frames_seen, None
+    err = (math.nan, math.nan)
+    if rec["status"] == "ok":
+        plant.step(max(0.0, rec["t3_s"] + task.horizon_s - plant.now))
+        frame = plant.snap()
+        c = centre_px(frame, integer=listing_path(task))
+        if c is None:
+            rec["status"] = "lost"
+        else:
+            err = tuple(c - cal.laser_px)
+        rec["t_final_s"] = frame.t_s
+    ox, oy = plant.object_xy()
+    sim_s = plant.now - t0
     motion = task.motion
     return {"row": task.row, "trial": task.trial, "seed": task.seed, "motion": motion.split("-")[0],
             "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task.horizon_s,
@@ -330,6 +420,12 @@ SUMMARY_COLUMNS = {
     "mean_signed_err_y": "mean of signed err_y",
     "std_signed_x": "standard deviation of signed err_x",
     "std_signed_y": "standard deviation of signed err_y",
+    "median_err_x": "median of |err_x| over ok trials (beside the mean: a few large errors move a mean, not a median)",
+    "median_err_y": "median of |err_y|",
+    "events_x": "fraction of ok trials whose look's INTEGER zoomed centres have a non-zero second difference in x "
+                "(an 'event': the thesis's estimator multiplies it by T/dT)",
+    "events_y": "the same in y",
+    "catch_up": "fraction of trials whose look took the listing's catch-up branch (an object called still)",
     "trials": "trials run", "ok": "trials with an error measured",
     "lost": "object not found in a frame", "unreachable": "target outside the arm's reach",
 }
@@ -383,6 +479,32 @@ def check_in_view(spec: PlantSpec, look: LookSettings, motions) -> None:
                             f"leaves the field: radius + offset must be at most {room:.1f} cm")
 
 
+def snap_spacing_s(spec: PlantSpec, interval_s: float) -> float:
+    """The time from one snap of a look to the next: the frame's readout, the program's
+    wait, then the next field sync (17/60 s for the thesis's 0.25 s)."""
+    cam = spec.camera
+    fields = (interval_s + max(1, int(cam.readout_frames)) / cam.fps) * cam.sync_hz
+    return math.ceil(fields - 1e-9) / cam.sync_hz
+
+
+def linear_displacement_px(spec: PlantSpec, look: LookSettings) -> float:
+    """How far a linear motion moves from the look's first image to its last, zoomed px
+    (the unit of the listing's change test)."""
+    return spec.targets.linear_speed_px_s * (look.images - 1) * snap_spacing_s(spec, look.interval_s) / spec.camera.zoom
+
+
+def check_change_threshold(spec: PlantSpec, look: LookSettings, motions) -> None:
+    """SpecError when the listing's change test would call the linear motion still: its
+    threshold must be below the motion's displacement from image 1 to image 3."""
+    if look.estimator != "thesis" or not any(m.startswith("linear") for m in motions):
+        return
+    d13 = linear_displacement_px(spec, look)
+    if look.change_px >= d13:
+        raise SpecError(f"change_px = {look.change_px} is not below the linear motion's {d13:.2f} zoomed px from "
+                        f"image 1 to image 3 (targets.linear_speed_px_s = {spec.targets.linear_speed_px_s:g}): the "
+                        f"listing's change test would call the moving object still; use at most {math.ceil(d13) - 1}")
+
+
 def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,
                trials: int | None = None) -> list[LookTask]:
     """One task per (motion, horizon, trial), in Table 4.2's row order; each trial's seed
@@ -392,6 +514,7 @@ def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int,
     horizons = look.horizons_s if horizons is None else horizons
     n = look.trials if trials is None else trials
     check_in_view(spec, look, motions)
+    check_change_threshold(spec, look, motions)
     return [look_task(spec, cal, look, i, derive_seed(seed, "intercept", row_name(m, T), i), m, T, row_name(m, T))
             for m in motions for T in horizons for i in range(n)]
 
@@ -411,6 +534,13 @@ def summarise_table(trials: pd.DataFrame) -> pd.DataFrame:
             e = ok[f"err_{a}"]
             line[f"mean_signed_err_{a}"] = float(e.mean()) if len(e) else math.nan
             line[f"std_signed_{a}"] = float(e.std(ddof=1)) if len(e) > 1 else math.nan
+        for a in ("x", "y"):
+            e = ok[f"err_{a}"]
+            line[f"median_err_{a}"] = float(e.abs().median()) if len(e) else math.nan
+            d2 = ok[f"d2_{a}"].dropna() if f"d2_{a}" in ok else pd.Series(dtype=float)
+            line[f"events_{a}"] = float((d2 != 0).mean()) if len(d2) else math.nan
+        branch = g.branch.fillna("") if "branch" in g else pd.Series([""] * len(g))
+        line["catch_up"] = float(branch.astype(str).str.startswith("catch-up").mean()) if len(g) else math.nan
         line.update(trials=len(g), ok=len(ok), lost=int((g.status == "lost").sum()),
                     unreachable=int((g.status == "unreachable").sum()),
                     **({"faults": int(g.status.str.startswith("fault:").sum())}
@@ -598,12 +728,12 @@ class Intercept(Experiment):
         return configure_look(settings, opts)
 
     def tasks(self, ctx: Context):
-        return look_tasks(ctx.spec, ctx.calibration, ctx.settings, ctx.seed)
+        return row_tasks(look_tasks(ctx.spec, ctx.calibration, ctx.settings, ctx.seed), ctx.settings.loops)
 
-    trial = staticmethod(intercept_trial)
+    trial = staticmethod(row_or_trial)
 
     def summarise(self, ctx: Context, records: list) -> Outcome:
-        trials = pd.DataFrame(records)
+        trials = pd.DataFrame([r for rec in records for r in (rec if isinstance(rec, list) else [rec])])
         return Outcome(trials, summarise_table(trials), float(trials.sim_s.sum()),
                        manifest={"summary_columns": SUMMARY_COLUMNS})
 

@@ -1,10 +1,16 @@
-"""Robot repeatability (thesis ch. IV p. 71-72): image, move over, image again.
+"""Robot repeatability (thesis ch. IV p. 71-72): from home, image, move over, image again.
 
-A trial: a plant seeded from (experiment seed, trial); the arm at home; a stationary
-disk; a snap; the disk's pixel carried by the calibration to the base target that puts
-the laser on it; the move; a snap; the error = disk centre minus the laser's calibrated
-pixel (full-frame centred px, the listing's camera unit).  The scatter of that error over
-the trials is the repeatability of arm plus imaging.
+As the thesis ran it, a loop: the arm moves home; a snap of the stationary disk; its
+INTEGER cross-hairs centre (the listing's) carried by the calibration to the base target
+that puts the laser on it; the move; a snap "when the move was completed"; the error =
+disk centre (INTEGER) minus the laser's calibrated pixel (full-frame centred px, the
+listing's camera unit); then the arm is moved back home, waits ``settle_s`` there (as
+the first loop did after power-on) and the next loop begins.  So each loop's home is
+where a real move to home stopped, not an exact one.  The loops run in chains of
+``chain_loops`` on one plant each (the first loop of a chain starts from the plant's
+power-on home), a chain seeded from (experiment seed, chain): chains run in parallel, a
+chain's loops in order, so 1, N or Dask workers give the same numbers.  The scatter of
+the error over the loops is the repeatability of arm plus imaging.
 """
 
 from __future__ import annotations
@@ -35,49 +41,72 @@ class RepeatabilitySettings:
     object_xy_cm: tuple[float, float]
     settle_s: float
     post_move_s: float
+    chain_loops: int = 10
 
     def __post_init__(self):
         if self.trials < 1:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
+        if self.chain_loops < 1:
+            raise SettingsError(f"chain_loops must be at least 1, not {self.chain_loops}")
 
 
 @dataclass(frozen=True)
 class RepeatTask:
+    """One chain: loops ``first`` .. ``first + loops - 1`` on one plant seeded ``seed``."""
+
     spec: PlantSpec
     calibration: Calibration
-    trial: int
+    chain: int
+    first: int
+    loops: int
     seed: int
     settings: RepeatabilitySettings
 
 
-def repeat_trial(task: RepeatTask) -> dict:
+def repeat_chain(task: RepeatTask) -> list[dict]:
+    """The chain's loops in order, one record each (``trial``: the loop's number in the run)."""
     cal, s = task.calibration, task.settings
-    rec = {"trial": task.trial, "seed": task.seed, "status": "ok", "x0": math.nan, "y0": math.nan,
-           "x": math.nan, "y": math.nan, "err_x": math.nan, "err_y": math.nan, "err_r": math.nan,
-           "move_s": math.nan, "settled": False, "sim_s": math.nan}
+    q_home = home_joints()
+    T_base_link5 = fk(q_home)  # the pose the program commands for its first image
+    records = []
     with Plant(seed=task.seed, spec=task.spec) as plant:
         plant.laser_on = False
         plant.step(s.settle_s)
         plant.place_object(Static(*s.object_xy_cm))
-        c0 = centre_px(plant.snap())
-        if c0 is None:
-            return {**rec, "status": "lost"}
-        rec.update(x0=c0[0], y0=c0[1])
-        target = cal.pointer_target(c0, fk(home_joints()))
-        try:
-            q = working_joints(*target)
-        except UnreachableError:
-            return {**rec, "status": "unreachable"}
-        res = plant.move_to(q)
-        rec.update(move_s=res.duration_s, settled=res.settled)
-        plant.step(s.post_move_s)
-        c1 = centre_px(plant.snap())
-        rec["sim_s"] = plant.now
+        for k in range(task.loops):
+            rec = {"trial": task.first + k, "chain": task.chain, "seed": task.seed, "status": "ok",
+                   "x0": math.nan, "y0": math.nan, "x": math.nan, "y": math.nan, "err_x": math.nan,
+                   "err_y": math.nan, "err_r": math.nan, "home_s": math.nan, "move_s": math.nan, "settled": False}
+            if k:  # the loop starts at home: the last loop's arm is moved back, then waits as the first did
+                rec["home_s"] = plant.move_to(q_home).duration_s
+                plant.step(s.settle_s)
+            else:
+                rec["home_s"] = 0.0
+            rec.update(_loop(plant, cal, s, T_base_link5))
+            rec["sim_s"] = plant.now
+            records.append(rec)
+    return records
+
+
+def _loop(plant: Plant, cal: Calibration, s: RepeatabilitySettings, T_base_link5) -> dict:
+    """One loop from home: snap, target, move, snap when complete; the record's fields."""
+    c0 = centre_px(plant.snap(), integer=True)
+    if c0 is None:
+        return {"status": "lost"}
+    out = {"x0": c0[0], "y0": c0[1]}
+    target = cal.pointer_target(c0, T_base_link5)
+    try:
+        q = working_joints(*target)
+    except UnreachableError:
+        return {**out, "status": "unreachable"}
+    res = plant.move_to(q)
+    out.update(move_s=res.duration_s, settled=res.settled)
+    plant.step(s.post_move_s)
+    c1 = centre_px(plant.snap(), integer=True)
     if c1 is None:
-        return {**rec, "status": "lost"}
+        return {**out, "status": "lost"}
     ex, ey = c1 - cal.laser_px
-    rec.update(x=c1[0], y=c1[1], err_x=ex, err_y=ey, err_r=math.hypot(ex, ey))
-    return rec
+    return {**out, "x": c1[0], "y": c1[1], "err_x": ex, "err_y": ey, "err_r": math.hypot(ex, ey)}
 
 
 def summarise_trials(trials: pd.DataFrame) -> pd.DataFrame:
@@ -94,8 +123,8 @@ def summarise_trials(trials: pd.DataFrame) -> pd.DataFrame:
 class Repeatability(Experiment):
     name = "repeatability"
     title = "Repeatability (full-frame px)"
-    help = ("Repeatability: image a still object from home, move the laser over it, image again (error = disk minus "
-            "laser, full-frame px).")
+    help = ("Repeatability, as the thesis's loop: move home, image a still object, move the laser over it, image "
+            "again when the move completes (INTEGER centres; error = disk minus laser, full-frame px).")
     settings_class = RepeatabilitySettings
     settings_name = "repeatability"
     table = "repeatability"
@@ -107,13 +136,15 @@ class Repeatability(Experiment):
     units = "full-frame px (X = 2x - 256, Y = 2y - 240); std with ddof=1"
 
     def tasks(self, ctx: Context):
-        return [RepeatTask(ctx.spec, ctx.calibration, i, derive_seed(ctx.seed, self.name, i), ctx.settings)
-                for i in range(ctx.settings.trials)]
+        s = ctx.settings
+        n, k = int(s.trials), int(s.chain_loops)
+        return [RepeatTask(ctx.spec, ctx.calibration, c, c * k, min(k, n - c * k),
+                           derive_seed(ctx.seed, self.name, "chain", c), s) for c in range(-(-n // k))]
 
-    trial = staticmethod(repeat_trial)
+    trial = staticmethod(repeat_chain)
 
     def summarise(self, ctx, records):
-        trials = pd.DataFrame(records)
+        trials = pd.DataFrame([r for chain in records for r in chain])
         return Outcome(trials, summarise_trials(trials), float(trials.sim_s.sum()))
 
     def plot(self, ctx, outcome, out: Path) -> None:
@@ -140,8 +171,8 @@ class Repeatability(Experiment):
                 f"dead bands; the thesis blames the P-5's end-of-move dynamics. "
                 + effects_sentence(root, folder, self.name, lambda row, q: q in ("std_x", "std_y"), "sigma_x and sigma_y",
                                    unit="full-frame px")
-                + f" The thesis's sigma_r as scanned ({tr:g}) cannot be the spread of r given its sigma_x and sigma_y "
-                f"(at most {bound:.1f} px).")
+                + f" The thesis's sigma_r is read as {tr:g} px (the scan's \"35\" cannot be the spread of r given its "
+                f"sigma_x and sigma_y: at most {bound:.1f} px); simulated {s.std_r:.2f}.")
 
 
 EXPERIMENT = Repeatability()

@@ -140,7 +140,7 @@ def servo_run(task: ServoTask) -> dict:
     ff = task.law == "feedforward"
     duration, _ = run_window(s, task.target, task.speed)
     rows = []
-    with Plant(seed=task.seed, spec=spec) as plant:
+    with Plant(seed=task.seed, spec=spec.streaming()) as plant:  # the servo streams targets to the CAMAC
         K = plant.intrinsics.K_full
         f = K[0, 0]  # full-frame px; image coordinates are already centred
         plant.laser_on = False

@@ -4,6 +4,14 @@ A run: a plant seeded from (experiment seed, row), the arm holding home under po
 disk placed so that it is imaged at the thesis's mean pixel for that position, then
 ``measurements`` fresh frames ``interval_s`` apart, each searched by every centre method.
 Centres are zoomed px from the top-left (Table 4.1's unit); R = sqrt(x^2 + y^2).
+
+Then the plant diagnostic Table 4.2 depends on: ``bursts`` three-image bursts of the same
+still disk, the interception's snap, wait ``burst_interval_s``, snap, wait, snap, one
+every ``BURST_GAP_S``.  The thesis's estimator multiplies the burst's second difference
+x3 - 2 x2 + x1 by T/dT, so a still disk's within-burst motion is what its inactive axis
+sees: ``bursts.csv`` holds each burst's second difference of the sub-pixel centroid
+(moments) and of the listing's INTEGER cross-hairs centre, and summary.csv its RMS and
+the fraction of bursts whose INTEGER second difference is non-zero (an "event").
 """
 
 from __future__ import annotations
@@ -41,6 +49,8 @@ class StaticSettings:
     methods: tuple[str, ...]
     acf_max_lag: int
     held_series_s: tuple[float, float]
+    bursts: int = 0
+    burst_interval_s: float = 0.25
 
     def __post_init__(self):
         if self.measurements < 1:
@@ -49,6 +59,10 @@ class StaticSettings:
             raise SettingsError(f"positions must be 1 to 5 (Table 4.1's), not {self.positions}")
         if any(m not in STATIC_METHODS for m in self.methods) or "crosshairs" not in self.methods:
             raise SettingsError(f"methods must include crosshairs and be some of {', '.join(STATIC_METHODS)}")
+        if self.bursts < 0:
+            raise SettingsError(f"bursts must be a whole number >= 0, not {self.bursts}")
+        if not 0 < self.burst_interval_s <= 5.0:
+            raise SettingsError(f"burst_interval_s must be seconds in (0, 5], not {self.burst_interval_s}")
         if len(self.held_series_s) != 2 or not all(0 <= v < math.inf for v in self.held_series_s):
             raise SettingsError(f"held_series_s must be two lengths >= 0 s (back to back, one snap a second), "
                                 f"not {list(self.held_series_s)}")
@@ -70,6 +84,8 @@ class StaticTask:
     laser_on: bool
     methods: tuple[str, ...]
     held: bool = False  # a held-pose series (HELD_SERIES) rather than a Table 4.1 run
+    bursts: int = 0  # three-image bursts after the measurements (the within-burst diagnostic)
+    burst_interval_s: float = 0.25
 
 
 #: The held-pose series' names (rows of allan.csv's series "held", never of Table 4.1) and
@@ -77,6 +93,8 @@ class StaticTask:
 HELD_SERIES = {"held-fast": 0.0, "held-slow": 1.0}
 #: Their centre method: the area centroid, sub-pixel, so the pixel grid hides no slow motion.
 HELD_METHOD = "moments"
+#: Sim seconds from the end of one diagnostic burst to the start of the next.
+BURST_GAP_S = 1.0
 
 
 def row_names(positions: int, runs) -> list[str]:
@@ -137,7 +155,31 @@ def static_run(task: StaticTask) -> dict:
             rows.append({"row": task.row, "position": task.position, "run": task.run,
                          "seed": task.seed, **m, "R": math.hypot(m["x"], m["y"]),
                          "object_x_cm": xy[0], "object_y_cm": xy[1]})
-        return {"rows": rows, "sim_s": plant.now}
+        bursts = [{"row": task.row, **b} for b in measure_bursts(plant, task.bursts, task.burst_interval_s)]
+        return {"rows": rows, "bursts": bursts, "sim_s": plant.now}
+
+
+def measure_bursts(plant: Plant, bursts: int, interval_s: float):
+    """``bursts`` three-image bursts of the still disk as the interception takes them (snap,
+    wait ``interval_s``, snap, wait, snap), ``BURST_GAP_S`` apart: yields {burst, t_s,
+    d2_x, d2_y (the sub-pixel centroid's second difference x3 - 2 x2 + x1, zoomed px; NaN
+    if a frame lost the disk), d2i_x, d2i_y (the INTEGER cross-hairs centres')}."""
+    for b in range(int(bursts)):
+        if b:
+            plant.step(BURST_GAP_S)
+        sub, whole, t0 = [], [], plant.now
+        for k in range(3):
+            if k:
+                plant.step(interval_s)
+            frame = plant.snap()
+            sub.append(centre_of(frame.binary, "moments"))
+            whole.append(centre_of(frame.binary, "crosshairs"))
+        rec = {"burst": b, "t_s": round(t0, 6)}
+        for name, cs in (("d2", sub), ("d2i", whole)):
+            ok = all(c is not None for c in cs)
+            for i, a in enumerate("xy"):
+                rec[f"{name}_{a}"] = float(cs[2][i] - 2 * cs[1][i] + cs[0][i]) if ok else math.nan
+        yield rec
 
 
 def measure_still(plant: Plant, measurements: int, interval_s: float, methods):
@@ -166,7 +208,8 @@ def make_tasks(spec: PlantSpec, settings: StaticSettings, seed: int) -> list[Sta
     """Table 4.1's runs, then the two held-pose series (``HELD_SERIES``; none of length 0)."""
     tasks = [StaticTask(spec, f"{p}{r}", p, r, derive_seed(seed, NAME, f"{p}{r}"), thesis_position_px(p),
                         settings.measurements, float(settings.interval_s), float(settings.settle_s),
-                        bool(settings.laser_on), tuple(settings.methods))
+                        bool(settings.laser_on), tuple(settings.methods), bursts=int(settings.bursts),
+                        burst_interval_s=float(settings.burst_interval_s))
              for p in range(1, int(settings.positions) + 1) for r in settings.runs]
     snap_s = max(1, int(spec.camera.readout_frames)) / float(spec.camera.fps)  # back to back: a snap's readout
     w, h = (n / spec.camera.zoom for n in spec.camera.full_size_px)
@@ -200,6 +243,27 @@ def summarise(trials: pd.DataFrame, method: str = "crosshairs") -> pd.DataFrame:
         avg[q] = float(df[q].mean()) if q.startswith("std") else math.nan
     df = pd.concat([df, pd.DataFrame([avg])], ignore_index=True)
     return df[["row", "method", *QUANTITIES, "n_ok", "n_lost"]]
+
+
+def burst_statistics(bursts: pd.DataFrame, rows) -> pd.DataFrame:
+    """Per run and on average (the mean over runs, as Table 4.1 averages): the RMS of the
+    still disk's within-burst second difference of the sub-pixel centroid (``d2_rms_x``,
+    ``d2_rms_y``, zoomed px) and the fraction of bursts whose INTEGER cross-hairs second
+    difference is non-zero (``events_x``, ``events_y``); NaN where a run took no bursts."""
+    cols = ["d2_rms_x", "d2_rms_y", "events_x", "events_y", "bursts"]
+    out = []
+    for row in rows:
+        g = bursts[bursts.row == row] if len(bursts) else bursts
+        line = {"row": row, "bursts": len(g)}
+        for a in "xy":
+            d = g[f"d2_{a}"].dropna() if len(g) else pd.Series(dtype=float)
+            di = g[f"d2i_{a}"].dropna() if len(g) else pd.Series(dtype=float)
+            line[f"d2_rms_{a}"] = float(np.sqrt(np.mean(d ** 2))) if len(d) else math.nan
+            line[f"events_{a}"] = float((di != 0).mean()) if len(di) else math.nan
+        out.append(line)
+    df = pd.DataFrame(out, columns=["row", *cols])
+    avg = {c: float(df[c].mean()) for c in cols[:4]} | {"row": "average", "bursts": int(df.bursts.sum())}
+    return pd.concat([df, pd.DataFrame([avg])], ignore_index=True)
 
 
 def methods_table(trials: pd.DataFrame) -> pd.DataFrame:
@@ -324,7 +388,7 @@ class StaticImaging(Experiment):
     table = TABLE
     count = "measurements"
     count_help = "Measurements per run (default 1000, the thesis's)."
-    quick = {"measurements": 50, "held_series_s": (10.0, 120.0)}
+    quick = {"measurements": 50, "held_series_s": (10.0, 120.0), "bursts": 5}
 
     def options(self):
         return [click.option("--held-series", "held_series", callback=_held_option, metavar="FAST,SLOW",
@@ -348,10 +412,15 @@ class StaticImaging(Experiment):
         trials = rows_of([r for r in records if "rows" in r])
         acf, allan = time_scales(trials, float(ctx.settings.interval_s), int(ctx.settings.acf_max_lag))
         allan = pd.concat([allan.assign(series="table"), held_allan(records)], ignore_index=True)
+        bursts = pd.DataFrame([b for r in records for b in r.get("bursts", [])],
+                              columns=["row", "burst", "t_s", "d2_x", "d2_y", "d2i_x", "d2i_y"])
+        summary = summarise(trials)
+        summary = summary.merge(burst_statistics(bursts, summary.row[summary.row != "average"]), on="row", how="left")
         from ..output import status_counts
 
-        return Outcome(trials, summarise(trials), sum(r["sim_s"] for r in records),
-                       files={"methods.csv": methods_table(trials), "acf.csv": acf, "allan.csv": allan},
+        return Outcome(trials, summary, sum(r["sim_s"] for r in records),
+                       files={"methods.csv": methods_table(trials), "acf.csv": acf, "allan.csv": allan,
+                              "bursts.csv": bursts},
                        counts=status_counts(trials[trials.method == "crosshairs"]),
                        manifest={"counts_by_method": {m: status_counts(g) for m, g in trials.groupby("method")}})
 

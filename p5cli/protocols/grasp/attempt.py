@@ -84,14 +84,15 @@ def draw_conditions(kind: str, rng: np.random.Generator, s) -> dict:
 
 
 def condition_spec(spec: PlantSpec, c: dict) -> PlantSpec:
-    """The plant of an attempt: the lamp scaled, the puck's size, mass and friction."""
+    """The plant of an attempt, set up for streamed targets (``PlantSpec.streaming``): the
+    lamp scaled, the puck's size, mass and friction."""
     cam = spec.camera
     changes = {"camera": {"light_ambient": cam.light_ambient * c["light"],
                           "light_diffuse": cam.light_diffuse * c["light"]},
                "gripper": {"object_mass_kg": c["mass_kg"], "object_friction": c["friction"]}}
     if not math.isnan(c["diameter_cm"]):
         changes["object"] = {"radius_cm": c["diameter_cm"] / 2.0}
-    return spec.with_overrides(changes)
+    return spec.streaming().with_overrides(changes)  # the grasp streams targets to the CAMAC
 
 
 def draw_target(spec: PlantSpec, kind: str, c: dict, t0: float):
