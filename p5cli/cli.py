@@ -447,13 +447,16 @@ def _quick_help() -> str:
 @click.option("--with-grasp-sweep", is_flag=True,
               help="Also run `p5 grasp --speed-sweep` into OUT/grasp-sweep before REPORT.md (both laws at "
                    "experiments/grasp.toml's sweep_speeds: about 12 minutes on 2 workers).")
+@click.option("--with-speed-curve", is_flag=True,
+              help="Also run the linear rows at every speed of experiments/speed-curve.toml into OUT/speed-curve "
+                   "(the event fraction, means and stds against the speed).")
 @click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
               help=_PLANT_HELP + " Its [settings.NAME] tables (an identified plant's) fix those settings too.")
 @click.option("--quiet", is_flag=True,
               help="No progress on stderr (which step of how many, each one's bar and ETA); the results' lines "
                    "and the closing table still go to stdout.")
 def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, with_grasp_sweep,
-              plant_file, quiet):
+              with_speed_curve, plant_file, quiet):
     """Run every experiment: snapshot, calibration, then each experiment of the registry
     (Table 4.1, repeatability, timing, Table 4.2 linear and circular, the Kalman figures,
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
@@ -464,7 +467,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     load_spec(plant_file)  # a bad plant file stops the run before the folder is touched
     root = output_folder(out, force, resume)
     t0 = time.perf_counter()
-    steps = reproduce_steps(with_sensitivity, with_grasp_sweep)
+    steps = reproduce_steps(with_sensitivity, with_grasp_sweep, speed_curve=with_speed_curve)
 
     def label(name):
         return f"[{steps.index(name) + 1}/{len(steps)}] {name}"
@@ -481,7 +484,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
                            progress=None if quiet else (lambda name: _progress(label(name))), on_step=step,
                            on_start=announce, faults=faults, sensitivity=with_sensitivity, plant_file=plant_file,
-                           grasp_sweep=with_grasp_sweep)
+                           grasp_sweep=with_grasp_sweep, speed_curve=with_speed_curve)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
     from .report import run_table
 

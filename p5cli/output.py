@@ -104,7 +104,8 @@ def comparison(experiment: str, table: str, summary: pd.DataFrame) -> pd.DataFra
     ref = thesis_tables()
     sim = summary.set_index("row")
     ref = ref[(ref.table == table) & ref.row.isin(sim.index)]
-    beside = [c for c in BESIDE if any(f"{c}_{a}" in sim.columns for a in "xy")]
+    # the interception's summaries (those with a median |error|) carry BESIDE's columns
+    beside = [c for c in BESIDE if any(f"{c}_{a}" in sim.columns for a in "xy")] if "median_err_x" in sim.columns else []
     lines = []
     for r in ref.itertuples():
         val = float(sim.at[r.row, r.quantity]) if (r.row in sim.index and r.quantity in sim.columns) else np.nan

@@ -250,13 +250,14 @@ def task_key(name: str, task) -> tuple[str, int]:
 
 def choose_task(name: str, tasks: list, row: str | None, trial: int):
     """The task ``row`` (default the first task's), trial ``trial``; RecordError naming what exists.
-    A Table 4.2 row's chain (``RowTask``) offers its loops, each filmed as run alone: the
-    chain's first loop is exactly that (its plant has the first loop's seed), a later
-    loop's film starts from an exact home with PREV at home."""
+    A Table 4.2 row's chain (``RowTask``) offers its loops: loop k is the chain's first
+    k + 1 loops, run in order so the film's loop is the run's (``film_trial`` keeps only
+    the last loop's frames)."""
     from .protocols.intercept import RowTask
 
-    tasks = [t for task in tasks for t in (task.loops if isinstance(task, RowTask) else (task,))]
-    keys = [task_key(name, t) for t in tasks]
+    tasks = [RowTask(task.loops[:k + 1]) if isinstance(task, RowTask) else task
+             for task in tasks for k in (range(len(task.loops)) if isinstance(task, RowTask) else (0,))]
+    keys = [task_key(name, t.loops[-1] if isinstance(t, RowTask) else t) for t in tasks]
     rows = list(dict.fromkeys(k[0] for k in keys))
     row = rows[0] if row is None else row
     if row not in rows:
@@ -278,6 +279,11 @@ def film_trial(exp, task, fps: float, binary: bool = True):
     rec = Recorder(float(fps), binary, aim)
     with world.filming(rec):
         record = exp.trial(task)
+    if isinstance(record, list) and record and "t_start_s" in record[-1]:  # a chain: its last loop is the film
+        record = record[-1]
+        start = float(record["t_start_s"])
+        rec.raw = [f for f in rec.raw if f[0] >= start - 1e-9]
+        rec._t0 = rec.raw[0][0] if rec.raw else start
     return record, rec.films(trial_notes(exp.name, record))
 
 

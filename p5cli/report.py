@@ -73,6 +73,9 @@ def write_report(root: Path) -> Path:
         runs.append((name, read_manifest(d)))
         parts += section(exp, d, root)
     parts += films_section(root)
+    from .speed_curve import speed_curve_section
+
+    parts += speed_curve_section(root)
     parts += identify_section(root)
     parts += sensitivity_section(root)
     if runs:

@@ -50,18 +50,20 @@ def quick_counts() -> dict:
     return {name: exp.quick for name, exp in EXPERIMENTS.items() if exp.quick}
 
 
-def reproduce_steps(sensitivity: bool = False, grasp_sweep: bool = False, films: bool = True) -> list[str]:
+def reproduce_steps(sensitivity: bool = False, grasp_sweep: bool = False, films: bool = True,
+                    speed_curve: bool = False) -> list[str]:
     """The steps ``reproduce_all`` takes, in its order."""
     from .protocols import EXPERIMENTS
 
     return ["snapshot", "calibration", *EXPERIMENTS, *(["films"] if films else []),
-            *(["grasp-sweep"] if grasp_sweep else []), *(["sensitivity"] if sensitivity else [])]
+            *(["speed-curve"] if speed_curve else []), *(["grasp-sweep"] if grasp_sweep else []),
+            *(["sensitivity"] if sensitivity else [])]
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
                   progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False,
                   plant_file: str | Path | None = None, grasp_sweep: bool = False, films: bool = True,
-                  on_start=None) -> Path:
+                  on_start=None, speed_curve: bool = False) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
@@ -75,7 +77,8 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     --speed-sweep``, never reduced) into ``root/grasp-sweep`` (kept on resume when finished);
     ``films``: one trial of each Table 4.2 motion and one grasp per target filmed into
     ``root/films`` (``p5 record``'s films, binary wrist frames at 10 per sim second; ``quick``:
-    one Table 4.2 trial and one grasp)."""
+    one Table 4.2 trial and one grasp); ``speed_curve``: also the linear rows at every speed of
+    experiments/speed-curve.toml (``p5cli.speed_curve``, never reduced) into ``root/speed-curve``."""
     from dataclasses import replace
 
     from .calibration import ensure_calibration
@@ -130,6 +133,14 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
 
             film_reference(d, settings_of, ctx_of, workers=run.workers, films=QUICK_FILMS if quick else REFERENCE_FILMS)
         done("films", time.perf_counter() - t, None)
+    if speed_curve:
+        from .speed_curve import run_speed_curve
+
+        start("speed-curve")
+        t = time.perf_counter()
+        run_speed_curve(spec, cal, seed, root / "speed-curve", run,
+                        progress=(lambda label: progress(f"speed-curve {label}")) if progress else None)
+        done("speed-curve", time.perf_counter() - t, None)
     if grasp_sweep:
         start("grasp-sweep")
         t = time.perf_counter()

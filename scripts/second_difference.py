@@ -1,7 +1,7 @@
 """Diagnostic: how often the thesis estimator's second difference ERR = x3 - 2 x2 + x1 is
 non-zero on a moving disk seen from the held home pose, with the plant's held-pose
-disturbances on, all off, one at a time, with the other hold mode (controller.hold) and the
-other gears' model (play.model).
+disturbances on, all off, one at a time, without the vidicon's impulse noise, with another
+hold mode (controller.hold) and the other gears' model (play.model).
 
 The estimator multiplies ERR by T/dT (12 at T = 3 s, 36 at T = 9 s), so any ERR != 0 on
 the inactive axis puts tens of pixels of error there (docs/experiments.md, Table 4.2).
@@ -25,7 +25,7 @@ from p5cli.plant.targets import thesis_linear
 from p5cli.protocols.grasp import wilson
 from p5cli.vision import crosshairs_centre, zoomed_to_centred
 
-DISTURBANCES = ("tach_bias_std_rad_s", "mount_drift_std_rad", "vibration_accel_std_rad_s2")
+DISTURBANCES = ("tach_bias_std_rad_s", "mount_drift_std_rad", "vibration_accel_std_rad_s2", "hold_wander_std_rad")
 
 
 def nonzero_fraction(spec, axis: str, tracks: int, frames: int, seed: int = 0) -> dict:
@@ -74,7 +74,8 @@ def main() -> None:
     cases.append(("all held-pose disturbances off", spec.with_overrides({"disturbance": off})))
     for k in DISTURBANCES:
         cases.append((f"only {k}", spec.with_overrides({"disturbance": {**off, k: spec.disturbance.get(k)}})))
-    other = "continuous" if spec.controller.hold == "deadband" else "deadband"
+    cases.append(("camera.impulse_prob = 0 (clean frames)", spec.with_overrides({"camera": {"impulse_prob": 0.0}})))
+    other = "deadband" if spec.controller.hold != "deadband" else "tolerance"
     cases.append((f"controller.hold = {other}", spec.with_overrides({"controller": {"hold": other}})))
     model = "rigid" if spec.play.model == "gear" else "gear"
     cases.append((f"play.model = {model}", spec.with_overrides({"play": {"model": model}})))

@@ -79,8 +79,8 @@ def test_repeatability_end_to_end(run, tmp_path, calibration_file):
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert len(trials) == 4 and (trials.status == "ok").all()
-    # the laser lands on the disk: a few full-frame px, far below the disk's 40 px diameter
-    assert (np.hypot(trials.err_x, trials.err_y) < 8).all()
+    # the laser lands on the disk: where the move ended in its tolerance and the home move before it
+    assert (np.hypot(trials.err_x, trials.err_y) < 20).all()  # on the disk, inside its 40 px diameter
     assert (trials.move_s > 0.2).all()
     summary = pd.read_csv(out / "summary.csv")
     assert {"std_x", "std_y", "std_r", "mean_err_x"} <= set(summary.columns)

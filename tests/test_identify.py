@@ -46,12 +46,17 @@ def test_the_default_fit_is_the_fixed_training_set_over_admissible_ranges():
     assert set(cfg.training) == {
         "static-imaging | average | std_x", "static-imaging | average | std_y",
         "repeatability | 100 trials | std_x", "repeatability | 100 trials | std_y",
+        "timing | 1000 runs | robot_move_time",
         *(f"intercept-linear | linear {m} T=5 | {q}" for m in "xy"
           for q in ("mean_err_x", "mean_err_y", "std_x", "std_y")),
         "intercept-circular | circular T=3 | mean_err_x", "intercept-circular | circular T=3 | mean_err_y"}
     ranges = reference_plant()["ranges"]
+    names = {f.name for f in cfg.parameters}
+    # the drive's law and the conditions as the thesis measured them are fitted with the rest
+    assert {"plant.controller.v_max_rad_s", "plant.controller.tolerance_counts", "plant.targets.linear_speed_px_s",
+            "plant.targets.circle_radius_cm", "plant.targets.circle_rpm"} <= names
+    assert "plant.targets.circle_centre_xy_cm" not in names  # where the shaft stood is a condition, not an unknown
     for f in cfg.parameters:
-        assert not f.name.startswith("plant.targets."), "the targets' speeds are conditions, not unknowns"
         key = f.name.split(".")[2].split("[")[0]
         if f.name.startswith("plant."):
             assert ranges[key] == [f.lower, f.upper], f
@@ -63,7 +68,7 @@ def test_the_default_fit_is_the_fixed_training_set_over_admissible_ranges():
 
 @pytest.mark.parametrize("change, needle", [
     ('"plant.camera.impulse_prob" = [0.0, 0.5]', "outside its admissible range"),
-    ('"plant.targets.circle_rpm" = [1.3, 1.7]', "experiment condition"),
+    ('"plant.targets.circle_centre_xy_cm[0:1]" = [85.0, 95.0]', "experiment condition"),
     ('"plant.camera.fps" = [20.0, 40.0]', "has no admissible range"),
 ])
 def test_a_bad_parameter_is_refused(tmp_path, change, needle):
@@ -138,7 +143,7 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
     spec = load_spec(p)
     assert spec.mount.natural_hz == pytest.approx(22.5) and spec.play.gear_hz == pytest.approx([35.0] * 3 + [40.0] * 2)
     assert spec.play.backlash_rad == pytest.approx([0.002] * 5)
-    assert spec.settings_for("intercept") == {"change_px": int(round(4.5))}
+    assert spec.settings_for("intercept") == {"change_px": int(round(5.5))}
     assert spec.settings_for("static-imaging")["interval_s"] == pytest.approx((0.067 + 1.0) / 2)
     assert spec.arm.link_mass_kg == base.arm.link_mass_kg and spec.camera.fps == base.camera.fps
     text = p.read_text()
@@ -149,7 +154,7 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
 def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
     cfg = load_identify()
     values = {f.name: f.value((f.lower + f.upper) / 2) for f in cfg.parameters}
-    values["settings.intercept.change_px"] = 8
+    values["settings.intercept.change_px"] = 10
     values["plant.mount.natural_hz"] = 5.2
     params = parameters_table(cfg, pd.DataFrame([{"candidate": 0, "loss": 1.0, **values}]), [0.0] * len(cfg.parameters))
     at = params.set_index("name")
@@ -157,7 +162,7 @@ def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
     assert not at.at["plant.mount.damping_ratio", "at_bound"] and at.at["plant.mount.damping_ratio", "comment"] == ""
     assert "a floppy plate to a stiff casting" in at.at["plant.mount.natural_hz", "comment"]
     text = identified_plant_text(cfg, params, load_spec())
-    assert "change_px = 8   # identified" in text and "which a larger threshold would call still" in text
+    assert "change_px = 10   # identified" in text and "each plant also refuses a threshold at or above" in text
     assert "natural_hz = 5.2   # identified (from the training set): was 12.0; at its lower bound" in text
 
 

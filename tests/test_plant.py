@@ -34,9 +34,9 @@ def test_move_settles_within_tolerance(plant):
     # settled is decided at a CAMAC tick; the end-of-move overshoot still runs a few steps later
     err = plant.drive.target_counts - plant.drive.counts_of(plant.drive.encoder_positions())
     assert np.max(np.abs(err)) <= 2 * plant.spec.controller.tolerance_counts
-    plant.step(1.0)  # the continuous hold then pulls every encoder onto its target count (within the bias's offset)
+    plant.step(1.0)  # the hold then keeps every encoder near its target: the coast, then corrections into the tolerance
     err = plant.drive.target_counts - plant.drive.counts_of(plant.drive.encoder_positions())
-    assert np.max(np.abs(err)) <= 3
+    assert np.max(np.abs(err)) <= 3 * plant.spec.controller.tolerance_counts
     # the arm really moved: link 5 is over the target within the gears' sag under gravity (~2 mm here)
     assert np.allclose(plant.link5_pose()[:2, 3], [110.0, -15.0], atol=0.3)
 
@@ -96,17 +96,20 @@ def test_move_rings_the_mount(spec):
 
 
 def test_held_pose_hunts_slowly(spec):
-    # hold = "deadband": with the tachometer offset, a held joint creeps across the tolerance
-    # band and is pulled back: the encoder error wanders, but never far outside the band
+    # hold = "tolerance": with a tachometer offset, a held joint creeps across the tolerance
+    # band and is driven back at the ratio law's speed, overshooting by its coast: the encoder
+    # error wanders, but never further outside the band than one correction's overshoot
     errs = []
-    with Plant(seed=0, spec=spec.with_overrides({"controller": {"hold": "deadband"}})) as plant:
+    sp = spec.with_overrides({"disturbance": {"tach_bias_std_rad_s": 0.002}})
+    with Plant(seed=0, spec=sp) as plant:
         for _ in range(240):
             plant.step(0.025)
             errs.append(plant.drive.target_counts - plant.drive.counts_of(plant.drive.encoder_positions()))
     errs = np.array(errs)
-    tol = plant.spec.controller.tolerance_counts
-    assert np.ptp(errs, axis=0).max() >= tol // 2
-    assert np.abs(errs).max() <= tol + 3
+    c = plant.spec.controller
+    coast = c.v_max_rad_s / (2 * np.pi * c.velocity_loop_hz) * c.counts_per_rad  # counts run on after the stop
+    assert np.ptp(errs, axis=0).max() >= c.tolerance_counts  # it crept out and was brought back
+    assert np.abs(errs).max() <= c.tolerance_counts + 2 * coast
 
 
 def test_disk_appears_where_pinhole_predicts(plant):
@@ -209,8 +212,8 @@ def test_the_render_short_cut_gives_the_full_frame(spec, name):
     else:
         assert counts["short"] >= 4 and counts["short"] + counts["table"] >= 8 and counts["full"] >= 4
     if name == "disk":
-        assert counts["back"] >= 1 and counts["table"] == counts["back"]  # the disk's rim meets the table: the
-        # short frame cannot decide those pixels, the table path draws them
+        assert counts["table"] == counts["back"]  # where the disk's rim meets the table and the short frame cannot
+        # decide those pixels, the table path draws them again: the disk scene takes it for no other reason
 
 
 def test_the_carriers_walls_look_like_the_whole_box(spec, monkeypatch):
@@ -244,10 +247,12 @@ def test_the_carriers_walls_look_like_the_whole_box(spec, monkeypatch):
 
 def test_a_continuous_hold_corrects_every_count_a_deadband_only_past_the_tolerance(spec):
     """controller.hold: "deadband" leaves the CAMAC's command at zero until a joint has
-    crept out of the tolerance, then sends a correction; "continuous" acts on every count
-    of error, so its commands are small and never wait for the band's edge."""
+    crept out of the tolerance, then sends a correction; "continuous" (with a slow-down
+    zone) acts on every count of error, so its commands are small and never wait for the
+    band's edge."""
     def held(hold):
-        sp = spec.with_overrides({"controller": {"hold": hold}})
+        sp = spec.with_overrides({"controller": {"hold": hold, "ramp_rad": 0.15, "v_max_rad_s": 1.0},
+                                  "disturbance": {"tach_bias_std_rad_s": 0.0006}})
         with Plant(seed=4, spec=sp) as plant:
             plant.step(1.0)
             v, err = [], []
@@ -268,9 +273,11 @@ def test_an_unknown_hold_mode_is_refused(spec, tmp_path):
     from p5cli.plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec
 
     bad = tmp_path / "p.toml"
-    bad.write_text(DEFAULT_PLANT_TOML.read_text().replace('hold = "continuous"', 'hold = "smooth"', 1))
-    with pytest.raises(SpecError, match="hold must be one of deadband, continuous"):
+    bad.write_text(DEFAULT_PLANT_TOML.read_text().replace('hold = "tolerance"', 'hold = "smooth"', 1))
+    with pytest.raises(SpecError, match="hold must be one of tolerance, deadband, continuous"):
         load_spec(bad)
+    with pytest.raises(SpecError, match="needs ramp_rad > 0"):  # the proportional hold needs a slow-down zone
+        spec.with_overrides({"controller": {"hold": "continuous", "ramp_rad": 0.0}})
 
 
 def test_the_held_pose_wanders_only_when_asked_and_within_its_range(spec):
@@ -284,9 +291,10 @@ def test_the_held_pose_wanders_only_when_asked_and_within_its_range(spec):
             plant.step(seconds)
             return plant.link5_pose()[:3, 3]
 
+    smooth = {"hold": "continuous", "ramp_rad": 0.15}  # a hold that does not hunt, so only the wander moves the pose
     on = spec.with_overrides({"disturbance": {"hold_wander_std_rad": 0.002, "hold_wander_tau_s": 30.0},
-                              "controller": {"hold": "continuous"}})
-    off = spec.with_overrides({"controller": {"hold": "continuous"}})
+                              "controller": smooth})
+    off = spec.with_overrides({"controller": smooth})
     moved = np.linalg.norm(link5_after(on, 20.0) - link5_after(on, 2.0))
     still = np.linalg.norm(link5_after(off, 20.0) - link5_after(off, 2.0))
     assert moved > 0.05 and moved > 5 * still  # cm: ~2 mrad at ~1 m wanders millimetres

@@ -27,8 +27,8 @@ static_runs = ["A"]
 repeatability_trials = 2
 intercept_trials = 2
 [factors]
-"plant.targets.linear_speed_px_s" = [30.0, 42.0]
-"plant.targets.circle_rpm" = [1.3, 1.7]
+"plant.targets.linear_speed_px_s" = [32.0, 36.0]
+"plant.targets.circle_rpm" = [1.45, 1.55]
 """
 
 

@@ -14,7 +14,7 @@ seed = 4
 [grid]
 horizon = [3.0]
 estimator = ["thesis", "thesis-text"]
-"plant.targets.linear_speed_px_s" = [18.0]
+"plant.targets.linear_speed_px_s" = [32.0]
 """
 
 
@@ -37,10 +37,10 @@ def test_sweep_runs_every_cell(tmp_path):
     for c in cells.cell:
         for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json", "calibration/calibration.json"):
             assert (out / c / f).exists()
-    # the plant override reached the plant: half the thesis's speed in the manifest
+    # the plant override reached the plant: the slower speed in the manifest
     import json
     man = json.loads((out / "cell-000" / "manifest.json").read_text())
-    assert man["spec"]["targets"]["linear_speed_px_s"] == 18.0
+    assert man["spec"]["targets"]["linear_speed_px_s"] == 32.0
     # resume keeps finished cells
     res = _run("sweep", spec, "--out", out, "--resume")
     assert res.exit_code == 0 and pd.read_csv(out / "sweep.csv").equals(combined)

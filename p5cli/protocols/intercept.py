@@ -340,9 +340,10 @@ def row_chain(task: RowTask) -> list[dict]:
     with Plant(seed=task.seed, spec=task.spec) as plant:
         for k, loop in enumerate(task.loops):
             home_s = plant.move_to(q_home).duration_s if k else 0.0
+            t_start = plant.now
             rec, _seen = _loop(loop, plant, None, prev)
             prev = (rec["prev_x_cm"], rec["prev_y_cm"])
-            records.append({**rec, "home_s": home_s})
+            records.append({**rec, "home_s": home_s, "t_start_s": t_start})
     return records
 
 
@@ -744,10 +745,29 @@ class Intercept(Experiment):
         return comparison[comparison.quantity.str.startswith("mean_err")]
 
     def report_body(self, folder: Path, root: Path) -> str:
-        return reading_line(folder) + super().report_body(folder, root)
+        return reading_line(folder) + super().report_body(folder, root) + events_table(folder)
 
     def why(self, folder: Path, root: Path) -> str:
         return intercept_why(folder, root)
+
+
+def events_table(folder: Path) -> str:
+    """REPORT.md's lines beside the means: per row and axis the event fraction (looks whose
+    INTEGER centres have a non-zero second difference) and the median |error| beside the
+    mean, and the share of loops that took the catch-up block."""
+    from ..report import fmt
+
+    s = pd.read_csv(Path(folder) / "summary.csv")
+    if "events_x" not in s:
+        return ""
+    lines = ["\nEvents (the look's INTEGER second difference non-zero: the estimator multiplies it by T/dT) and "
+             "medians beside the means (full-frame px):\n",
+             "| row | events x | events y | median / mean x | median / mean y | catch-up |",
+             "|---|---|---|---|---|---|"]
+    for r in s.itertuples():
+        lines.append(f"| {r.row} | {fmt(r.events_x)} | {fmt(r.events_y)} | {fmt(r.median_err_x)} / "
+                     f"{fmt(r.mean_err_x)} | {fmt(r.median_err_y)} / {fmt(r.mean_err_y)} | {fmt(r.catch_up)} |")
+    return "\n".join(lines) + "\n"
 
 
 #: What each estimator's trials ran, for REPORT.md.
