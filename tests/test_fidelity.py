@@ -81,18 +81,28 @@ def test_the_conditions_stay_within_the_thesis_s_figures(spec, key, value):
 
 
 def test_a_change_threshold_at_the_motion_s_own_displacement_is_refused(spec):
+    """The listing calls an object still when |DX| and |DY| (INTEGER, images 1 to 3) are
+    both below the threshold: it must sit below each motion's whole-pixel displacement,
+    the line's and the circle's larger component where it is least."""
     from dataclasses import replace
 
-    from p5cli.protocols.intercept import LINEAR, check_change_threshold, linear_displacement_px
+    from p5cli.protocols.intercept import (LINEAR, check_change_threshold, circular_displacement_px,
+                                           linear_displacement_px)
 
     look = LINEAR.default_settings()
     slow = spec.with_overrides({"targets": {"linear_speed_px_s": 31.7}})
     d13 = linear_displacement_px(slow, look)
     assert d13 == pytest.approx(31.7 * 2 * 17 / 60 / 2)  # two 17/60 s spacings, zoomed px
-    check_change_threshold(slow, replace(look, change_px=8), look.motions)
-    with pytest.raises(SpecError, match="would call the moving object still; use at most 8"):
-        check_change_threshold(slow, replace(look, change_px=9), look.motions)
-    check_change_threshold(slow, replace(look, change_px=9, estimator="cv", images=3), look.motions)  # not the listing
+    check_change_threshold(slow, replace(look, change_px=7), ("linear-x",))
+    with pytest.raises(SpecError, match="would call the moving object still; use at most 7"):
+        check_change_threshold(slow, replace(look, change_px=8), ("linear-x",))
+    r = spec.targets.circle_radius_cm * spec.camera.px_per_cm_full / 2
+    w = 2 * math.pi * spec.targets.circle_rpm / 60
+    assert circular_displacement_px(spec, look) == pytest.approx(2 * r * math.sin(w * 17 / 60) / math.sqrt(2))
+    with pytest.raises(SpecError, match="circle's larger component"):  # ~5.1 px: 5 is not below it
+        check_change_threshold(spec, replace(look, change_px=5), ("circular",))
+    check_change_threshold(spec, replace(look, change_px=4), ("circular",))
+    check_change_threshold(slow, replace(look, change_px=9, estimator="cv"), ("linear-x", "circular"))  # not the listing
 
 
 def test_the_thesis_s_sigma_r_is_read_with_its_decimal_point():
@@ -193,30 +203,27 @@ def test_pruning_skips_the_interception_runs_of_a_candidate_that_cannot_be_best(
 
 def test_the_speed_curve_runs_the_linear_rows_at_each_speed(tmp_path, calibration_file):
     """Each speed's linear rows with the run's seed, one line per row and axis beside the
-    thesis's numbers; a speed the plant refuses (its change threshold at or above the
-    motion's displacement) is a line with the reason; REPORT's section reads the file."""
+    thesis's numbers; a speed the plant refuses (here: one that takes the disk out of a
+    narrowed field) is a line with the reason; REPORT's section reads the file."""
     from p5cli.calibration import load_calibration
     from p5cli.plant.spec import DEFAULT_PLANT_TOML, load_spec
     from p5cli.runner import RunOptions
     from p5cli.speed_curve import SpeedCurveSettings, run_speed_curve, speed_curve_section
 
-    plant = tmp_path / "plant.toml"
-    plant.write_text(DEFAULT_PLANT_TOML.read_text() + "\n[settings.intercept]\nchange_px = 9\n")
-    spec = load_spec(plant)
+    spec = load_spec(DEFAULT_PLANT_TOML)
     s = SpeedCurveSettings(speeds_px_s=(31.7, 36.0), horizons_s=(3.0,), trials=2)
     out = tmp_path / "speed-curve"
     curve = run_speed_curve(spec, load_calibration(calibration_file), 0, out, RunOptions(2, None, False), s)
-    refused = curve[curve.refused.fillna("") != ""]
-    assert list(refused.speed_px_s) == [31.7] and "use at most 8" in refused.refused.iloc[0]
-    good = curve[curve.refused.fillna("") == ""]
-    assert set(good.speed_px_s) == {36.0} and len(good) == 4  # two rows x two axes
+    assert (curve.refused.fillna("") == "").all()
+    good = curve[curve.speed_px_s == 36.0]
+    assert set(curve.speed_px_s) == {31.7, 36.0} and len(good) == 4  # two rows x two axes per speed
     assert set(good.role) == {"active", "inactive"} and good.thesis_mean_err.notna().all()
     assert ((good.event_fraction >= 0) & (good.event_fraction <= 1)).all()
     t = pd.read_csv(out / "v36_00" / "trials.csv")
     assert (json_spec(out / "v36_00")["targets"]["linear_speed_px_s"] == 36.0) and len(t) == 4
     assert (out / "speed-curve.png").stat().st_size > 0
     text = "\n".join(speed_curve_section(tmp_path))
-    assert "| 36 | linear y T=3 | x (inactive) |" in text and "refused" in text
+    assert "| 36 | linear y T=3 | x (inactive) |" in text and "| 31.7 | linear x T=3 | x (active) |" in text
 
 
 def json_spec(folder):

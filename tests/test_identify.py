@@ -37,7 +37,7 @@ repeatability_trials = 2
 intercept_trials = 2
 [parameters]
 "plant.camera.read_noise_grey" = [2.0, 20.0]
-"settings.intercept.change_px" = [1, 8]
+"settings.intercept.change_px" = [1, 7]
 """
 
 
@@ -143,7 +143,7 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
     spec = load_spec(p)
     assert spec.mount.natural_hz == pytest.approx(22.5) and spec.play.gear_hz == pytest.approx([35.0] * 3 + [40.0] * 2)
     assert spec.play.backlash_rad == pytest.approx([0.002] * 5)
-    assert spec.settings_for("intercept") == {"change_px": int(round(5.5))}
+    assert spec.settings_for("intercept") == {"change_px": int(round(4.0))}
     assert spec.settings_for("static-imaging")["interval_s"] == pytest.approx((0.067 + 1.0) / 2)
     assert spec.arm.link_mass_kg == base.arm.link_mass_kg and spec.camera.fps == base.camera.fps
     text = p.read_text()
@@ -154,7 +154,7 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
 def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
     cfg = load_identify()
     values = {f.name: f.value((f.lower + f.upper) / 2) for f in cfg.parameters}
-    values["settings.intercept.change_px"] = 10
+    values["settings.intercept.change_px"] = 7
     values["plant.mount.natural_hz"] = 5.2
     params = parameters_table(cfg, pd.DataFrame([{"candidate": 0, "loss": 1.0, **values}]), [0.0] * len(cfg.parameters))
     at = params.set_index("name")
@@ -162,7 +162,7 @@ def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
     assert not at.at["plant.mount.damping_ratio", "at_bound"] and at.at["plant.mount.damping_ratio", "comment"] == ""
     assert "a floppy plate to a stiff casting" in at.at["plant.mount.natural_hz", "comment"]
     text = identified_plant_text(cfg, params, load_spec())
-    assert "change_px = 10   # identified" in text and "each plant also refuses a threshold at or above" in text
+    assert "change_px = 7   # identified" in text and "each plant also refuses a threshold at or above" in text
     assert "natural_hz = 5.2   # identified (from the training set): was 12.0; at its lower bound" in text
 
 

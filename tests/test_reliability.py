@@ -46,7 +46,7 @@ def files(tmp_path_factory):
 
     look = settings_path("intercept").read_text()
     (d / "farchange.toml").write_text(look.replace("change_px = 2 ", "change_px = 12 ", 1))
-    (d / "badrange.toml").write_text(look.replace("change_px = [1, 10]", "change_px = [10, 1]", 1))
+    (d / "badrange.toml").write_text(look.replace("change_px = [1, 7]", "change_px = [7, 1]", 1))
     sweep = 'experiment = "intercept"\nmotions = ["linear-x"]\ntrials = 2\n'
     (d / "sweep_bad.toml").write_text("horizon = [3\n")
     (d / "sweep_unknown.toml").write_text(sweep + "bogus = 1\n[grid]\nhorizon = [3.0]\n")
@@ -84,7 +84,7 @@ CASES = [
     *[([e, "--calibration", "{d}/none.json"], 1, "not found") for e in ("repeatability", "intercept-linear", "servo")],
     *[([e, "--calibration", "{d}/badcal.json"], 1, "corrupt") for e in ("repeatability", "intercept-circular", "laser-depth")],
     (["intercept-linear", "--calibration", "{d}/wrongcal.json"], 1, "not a p5 calibration"),
-    (["intercept-linear", "--settings", "{d}/farchange.toml"], 1, "change_px = 12 is outside its admissible range [1, 10]"),
+    (["intercept-linear", "--settings", "{d}/farchange.toml"], 1, "change_px = 12 is outside its admissible range [1, 7]"),
     (["intercept-linear", "--settings", "{d}/badrange.toml"], 1, "lower <= upper"),
     *[([e, "--trials", t], 2, "--trials") for e in ("static-imaging", "repeatability", "grasp") for t in ("0", "-3", "x")],
     *[(["intercept-linear", "--horizon", h], 2, "estimation time") for h in ("0", "-3", "abc", "", "1e9", "nan")],

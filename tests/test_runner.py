@@ -103,7 +103,12 @@ main()
 @pytest.mark.slow
 def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path, calibration_file):
     n = 30
-    args = ["repeatability", "--trials", str(n), "--seed", "3", "--calibration", str(calibration_file)]
+    from p5cli.settings import settings_path
+
+    one = tmp_path / "repeatability.toml"  # a chain per loop: 30 tasks, so the kill lands mid-run
+    one.write_text(settings_path("repeatability").read_text().replace("chain_loops = 10 ", "chain_loops = 1 ", 1))
+    args = ["repeatability", "--trials", str(n), "--seed", "3", "--calibration", str(calibration_file),
+            "--settings", str(one)]
     base = [sys.executable, "-m", "p5cli.cli", *args]
     whole = tmp_path / "whole"
     subprocess.run([*base, "--out", str(whole)], check=True, capture_output=True)

@@ -74,7 +74,7 @@ def test_a_bad_design_is_refused(tmp_path):
 def test_factors_set_the_elements_they_name(tmp_path):
     p = tmp_path / "s.toml"
     p.write_text(TINY + '"plant.play.backlash_rad[0:1]" = [0.0, 0.004]\n"plant.play.backlash_rad[1:5]" = [0.0, 0.004]\n'
-                 '"settings.intercept.change_px" = [1, 8]\n')
+                 '"settings.intercept.change_px" = [1, 7]\n')
     cfg = load_sensitivity(p)
     spec, settings = point_setup(cfg.factors, [36.0, 1.5, 0.001, 0.003, 4.6])
     assert spec.play.backlash_rad == [0.001, 0.003, 0.003, 0.003, 0.003]

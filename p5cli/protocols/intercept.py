@@ -494,16 +494,36 @@ def linear_displacement_px(spec: PlantSpec, look: LookSettings) -> float:
     return spec.targets.linear_speed_px_s * (look.images - 1) * snap_spacing_s(spec, look.interval_s) / spec.camera.zoom
 
 
+def circular_displacement_px(spec: PlantSpec, look: LookSettings) -> float:
+    """The smallest larger component, max(|dx|, |dy|), of the circle's move from the look's
+    first image to its last, zoomed px: its chord 2 r sin(w t / 2) where it runs at 45
+    degrees to both axes (chord / sqrt 2); the listing's change test compares both."""
+    tg, cam = spec.targets, spec.camera
+    r_px = tg.circle_radius_cm * cam.px_per_cm_full / cam.zoom
+    t = (look.images - 1) * snap_spacing_s(spec, look.interval_s)
+    return 2 * r_px * math.sin(2 * math.pi * tg.circle_rpm / 60 * t / 2) / math.sqrt(2)
+
+
 def check_change_threshold(spec: PlantSpec, look: LookSettings, motions) -> None:
-    """SpecError when the listing's change test would call the linear motion still: its
-    threshold must be below the motion's displacement from image 1 to image 3."""
-    if look.estimator != "thesis" or not any(m.startswith("linear") for m in motions):
+    """SpecError when the listing's change test would call a moving object still: "still"
+    is |DX| and |DY| both below the threshold, on INTEGER centres, so the threshold must be
+    below the smallest whole-pixel displacement each motion shows from image 1 to image 3:
+    floor of the linear motion's, floor of the circle's larger component where it is
+    least (one pixel lower still when a centre flickers)."""
+    if look.estimator != "thesis":
         return
-    d13 = linear_displacement_px(spec, look)
-    if look.change_px >= d13:
-        raise SpecError(f"change_px = {look.change_px} is not below the linear motion's {d13:.2f} zoomed px from "
-                        f"image 1 to image 3 (targets.linear_speed_px_s = {spec.targets.linear_speed_px_s:g}): the "
-                        f"listing's change test would call the moving object still; use at most {math.ceil(d13) - 1}")
+    checks = []
+    if any(m.startswith("linear") for m in motions):
+        checks.append(("linear motion's", linear_displacement_px(spec, look),
+                       f"targets.linear_speed_px_s = {spec.targets.linear_speed_px_s:g}"))
+    if "circular" in motions:
+        checks.append(("circle's larger component of", circular_displacement_px(spec, look),
+                       f"a {spec.targets.circle_radius_cm:g} cm circle at {spec.targets.circle_rpm:g} rpm"))
+    for what, d, why in checks:
+        if look.change_px >= math.floor(d):
+            raise SpecError(f"change_px = {look.change_px} is not below the {what} {d:.2f} zoomed px from image 1 to "
+                            f"image 3 ({why}), {math.floor(d)} in whole pixels: the listing's change test would call "
+                            f"the moving object still; use at most {math.floor(d) - 1}")
 
 
 def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,
