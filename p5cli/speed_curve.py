@@ -117,7 +117,7 @@ def plot_curve(curve: pd.DataFrame, path: Path, plant_speed: float) -> None:
 
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
-    ok = curve[curve.get("refused", pd.Series("", index=curve.index)).fillna("") == ""] if len(curve) else curve
+    ok = curve[curve.refused == ""] if len(curve) else curve  # every line has "refused"
     for k, ((row, axis), g) in enumerate(ok.groupby(["row", "axis"], sort=False) if len(ok) else []):
         g = g.sort_values("speed_px_s")
         label = f"{row}, {axis} ({g.role.iloc[0]})"
@@ -144,7 +144,7 @@ def speed_curve_section(root: Path) -> list[str]:
     if not f.exists():
         return []
     c = pd.read_csv(f)
-    c["refused"] = c.get("refused", pd.Series("", index=c.index)).fillna("")
+    c["refused"] = c.refused.fillna("")  # written on every line; "" reads back as NaN
     good = c[c.refused == ""]
     lines = ["## The linear rows against the speed\n",
              "The thesis's \"36 pixels/sec\" is a figure of a measurement, so the speed is identified inside "

@@ -189,13 +189,15 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
     for ``horizon_s`` after the last image.  ``prev_xy_cm``: the listing's PREV, where the
     program last sent the arm (base x, y cm; None: the pose of ``T_base_link5``, home,
     the program's initial value).  Returns (q, predicted px, base target, status,
-    branch): branch "estimate", "catch-up" (the arm sent to PREV, or where the object was
-    last seen when that is outside PREV's box) or "catch-up hold" (that point is where the
-    arm already is: it stays)."""
+    branch, pbuf): branch "estimate", "catch-up" (the arm sent to PREV, or where the object
+    was last seen when that is outside PREV's box) or "catch-up hold" (that point is where
+    the arm already is: it stays); pbuf the listing's INTEGER centres (None off the
+    listing's path)."""
+    pbuf = None
     if listing_path(task):
         pbuf = [crosshairs_centre(f.binary, integer=True) for f in frames]
         if any(c is None for c in pbuf):
-            return None, None, None, "lost", ""
+            return None, None, None, "lost", "", pbuf
         branch, eav = listing_estimate(pbuf, task.interval_s, task.horizon_s, task.change_px)
         pred = listing_p(eav)
         target = cal.pointer_target(pred, T_base_link5)
@@ -209,7 +211,7 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
         for f in frames:
             c = centre_px(f)
             if c is None:
-                return None, None, None, "lost", ""
+                return None, None, None, "lost", "", pbuf
             obs.append(c)
         t = np.array([f.t_s for f in frames]) - frames[-1].t_s
         predictor = make_predictor(task.estimator, sigma_px=task.sigma_px, dt_s=task.interval_s)
@@ -218,8 +220,8 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
     try:
         q = working_joints(*target)
     except UnreachableError:
-        return None, pred, target, "unreachable", branch
-    return q, pred, target, "ok", branch
+        return None, pred, target, "unreachable", branch, pbuf
+    return q, pred, target, "ok", branch, pbuf
 
 
 def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None,
@@ -246,9 +248,9 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
-    q, pred, target, status, branch = calculate(frames, cal, T05, task, prev_xy_cm)
+    q, pred, target, status, branch, pbuf = calculate(frames, cal, T05, task, prev_xy_cm)
     calc_wall_s = time.perf_counter() - t_wall
-    look = look_differences(frames)
+    look = look_differences(frames if pbuf is None else None, pbuf)
     latency = calc_wall_s if task.latency_s == "measured" else float(task.latency_s)
     plant.step(latency)
     # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
@@ -277,13 +279,16 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     return rec
 
 
-def look_differences(frames) -> dict:
+def look_differences(frames, centres=None) -> dict:
     """The look's INTEGER cross-hairs centres (zoomed px, the listing's) as the estimator
     sees them: ``d2_x``, ``d2_y``, the second difference c_last - 2 c_mid + c_first of the
     last three images (non-zero: an "event", which the thesis's estimator multiplies by
     T/dT), and ``d13_x``, ``d13_y``, the displacement from the first image to the last;
-    NaN when a frame lost the disk."""
-    cs = [crosshairs_centre(f.binary, integer=True) for f in frames[-3:]]
+    NaN when a frame lost the disk.  ``centres``: those centres already found (the
+    listing's pbuf), else they are found in ``frames``."""
+    if centres is None:
+        centres = [crosshairs_centre(f.binary, integer=True) for f in frames]
+    cs = list(centres)[-3:]
     if len(cs) < 3 or any(c is None for c in cs):
         return {"d2_x": math.nan, "d2_y": math.nan, "d13_x": math.nan, "d13_y": math.nan}
     (x1, y1), (x2, y2), (x3, y3) = cs
