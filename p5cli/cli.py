@@ -470,7 +470,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     steps = reproduce_steps(with_sensitivity, with_grasp_sweep, speed_curve=with_speed_curve)
 
     def label(name):
-        return f"[{steps.index(name) + 1}/{len(steps)}] {name}"
+        return step_label(steps, name)
 
     def announce(name):  # "[k/n] name" on stderr as each step starts (a plain line: no control characters)
         if not quiet:
@@ -540,6 +540,12 @@ def record(experiment, row, trial, seed, out_file, fps, plant_file, settings_fil
     write_film(frames, out, fps)
     click.echo(f"wrote {out} ({len(frames)} frames at {fps:g}/s of sim time, {time.perf_counter() - t0:.0f} s) "
                f"and {trial_csv}")
+
+
+def step_label(steps: list[str], name: str) -> str:
+    """``[k/n] name`` of a reproduction's step, or of a part of one (``"speed-curve 31.7
+    px/s"`` counts as its step, the first word)."""
+    return f"[{steps.index(name.split(' ', 1)[0]) + 1}/{len(steps)}] {name}"
 
 
 def main(argv=None) -> None:

@@ -230,3 +230,18 @@ def json_spec(folder):
     import json
 
     return json.loads((folder / "manifest.json").read_text())["spec"]
+
+
+def test_the_reproduction_labels_every_part_of_its_steps():
+    """The progress line of a step's part (the speed curve's speeds, the sweeps') counts as
+    its step: a reproduction with the speed curve once stopped at its first speed on a
+    label it could not place."""
+    from p5cli.cli import step_label
+    from p5cli.reproduce import reproduce_steps
+
+    steps = reproduce_steps(True, True, speed_curve=True)
+    k = steps.index("speed-curve") + 1
+    assert step_label(steps, "speed-curve 31.7 px/s") == f"[{k}/{len(steps)}] speed-curve 31.7 px/s"
+    assert step_label(steps, "grasp-sweep") == f"[{steps.index('grasp-sweep') + 1}/{len(steps)}] grasp-sweep"
+    with pytest.raises(ValueError):
+        step_label(reproduce_steps(), "speed-curve 31.7 px/s")  # not a step of a run without it

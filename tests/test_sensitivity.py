@@ -141,3 +141,19 @@ def test_a_bad_sensitivity_file_is_one_line_and_leaves_nothing(tmp_path):
     res = CliRunner().invoke(cli, ["sensitivity", "--settings", str(bad), "--out", str(out)])
     assert res.exit_code == 1 and "method must be 'morris'" in res.output and "Traceback" not in res.output
     assert not out.exists()
+
+
+def test_every_design_point_keeps_both_motions_in_view():
+    """A point of the design is a plant the experiments accept: the line from its start box
+    and the circle at the largest admissible radius stay in the camera's field at every
+    point (a px/cm span up to the plant range's top once refused the identified circle)."""
+    from p5cli.plant import load_spec
+    from p5cli.protocols.intercept import CIRCULAR, check_in_view
+
+    cfg = load_sensitivity(settings_path("sensitivity"))
+    top = reference_plant()["ranges"]["circle_radius_cm"][1]
+    base = load_spec().with_overrides({"targets": {"circle_radius_cm": top}})
+    look = CIRCULAR.default_settings(spec=base)
+    for x in design(cfg):
+        spec, _ = point_setup(cfg.factors, x, base)
+        check_in_view(spec, look, ["linear-x", "linear-y", "circular"])

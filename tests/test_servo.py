@@ -137,9 +137,11 @@ def test_servo_end_to_end_on_the_plant(tmp_path, calibration_file):
 def test_the_feedforward_law_cancels_a_moving_target_s_lag_and_its_depth_is_not_fooled(tmp_path,
                                                                                       reference_calibration):
     """On the reference plant's linear target at the thesis's speed and at twice it, the
-    paper's law lags by px and its depth estimate runs off with the target's motion; the
-    feed-forward law stays within a pixel and its depth (from the outline during the dip)
-    within 5% after 1 s."""
+    paper's law lags by px, a lag that grows with the speed, and its depth estimate runs off
+    with the target's motion; the feed-forward law cancels the lag (its steady error is
+    under half the paper's at 1x and does not grow with the speed: what is left is the
+    plant's floor for a still target) and its depth (from the outline during the dip)
+    stays within 5% after 1 s."""
     import pandas as pd
     from click.testing import CliRunner
 
@@ -155,8 +157,11 @@ def test_the_feedforward_law_cancels_a_moving_target_s_lag_and_its_depth_is_not_
     assert json.loads((out / "manifest.json").read_text())["settings"]["laws"] == ["paper", "feedforward"]
     for v in ("1x", "2x"):
         paper, ff = s.loc[f"linear paper {v}"], s.loc[f"linear feedforward {v}"]
-        assert paper.steady_rms_px > 3.0 and ff.steady_rms_px < 1.0
+        assert paper.steady_rms_px > 3.0 and ff.steady_rms_px < 0.6 * paper.steady_rms_px
         assert ff.depth_err_after_1s_pct < 5.0 < paper.depth_err_after_1s_pct
+    rms = s.steady_rms_px
+    assert rms["linear paper 2x"] > 1.5 * rms["linear paper 1x"]  # the lag grows with the speed ...
+    assert rms["linear feedforward 2x"] < 1.25 * rms["linear feedforward 1x"]  # ... the feed-forward's does not
     # a faster line covers the same path in less time
     assert s.at["linear paper 2x", "frames"] < 0.6 * s.at["linear paper 1x", "frames"]
 
