@@ -302,26 +302,37 @@ def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None, base=
     names = [f.name for f in cfg.factors]
     points = pd.DataFrame(X, columns=names)
     points.insert(0, "point", [f"{i:03d}" for i in range(len(X))])
-    rows = []
+    from .calibration import CalibrationError
+
+    rows, failed = [], {}
     for i, x in enumerate(X):
-        rows.append(run_point(cfg, x, out / "points" / f"{i:03d}", run, base))
+        try:
+            rows.append(dict(run_point(cfg, x, out / "points" / f"{i:03d}", run, base)))
+        except CalibrationError as exc:  # an admissible plant the thesis's calibration cannot run
+            rows.append({})
+            failed[i] = str(exc)
         if on_point:
             on_point(i, len(X))
+    keep = complete_trajectories(len(X), len(cfg.factors), failed)
+    if not keep.any():
+        raise SpecError(f"every trajectory of the design has a point the calibration cannot run: {failed}")
     t_analysis = time.perf_counter()
     values = pd.DataFrame(rows)
     values.insert(0, "point", points.point)
+    points["refused"] = [failed.get(i, "") for i in range(len(X))]
     effects = []
     noise = standard_errors(values, cfg)
+    kept = int(keep.sum()) // (len(cfg.factors) + 1)
     for stat in values.columns[1:]:
-        y = values[stat].to_numpy(dtype=float)
+        y = values[stat].to_numpy(dtype=float)[keep]
         if not np.isfinite(y).all():
             continue  # a statistic some point could not give (a row of lost trials) has no effects
-        si = morris_analyze.analyze(problem(cfg), X, y, num_levels=cfg.levels, seed=cfg.seed)
+        si = morris_analyze.analyze(problem(cfg), X[keep], y, num_levels=cfg.levels, seed=cfg.seed)
         for k, name in enumerate(names):
             effects.append({"statistic": stat, "parameter": name, "mu_star": float(si["mu_star"][k]),
                             "mu_star_conf": float(si["mu_star_conf"][k]), "sigma": float(si["sigma"][k]),
                             "mu": float(si["mu"][k]), "noise_se": noise.get(stat, float("nan")),
-                            "points": len(X), "trajectories": cfg.trajectories,
+                            "points": int(keep.sum()), "trajectories": kept,
                             "levels": cfg.levels, "static_measurements": cfg.counts["static_measurements"],
                             "repeatability_trials": cfg.counts["repeatability_trials"],
                             "intercept_trials_per_row": cfg.counts["intercept_trials"]})
@@ -333,13 +344,27 @@ def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None, base=
     write_json_atomic(out / "manifest.json", {
         "experiment": "sensitivity", "method": "morris (SALib)", "source": cfg.source, "seed": cfg.seed,
         "trajectories": cfg.trajectories, "levels": cfg.levels, "points": len(X), "counts": cfg.counts,
+        "trajectories_used": kept, "refused_points": {f"{i:03d}": why for i, why in failed.items()},
         "factors": {f.name: [f.lower, f.upper] for f in cfg.factors},
         # the points' own wall seconds (so a resumed run counts what its points took) and the analysis's
-        "wall_s": round(sum(points_wall_s(out / "points" / p) for p in points.point)
+        "wall_s": round(sum(points_wall_s(out / "points" / p) for i, p in enumerate(points.point) if i not in failed)
                         + time.perf_counter() - t_analysis, 1),
         "spec": base.as_dict(),
         **run.info(), "version": __version__})
     return effects
+
+
+def complete_trajectories(n_points: int, factors: int, failed) -> np.ndarray:
+    """Which design points to analyse: those of every trajectory (``factors`` + 1
+    consecutive points of Morris's design) none of whose points ``failed`` (indices).  An
+    elementary effect needs both ends of its step, so a trajectory with a point the
+    experiments could not run is left out whole and the effects rest on the others."""
+    per = factors + 1
+    keep = np.ones(n_points, dtype=bool)
+    for i in failed:
+        t = int(i) // per
+        keep[t * per:(t + 1) * per] = False
+    return keep
 
 
 def standard_errors(values: pd.DataFrame, cfg: SensitivityConfig) -> dict:

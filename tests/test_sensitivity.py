@@ -157,3 +157,14 @@ def test_every_design_point_keeps_both_motions_in_view():
     for x in design(cfg):
         spec, _ = point_setup(cfg.factors, x, base)
         check_in_view(spec, look, ["linear-x", "linear-y", "circular"])
+
+
+def test_a_point_the_calibration_cannot_run_drops_its_whole_trajectory():
+    """Morris's elementary effects need both ends of each step: a refused point takes its
+    trajectory (factors + 1 consecutive points) out of the analysis, and only it."""
+    from p5cli.sensitivity import complete_trajectories
+
+    keep = complete_trajectories(4 * 6, 5, {7, 9})  # both in the second trajectory
+    assert keep.tolist() == [True] * 6 + [False] * 6 + [True] * 12
+    assert complete_trajectories(12, 2, {}).all()
+    assert not complete_trajectories(6, 2, {0, 5}).any()
