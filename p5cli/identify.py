@@ -45,7 +45,7 @@ import pandas as pd
 
 from .plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec, read_toml
 from .sensitivity import _FACTOR, Factor, parse_factor, point_setup, point_statistics, run_plant_point
-from .settings import settings_path
+from .settings import settings_path, shown_path
 
 #: The thesis's trial counts behind its statistics (Table 4.2 rows, the repeatability).
 THESIS_TRIALS = 100
@@ -410,7 +410,7 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     write_csv(out / "claims.csv", claims_table(stats_doc, stats_id, base, spec_id))
     write_json_atomic(out / "manifest.json", {
         "experiment": "identify", "optimiser": f"optuna {optuna.__version__} TPE (multivariate, constant liar)",
-        "source": cfg.source, "seed": cfg.seed, "candidates": cfg.candidates, "batch": cfg.batch,
+        "source": shown_path(cfg.source), "seed": cfg.seed, "candidates": cfg.candidates, "batch": cfg.batch,
         "startup": cfg.startup, "best": cfg.best, "training": list(cfg.training), "counts": cfg.counts,
         "heldout_counts": cfg.heldout_counts,
         "parameters": {f.name: [f.lower, f.upper] for f in cfg.parameters},
@@ -572,7 +572,7 @@ def identified_plant_text(cfg: IdentifyConfig, params: pd.DataFrame, base) -> st
             names.setdefault((m.group(2), m.group(3)), []).append(f.name)
     source = Path(base.source) if Path(base.source).exists() else DEFAULT_PLANT_TOML
     lines = source.read_text().splitlines()
-    out = [f"# The plant identified by `p5 identify` ({cfg.source}): the documented plant.toml with the fitted",
+    out = [f"# The plant identified by `p5 identify` ({shown_path(cfg.source)}): the documented plant.toml with the fitted",
            "# values of its open parameters (each marked 'identified'), fitted inside their admissible ranges to",
            "# the training statistics alone: " + "; ".join(cfg.training[:2]) + " ... (" + str(len(cfg.training)) +
            " in all, results/identify/train.csv); every other number is a prediction (results/identify/heldout.csv).",

@@ -35,6 +35,16 @@ def settings_path(name: str) -> Path:
     return Path(str(resources.files("p5cli.data").joinpath("experiments", f"{name}.toml")))
 
 
+def shown_path(path: str | Path) -> str:
+    """``path`` as a written file names it: a package settings file as its
+    ``experiments/NAME.toml`` (the repository's links to them), anything else as given, so
+    a result does not carry the absolute path of the checkout that made it."""
+    p = Path(path)
+    if p.resolve().parent == settings_path("intercept").resolve().parent:
+        return f"experiments/{p.name}"
+    return str(path)
+
+
 def load_settings(cls, name: str, path: str | Path | None = None, fixed: dict[str, Any] | None = None):
     """``cls`` from experiment ``name``'s default TOML, or from ``path``; ``fixed``: keys a
     plant file sets (its ``[settings.NAME]``), over the default file's (an explicit

@@ -148,6 +148,8 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
     assert spec.arm.link_mass_kg == base.arm.link_mass_kg and spec.camera.fps == base.camera.fps
     text = p.read_text()
     assert text.count("# identified (from the training set)") == len(cfg.parameters) - 1  # backlash: one line, two slices
+    # the package's identify file by its repository name, not the checkout's absolute path
+    assert text.startswith("# The plant identified by `p5 identify` (experiments/identify.toml)")
     assert "natural_hz = 22.5   # identified (from the training set): was 12.0;" in text
 
 
