@@ -287,7 +287,7 @@ def look_differences(frames, centres=None) -> dict:
     NaN when a frame lost the disk.  ``centres``: those centres already found (the
     listing's pbuf), else they are found in ``frames``."""
     if centres is None:
-        centres = [crosshairs_centre(f.binary, integer=True) for f in frames]
+        centres = [crosshairs_centre(f.binary, integer=True) for f in frames[-3:]]
     cs = list(centres)[-3:]
     if len(cs) < 3 or any(c is None for c in cs):
         return {"d2_x": math.nan, "d2_y": math.nan, "d13_x": math.nan, "d13_y": math.nan}
