@@ -353,3 +353,18 @@ def test_readme_embeds_a_committed_film():
     assert films, "README.md embeds no film from results/films/"
     with Image.open(root / films[0]) as im:
         assert im.n_frames > 10
+
+
+@pytest.mark.parametrize("name", ["intercept-linear", "intercept-circular"])
+def test_the_final_snap_is_taken_t_after_the_last_image(quick_results, name):
+    """Table 4.2's error is measured T after the third image (ch. IV): in every trial of the
+    quick run the final snap's time is t3 + T within half a frame (a late or early snap
+    would shift every error along the motion)."""
+    from conftest import reference_plant_file
+
+    from p5cli.plant import load_spec
+
+    fps = load_spec(reference_plant_file()).camera.fps
+    t = _read(quick_results, name, "trials.csv")
+    t = t[t.status == "ok"]
+    assert len(t) and ((t.t_final_s - t.t3_s - t.horizon).abs() <= 0.5 / fps).all()
