@@ -10,7 +10,7 @@ vertical axis) coasts through its dead band for seconds.  This prints, over rand
 (targets uniform over the start box, each move with its own seed), the RMS of each joint's
 change over the look (mrad), the disk's fractional cross-hairs centre's change from image
 1 to 3 (zoomed px), and the share of looks whose INTEGER centre changes on each axis,
-after a move home and after a rest of the same length without one.
+after a move home and after a 2 s rest at home instead of the moves.
 
     .venv/bin/python scripts/backlash_coast.py [--moves 40] [--plant FILE]
 """
@@ -25,8 +25,7 @@ from p5cli.kinematics import home_joints, working_joints
 from p5cli.plant import Plant, load_spec
 from p5cli.plant.targets import Static
 from p5cli.vision import crosshairs_centre
-
-DISTURBANCES = ("tach_bias_std_rad_s", "mount_drift_std_rad", "vibration_accel_std_rad_s2", "hold_wander_std_rad")
+from second_difference import DISTURBANCES  # the held-pose disturbances (scripts/ is on the path)
 
 
 def look(plant: Plant, settle_s: float, interval_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
