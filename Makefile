@@ -28,7 +28,7 @@ fuzz: setup
 	HYPOTHESIS_PROFILE=random $(BIN)/pytest -q tests/test_fuzz.py
 
 reproduce: setup
-	$(BIN)/p5 reproduce --out results --force --with-sensitivity --with-speed-curve --plant experiments/plant-identified.toml
+	$(BIN)/p5 reproduce --out results --force --with-sensitivity --with-speed-curve
 
 identify: setup
 	$(BIN)/p5 identify --out results/identify --force --write-plant experiments/plant-identified.toml

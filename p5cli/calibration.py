@@ -171,12 +171,16 @@ class Calibration:
         return T[:2, 3] + self.table_point(cam_px, T) - self.table_point(self.laser_px, T)
 
 
-def load_calibration(path: str | Path | None = None) -> Calibration:
-    """Read ``calibration.json`` (default ``results/calibration/`` under the current folder)."""
+def load_calibration(path: str | Path | None = None, spec=None) -> Calibration:
+    """Read ``calibration.json`` (default ``results/calibration/`` under the current folder).
+    ``spec``: the plant it is for; a calibration whose manifest (beside it) holds another
+    plant is refused, since its map and laser pixel are that plant's."""
     path = Path(path) if path is not None else DEFAULT_DIR / CALIBRATION_FILE
     if not path.exists():
         raise CalibrationError(f"calibration file {path} not found; make it with `p5 calibrate` "
                                f"(or pass --calibration FILE)")
+    if spec is not None:
+        check_calibration_plant(path, spec)
     try:
         data = json.loads(path.read_text())
         k = data["coefficients"]
@@ -187,6 +191,26 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
     if laser.shape != (2,) or not np.all(np.isfinite(m.coefficients)) or abs(np.linalg.det(m.matrix)) < 1e-12:
         raise CalibrationError(f"calibration file {path} holds an unusable map")
     return Calibration(m, laser, str(path))
+
+
+def check_calibration_plant(path: Path, spec) -> None:
+    """CalibrationError when the manifest beside calibration ``path`` names a plant other
+    than ``spec`` (faults aside); a calibration without a manifest is taken as it is."""
+    from .plant.spec import plant_name, same_plant
+    from .settings import shown_path
+
+    man = Path(path).parent / "manifest.json"
+    try:
+        made = json.loads(man.read_text()).get("spec") if man.exists() else None
+    except (ValueError, OSError):
+        made = None
+    if made is None or same_plant(made, spec.as_dict()):
+        return
+    this = plant_name(spec.as_dict()) or shown_path(spec.source)
+    was = plant_name(made)
+    instead = f", or run with --plant {was}" if was else ""
+    raise CalibrationError(f"calibration file {path} was made on {f'the {was} plant' if was else 'another plant'}, "
+                           f"not this run's ({this}): make this plant's with `p5 calibrate --plant {this}`{instead}")
 
 
 def clear_calibration(out: Path) -> None:
@@ -277,7 +301,8 @@ def run_calibration(out: Path, spec, seed: int = 0, object_xy=None, settle_s: fl
     n = len(RING_OFFSETS_CM) if points is None else int(points)
     if not 3 <= n <= len(RING_OFFSETS_CM):
         raise CalibrationError(f"points must be between 3 and {len(RING_OFFSETS_CM)}, got {n}")
-    settings = {"seed": seed, "object_xy_cm": list(object_xy), "settle_s": settle_s, "points": n}
+    settings = {"seed": seed, "object_xy_cm": list(object_xy), "settle_s": settle_s, "points": n,
+                "plant": spec.digest()}
     partial_path = out / PARTIAL_FILE
     state = {"settings": settings, "laser_px": None, "points": [], "sim_s": 0.0}
     if partial_path.exists():

@@ -94,7 +94,9 @@ _FAULTS_HELP = ("Inject faults, KIND=PROBABILITY,...: drop, burst, hide (per fra
                 "and are left out of the statistics.")
 
 
-_PLANT_HELP = "Plant parameter file (default: the package's plant.toml, = experiments/plant.toml)."
+_PLANT_HELP = ("The plant: identified (the default: the plant p5 identify fitted, which the committed results ran "
+               "on; = experiments/plant-identified.toml), documented (plant.toml's documented values) or a plant "
+               "FILE shaped like experiments/plant.toml.")
 
 
 @click.group(cls=P5Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -128,7 +130,7 @@ def has_display() -> bool:
 @click.option("--object", "object_xy", callback=_xy_option, metavar="X,Y", help="Disk centre on the table, base cm (default: under the home pose).")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Plant seed (noise and disturbances).")
 @click.option("--settle", "settle_s", default=0.5, show_default=True, type=click.FloatRange(min=0.0, max=600.0), help="Sim seconds to hold the pose before the snap.")
-@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), help=_PLANT_HELP)
+@click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False), help=_PLANT_HELP)
 @click.option("--force", is_flag=True, help="Overwrite an output folder that already holds files.")
 def snapshot(out, joints, object_xy, seed, settle_s, plant_file, force):
     """Write what the wrist camera sees: the zoomed grey and binary frames as PNG."""
@@ -148,7 +150,7 @@ def snapshot(out, joints, object_xy, seed, settle_s, plant_file, force):
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Experiment seed; each point's plant seed derives from it.")
 @click.option("--points", default=12, show_default=True, type=click.IntRange(3, 12), help="Use the first N of the 12 ring offsets (a reduced run).")
 @click.option("--settle", "settle_s", default=1.0, show_default=True, type=click.FloatRange(0.0, 60.0), help="Sim seconds to wait after each move before the snap.")
-@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), help=_PLANT_HELP)
+@click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False), help=_PLANT_HELP)
 @click.option("--force", is_flag=True, help="Start over even if the folder holds a calibration or partial data.")
 def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
     """Calibrate camera pixels to link-5 cm with the thesis's 12-point procedure (App. A).
@@ -227,7 +229,8 @@ def _common_options(exp, out_default: str) -> list:
                      help="Run trials in this many processes (same numbers as 1)."),
         click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
                      help="Run trials on this Dask cluster instead (same numbers as 1 worker)."),
-        click.option("--plant", "plant_file", type=click.Path(dir_okay=False), help=_PLANT_HELP),
+        click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False),
+                     help=_PLANT_HELP),
         click.option("--settings", "settings_file", type=click.Path(dir_okay=False),
                      help=f"Settings file (default: the package's {exp.settings_name}.toml, = "
                           f"experiments/{exp.settings_name}.toml)."),
@@ -270,7 +273,7 @@ def run_command(exp, o: dict) -> None:
         if exc.option is None:
             raise
         raise UsageError(str(exc), exc.option) from None
-    cal = load_calibration(o["calibration_file"]) if exp.calibration else None
+    cal = load_calibration(o["calibration_file"], spec) if exp.calibration else None
     ctx = Context(spec, o["seed"], settings, cal, {need.experiment: Path(o[_input_dest(need)]) for need in exp.inputs})
     check_inputs(exp, ctx)  # before the output folder is touched
     out_dir = output_folder(o["out"], o["force"], o["resume"])
@@ -395,8 +398,9 @@ def sensitivity(settings_file, out, workers, scheduler, force, resume):
               type=click.Path(file_okay=False),
               help="Folder for parameters.csv, train.csv, heldout.csv, claims.csv, convergence.png, "
                    "plant-identified.toml.")
-@click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
-              help="The plant whose open parameters are fitted (default: the package's plant.toml).")
+@click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False), default="documented",
+              show_default=True, help="The plant whose open parameters are fitted: documented (plant.toml), "
+                                      "identified or a plant FILE.")
 @click.option("--write-plant", type=click.Path(dir_okay=False), default=None,
               help="Also write the identified plant file here (e.g. experiments/plant-identified.toml).")
 @_many_runs_options("candidate's experiment", "finished candidates")
@@ -450,7 +454,7 @@ def _quick_help() -> str:
 @click.option("--with-speed-curve", is_flag=True,
               help="Also run the linear rows at every speed of experiments/speed-curve.toml into OUT/speed-curve "
                    "(the event fraction, means and stds against the speed).")
-@click.option("--plant", "plant_file", type=click.Path(dir_okay=False),
+@click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False),
               help=_PLANT_HELP + " Its [settings.NAME] tables (an identified plant's) fix those settings too.")
 @click.option("--quiet", is_flag=True,
               help="No progress on stderr (which step of how many, each one's bar and ETA); the results' lines "
@@ -504,7 +508,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
                    "trial's trials.csv rows.")
 @click.option("--fps", default=15.0, show_default=True, type=click.FloatRange(1.0, 60.0),
               help="Film frames per sim second.")
-@click.option("--plant", "plant_file", type=click.Path(dir_okay=False), help=_PLANT_HELP)
+@click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False), help=_PLANT_HELP)
 @click.option("--settings", "settings_file", type=click.Path(dir_okay=False),
               help="The experiment's settings file (default: the package's).")
 @click.option("--calibration", "calibration_file", type=click.Path(dir_okay=False),
@@ -530,7 +534,7 @@ def record(experiment, row, trial, seed, out_file, fps, plant_file, settings_fil
     exp = EXPERIMENTS[experiment]
     spec = load_spec(plant_file)
     settings = exp.default_settings(settings_file, spec)
-    cal = load_calibration(calibration_file) if exp.calibration else None
+    cal = load_calibration(calibration_file, spec) if exp.calibration else None
     ctx = Context(spec, seed, settings, cal, {})
     task = choose_task(experiment, exp.tasks(ctx), row, trial)
     t0 = time.perf_counter()

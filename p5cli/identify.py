@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec, read_toml
+from .plant.spec import DOCUMENTED_PLANT_TOML, SpecError, load_spec, read_toml
 from .sensitivity import _FACTOR, Factor, parse_factor, point_setup, point_statistics, run_plant_point
 from .settings import settings_path, shown_path
 
@@ -324,7 +324,7 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     from . import __version__
     from .output import write_csv, write_json_atomic
 
-    base = load_spec() if base is None else base
+    base = load_spec("documented") if base is None else base
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     runs = training_runs(cfg.training)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(
@@ -428,7 +428,7 @@ def range_reason(name: str) -> str:
     """The reason its file gives for parameter ``name``'s admissible range (the comment on
     its line in the [ranges] table of plant.toml or of its settings file)."""
     m = _FACTOR.match(name)
-    path, key = (DEFAULT_PLANT_TOML, m.group(3)) if m.group(1) else (settings_path(m.group(7)), m.group(8))
+    path, key = (DOCUMENTED_PLANT_TOML, m.group(3)) if m.group(1) else (settings_path(m.group(7)), m.group(8))
     in_ranges = False
     lines = Path(path).read_text().splitlines()
     for i, line in enumerate(lines):
@@ -570,7 +570,7 @@ def identified_plant_text(cfg: IdentifyConfig, params: pd.DataFrame, base) -> st
         m = _FACTOR.match(f.name)
         if m.group(1):
             names.setdefault((m.group(2), m.group(3)), []).append(f.name)
-    source = Path(base.source) if Path(base.source).exists() else DEFAULT_PLANT_TOML
+    source = Path(base.source) if Path(base.source).exists() else DOCUMENTED_PLANT_TOML
     lines = source.read_text().splitlines()
     out = [f"# The plant identified by `p5 identify` ({shown_path(cfg.source)}): the documented plant.toml with the fitted",
            "# values of its open parameters (each marked 'identified'), fitted inside their admissible ranges to",

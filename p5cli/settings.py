@@ -36,11 +36,12 @@ def settings_path(name: str) -> Path:
 
 
 def shown_path(path: str | Path) -> str:
-    """``path`` as a written file names it: a package settings file as its
+    """``path`` as a written file names it: a package settings or plant file as its
     ``experiments/NAME.toml`` (the repository's links to them), anything else as given, so
     a result does not carry the absolute path of the checkout that made it."""
     p = Path(path)
-    if p.resolve().parent == settings_path("intercept").resolve().parent:
+    package = settings_path("intercept").resolve().parent
+    if p.resolve().parent in (package, package.parent):
         return f"experiments/{p.name}"
     return str(path)
 

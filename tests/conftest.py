@@ -38,7 +38,7 @@ def dead_scheduler():
 
 @pytest.fixture(scope="session")
 def spec():
-    return load_spec()
+    return load_spec("documented")
 
 
 @pytest.fixture
@@ -49,7 +49,9 @@ def plant(spec):
 
 @pytest.fixture(scope="session")
 def calibration_file(tmp_path_factory, spec):
-    """A full 12-point calibration of the default plant (seed 0), made once per session."""
+    """A full 12-point calibration of the documented plant (seed 0), made once per session: the
+    unit tests check mechanisms on the documented plant (its nominal values), so a CLI call
+    with this calibration passes --plant documented (the default, identified, refuses it)."""
     from p5cli.calibration import CALIBRATION_FILE, run_calibration
 
     out = tmp_path_factory.mktemp("calibration")
@@ -58,18 +60,19 @@ def calibration_file(tmp_path_factory, spec):
 
 
 def reference_plant_file():
-    """The plant file the committed reference run (results/) ran on: the identified plant
-    (experiments/plant-identified.toml) when its manifests hold that plant, else None (the
-    package's plant.toml)."""
+    """The plant the committed reference run (results/) ran on, by name: "identified" (the
+    default) or "documented", whichever its Table 4.2 manifest holds (an assertion error if
+    neither: the reference must come from a packaged plant)."""
     import json
     from pathlib import Path
 
+    from p5cli.plant.spec import PLANTS
+
     root = Path(__file__).resolve().parents[1]
-    identified = root / "experiments" / "plant-identified.toml"
     run = json.loads((root / "results" / "intercept-linear" / "manifest.json").read_text())["spec"]
-    if identified.exists() and load_spec(identified).as_dict() == run:
-        return str(identified)
-    return None
+    names = [name for name in PLANTS if load_spec(name).as_dict() == run]
+    assert names, "results/ ran on neither packaged plant"
+    return names[0]
 
 
 @pytest.fixture(scope="session")
@@ -93,8 +96,7 @@ def quick_results(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("quick") / "results"
     plant = reference_plant_file()
-    res = CliRunner().invoke(cli, ["reproduce", "--quick", "--out", str(root), "--workers", "2",
-                                   *(["--plant", plant] if plant else [])])
+    res = CliRunner().invoke(cli, ["reproduce", "--quick", "--out", str(root), "--workers", "2", "--plant", plant])
     assert res.exit_code == 0, res.output
     (root.parent / "stdout.txt").write_text(res.stdout)  # for the progress checks
     (root.parent / "stderr.txt").write_text(res.stderr)

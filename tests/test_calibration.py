@@ -84,7 +84,9 @@ def test_interrupted_calibration_resumes_to_the_same_numbers(calibrated, spec, t
     assert run_calibration(out, spec, seed=0, stop_after=5) is None
     partial = json.loads((out / PARTIAL_FILE).read_text())
     assert len(partial["points"]) == 5 and not (out / CALIBRATION_FILE).exists()
-    res = CliRunner().invoke(cli, ["calibrate", "--out", str(out), "--seed", "0"])
+    other = CliRunner().invoke(cli, ["calibrate", "--out", str(out), "--seed", "0"])  # the identified plant's
+    assert other.exit_code == 1 and "other settings" in other.output and "Traceback" not in other.output
+    res = CliRunner().invoke(cli, ["calibrate", "--out", str(out), "--seed", "0", "--plant", "documented"])
     assert res.exit_code == 0, res.output
     assert "resumed" in res.output
     a = json.loads((out / CALIBRATION_FILE).read_text())

@@ -75,7 +75,7 @@ def test_static_imaging_end_to_end(run, tmp_path):
 
 def test_repeatability_end_to_end(run, tmp_path, calibration_file):
     out = tmp_path / "rep"
-    res = run("repeatability", "--trials", 4, "--out", out, "--calibration", calibration_file)
+    res = run("repeatability", "--trials", 4, "--out", out, "--calibration", calibration_file, "--plant", "documented")
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert len(trials) == 4 and (trials.status == "ok").all()
@@ -94,7 +94,7 @@ def test_timing_end_to_end(run, tmp_path, calibration_file):
     usage error that names the allowed count."""
     lin, circ, out = tmp_path / "lin", tmp_path / "circ", tmp_path / "tim"
     for cmd, folder in (("intercept-linear", lin), ("intercept-circular", circ)):
-        res = run(cmd, "--trials", 1, "--horizon", 3, "--out", folder, "--calibration", calibration_file)
+        res = run(cmd, "--trials", 1, "--horizon", 3, "--out", folder, "--calibration", calibration_file, "--plant", "documented")
         assert res.exit_code == 0, res.output
     res = run("timing", "--trials", 4, "--out", tmp_path / "none", "--linear", lin, "--circular", circ,
               "--settings", _timing_toml(tmp_path))
@@ -126,7 +126,7 @@ def _timing_toml(tmp_path):
 def test_workers_give_the_same_trials(run, tmp_path, calibration_file):
     a, b = tmp_path / "one", tmp_path / "two"
     for out, w in ((a, 1), (b, 2)):
-        res = run("repeatability", "--trials", 3, "--out", out, "--calibration", calibration_file, "--workers", w)
+        res = run("repeatability", "--trials", 3, "--out", out, "--calibration", calibration_file, "--plant", "documented", "--workers", w)
         assert res.exit_code == 0, res.output
     assert (a / "trials.csv").read_text() == (b / "trials.csv").read_text()
 
@@ -194,7 +194,7 @@ def test_unknown_object_shape_is_refused(spec):
 
 def test_laser_depth_holds_the_height_over_a_step_and_a_ramp(run, tmp_path, calibration_file):
     out = tmp_path / "ld"
-    res = run("laser-depth", "--out", out, "--calibration", calibration_file)
+    res = run("laser-depth", "--out", out, "--calibration", calibration_file, "--plant", "documented")
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert set(trials.surface) == {"step 5 cm", "ramp 6 cm over 12 cm"} and (trials.status == "ok").all()

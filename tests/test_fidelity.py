@@ -124,7 +124,7 @@ def test_a_row_s_loops_run_as_a_chain_that_carries_prev(tmp_path, calibration_fi
     for w in (1, 2):
         out = tmp_path / f"w{w}"
         res = CliRunner().invoke(cli, ["intercept-linear", "--trials", 3, "--horizon", "3", "--out", str(out),
-                                       "--calibration", str(calibration_file), "--workers", str(w)])
+                                       "--calibration", str(calibration_file), "--plant", "documented", "--workers", str(w)])
         assert res.exit_code == 0, res.output
         outs[w] = pd.read_csv(out / "trials.csv")
     t = outs[1]
@@ -140,7 +140,7 @@ def test_a_row_s_loops_run_as_a_chain_that_carries_prev(tmp_path, calibration_fi
     from p5cli.plant import load_spec
     from dataclasses import replace
 
-    spec = load_spec()
+    spec = load_spec("documented")
     look = replace(LINEAR.default_settings(), horizons_s=(3.0,), trials=1, motions=("linear-y",))
     alone = intercept_trial(look_tasks(spec, load_calibration(calibration_file), look, 0)[0])
     first = t[(t.row == "linear y T=3") & (t.trial == 0)].iloc[0]
@@ -206,11 +206,11 @@ def test_the_speed_curve_runs_the_linear_rows_at_each_speed(tmp_path, calibratio
     thesis's numbers; a speed the plant refuses (here: one that takes the disk out of a
     narrowed field) is a line with the reason; REPORT's section reads the file."""
     from p5cli.calibration import load_calibration
-    from p5cli.plant.spec import DEFAULT_PLANT_TOML, load_spec
+    from p5cli.plant.spec import DOCUMENTED_PLANT_TOML, load_spec
     from p5cli.runner import RunOptions
     from p5cli.speed_curve import SpeedCurveSettings, run_speed_curve, speed_curve_section
 
-    spec = load_spec(DEFAULT_PLANT_TOML)
+    spec = load_spec(DOCUMENTED_PLANT_TOML)
     s = SpeedCurveSettings(speeds_px_s=(31.7, 36.0), horizons_s=(3.0,), trials=2)
     out = tmp_path / "speed-curve"
     curve = run_speed_curve(spec, load_calibration(calibration_file), 0, out, RunOptions(2, None, False), s)

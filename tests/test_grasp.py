@@ -165,7 +165,7 @@ def test_each_attempt_draws_its_conditions_from_the_ranges():
         v = np.array([c[key] for c in linear])
         assert (v >= rng[0]).all() and (v <= rng[1]).all() and np.ptp(v) > 0.8 * (rng[1] - rng[0])
     assert draw_conditions("linear", np.random.default_rng(3), s) == linear[3]
-    spec = load_spec()
+    spec = load_spec("documented")
     c = linear[0]
     attempt = condition_spec(spec, c)
     assert attempt.object.radius_cm == pytest.approx(c["diameter_cm"] / 2)

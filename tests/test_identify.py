@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from p5cli.cli import cli
 from p5cli.identify import (FLOOR, identified_plant_text, load_identify, log_variance, loss_terms,
                             parameters_table, run_identify, thesis_statistics, training_runs)
-from p5cli.plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec, reference_plant
+from p5cli.plant.spec import DOCUMENTED_PLANT_TOML, SpecError, load_spec, reference_plant
 from p5cli.protocols.intercept import LINEAR
 from p5cli.runner import RunOptions
 
@@ -113,28 +113,28 @@ def test_the_loss_weights_each_term_by_its_sampling_variance():
 
 
 def test_a_plant_file_fixes_settings_only_where_no_settings_file_is_given(tmp_path):
-    text = DEFAULT_PLANT_TOML.read_text() + "\n[settings.intercept]\nchange_px = 5\n"
+    text = DOCUMENTED_PLANT_TOML.read_text() + "\n[settings.intercept]\nchange_px = 5\n"
     p = tmp_path / "plant.toml"
     p.write_text(text)
     spec = load_spec(p)
     assert spec.settings_for("intercept") == {"change_px": 5} and spec.settings_for("repeatability") == {}
     assert LINEAR.default_settings(spec=spec).change_px == 5
-    assert LINEAR.default_settings(spec=load_spec()).change_px == 2
+    assert LINEAR.default_settings(spec=load_spec("documented")).change_px == 2
     own = tmp_path / "intercept.toml"
-    own.write_text((DEFAULT_PLANT_TOML.parent / "experiments" / "intercept.toml").read_text())
+    own.write_text((DOCUMENTED_PLANT_TOML.parent / "experiments" / "intercept.toml").read_text())
     assert LINEAR.default_settings(own, spec=spec).change_px == 2  # an explicit file wins
     for bad, needle in (("[settings.nofile]\nx = 1\n", "no settings file nofile.toml"),
                         ("[settings.intercept]\nwhatever = 1\n", "unknown key 'whatever'"),
                         ("[settings.intercept]\nchange_px = 12\n", "outside its admissible range"),
                         ("[settings.intercept]\nchange_px = \"two\"\n", "must be a number")):
-        p.write_text(DEFAULT_PLANT_TOML.read_text() + "\n" + bad)
+        p.write_text(DOCUMENTED_PLANT_TOML.read_text() + "\n" + bad)
         with pytest.raises(SpecError, match=needle):
             load_spec(p)
 
 
 def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path):
     cfg = load_identify()
-    base = load_spec()
+    base = load_spec("documented")
     cands = pd.DataFrame([{"candidate": 0, "loss": 1.0, **{f.name: f.value((f.lower + f.upper) / 2)
                                                            for f in cfg.parameters}}])
     params = parameters_table(cfg, cands, [0.0] * len(cfg.parameters))
@@ -163,7 +163,7 @@ def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
     assert at.at["settings.intercept.change_px", "bound"] == "upper" and at.at["plant.mount.natural_hz", "bound"] == "lower"
     assert not at.at["plant.mount.damping_ratio", "at_bound"] and at.at["plant.mount.damping_ratio", "comment"] == ""
     assert "a floppy plate to a stiff casting" in at.at["plant.mount.natural_hz", "comment"]
-    text = identified_plant_text(cfg, params, load_spec())
+    text = identified_plant_text(cfg, params, load_spec("documented"))
     assert "change_px = 7   # identified" in text and "each plant also refuses a threshold at or above" in text
     assert "natural_hz = 5.2   # identified (from the training set): was 12.0; at its lower bound" in text
 
@@ -243,7 +243,7 @@ def test_a_resumed_reproduction_keeps_only_what_the_same_plant_made(tmp_path):
     from p5cli.output import write_json_atomic
     from p5cli.runner import made_by as _made_by
 
-    documented = load_spec()
+    documented = load_spec("documented")
     other = documented.with_overrides({"camera": {"read_noise_grey": 9.0}})
     write_json_atomic(tmp_path / "manifest.json", {"spec": documented.as_dict()})
     assert _made_by(tmp_path, documented) and not _made_by(tmp_path, other)

@@ -26,7 +26,7 @@ def reduced(tmp_path_factory, calibration_file):
     """A reduced Table 4.2: 8 trials per row at T = 3 and 9 s, linear both axes and circular."""
     root = tmp_path_factory.mktemp("t42")
     for cmd, name in (("intercept-linear", "lin"), ("intercept-circular", "circ")):
-        res = _run(cmd, "--trials", 8, "--horizon", "3,9", "--out", root / name, "--calibration", calibration_file,
+        res = _run(cmd, "--trials", 8, "--horizon", "3,9", "--out", root / name, "--calibration", calibration_file, "--plant", "documented",
                    "--seed", 11)
         assert res.exit_code == 0, res.output
     return root
@@ -83,7 +83,7 @@ def test_the_thesis_observations_that_the_plant_reproduces(reduced):
 def test_run_intercept_alias_and_measured_latency(tmp_path, calibration_file):
     out = tmp_path / "c"
     res = _run("run", "intercept", "--motion", "circular", "--horizon", 5, "--trials", 2, "--out", out,
-               "--calibration", calibration_file, "--latency", "measured", "--estimator", "thesis-text")
+               "--calibration", calibration_file, "--plant", "documented", "--latency", "measured", "--estimator", "thesis-text")
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert list(trials.row.unique()) == ["circular T=5"] and (trials.motion == "circular").all()
@@ -131,7 +131,7 @@ def test_kalman_needs_the_linear_run(tmp_path):
 def test_other_predictors_and_longer_looks(tmp_path, calibration_file):
     out = tmp_path / "cv"
     res = _run("intercept-linear", "--axis", "x", "--estimator", "cv", "--images", 6, "--interval", 0.1,
-               "--horizon", 3, "--trials", 2, "--out", out, "--calibration", calibration_file)
+               "--horizon", 3, "--trials", 2, "--out", out, "--calibration", calibration_file, "--plant", "documented")
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert (trials.estimator == "cv").all() and (trials.images == 6).all()
@@ -151,7 +151,7 @@ def test_compare_estimators(tmp_path, reduced, calibration_file):
     assert _run("static-imaging", "--trials", 8, "--out", static, "--held-series", "0,0").exit_code == 0
     out = tmp_path / "cmp"
     res = _run("run", "compare-estimators", "--trials", 1, "--out", out, "--static", static,
-               "--calibration", calibration_file, "--workers", 2)
+               "--calibration", calibration_file, "--plant", "documented", "--workers", 2)
     assert res.exit_code == 0, res.output
     table = pd.read_csv(out / "estimators.csv")
     cols = "estimator,motion,horizon,images,interval,trials,mean_err,rms_err,bound,efficiency".split(",")

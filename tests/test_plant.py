@@ -270,10 +270,10 @@ def test_a_continuous_hold_corrects_every_count_a_deadband_only_past_the_toleran
 
 
 def test_an_unknown_hold_mode_is_refused(spec, tmp_path):
-    from p5cli.plant.spec import DEFAULT_PLANT_TOML, SpecError, load_spec
+    from p5cli.plant.spec import DOCUMENTED_PLANT_TOML, SpecError, load_spec
 
     bad = tmp_path / "p.toml"
-    bad.write_text(DEFAULT_PLANT_TOML.read_text().replace('hold = "tolerance"', 'hold = "smooth"', 1))
+    bad.write_text(DOCUMENTED_PLANT_TOML.read_text().replace('hold = "tolerance"', 'hold = "smooth"', 1))
     with pytest.raises(SpecError, match="hold must be one of tolerance, deadband, continuous"):
         load_spec(bad)
     with pytest.raises(SpecError, match="needs ramp_rad > 0"):  # the proportional hold needs a slow-down zone

@@ -48,7 +48,8 @@ def test_record_films_the_committed_trial(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["servo", "--out", "{d}/film.avi"], ".gif or an .mp4"),
     (["servo", "--out", "{d}/missing/film.gif"], "no folder"),
-    (["servo", "--row", "tumbling", "--out", "{d}/film.gif", "--calibration", "{cal}"], "its rows: static paper"),
+    (["servo", "--row", "tumbling", "--out", "{d}/film.gif", "--calibration", "{cal}", "--plant", "documented"],
+     "its rows: static paper"),
     (["grasp", "--row", "bar", "--trial", "500", "--out", "{d}/film.gif"], "trials 0 to 74"),
     (["grasp", "--out", "{d}/film.mp4"], "imageio"),
 ])

@@ -18,7 +18,7 @@ from click.testing import CliRunner
 from p5cli import faults, runner
 from p5cli.cli import cli
 from p5cli.plant import Plant, Static, load_spec
-from p5cli.plant.spec import DEFAULT_PLANT_TOML
+from p5cli.plant.spec import DOCUMENTED_PLANT_TOML
 
 RESULT_FILES = ("trials.csv", "summary.csv", "comparison.csv", "manifest.json", "calibration.json", "sweep.csv",
                 "REPORT.md", "grey.png")
@@ -28,7 +28,7 @@ RESULT_FILES = ("trials.csv", "summary.csv", "comparison.csv", "manifest.json", 
 def files(tmp_path_factory):
     """Broken inputs: plant files, calibrations, sweep specs, a file where a folder goes."""
     d = tmp_path_factory.mktemp("bad")
-    good = DEFAULT_PLANT_TOML.read_text()
+    good = DOCUMENTED_PLANT_TOML.read_text()
     (d / "corrupt.toml").write_text("not = [valid\n")
     (d / "wrongtype.toml").write_text(good.replace("fps = 30.0", 'fps = "thirty"', 1))
     (d / "unknownsec.toml").write_text(good + "\n[camera2]\nfoo = 1\n")
@@ -182,7 +182,7 @@ def test_parse_faults():
 
 
 def test_frame_faults_change_the_image_and_no_faults_change_nothing():
-    spec = load_spec()
+    spec = load_spec("documented")
     frames = {}
     for name, rates in [("none", {}), ("off", {"drop": 0.0}), ("drop", {"drop": 1.0}), ("burst", {"burst": 1.0}),
                         ("hide", {"hide": 1.0})]:
@@ -203,7 +203,7 @@ def test_frame_faults_change_the_image_and_no_faults_change_nothing():
 def test_a_stalled_joint_does_not_follow_the_drive():
     from p5cli.kinematics import working_joints
 
-    spec = load_spec()
+    spec = load_spec("documented")
     target = working_joints(100.0, 8.0)
     moved = {}
     for name, rates in [("clean", {}), ("stall", {"stall": 1.0})]:
@@ -237,7 +237,7 @@ class _KillTask:
 
 
 def _kill_task(seed):
-    return _KillTask(load_spec().with_faults({"kill": 0.5}), seed, seed)
+    return _KillTask(load_spec("documented").with_faults({"kill": 0.5}), seed, seed)
 
 
 def _echo(task):
@@ -294,7 +294,7 @@ def test_the_servo_coasts_through_dropped_frames(calibration_file):
     from p5cli.calibration import load_calibration
     from p5cli.protocols.servo import EXPERIMENT, ServoTask, servo_run
 
-    spec = load_spec().with_faults({"drop": 0.2})
+    spec = load_spec("documented").with_faults({"drop": 0.2})
     settings = replace(EXPERIMENT.default_settings(), duration_s=2.0)
     task = ServoTask(spec, load_calibration(calibration_file), 5, "static", settings)
     r = runner._Trial(servo_run)(task)

@@ -58,7 +58,7 @@ def test_processes_and_dask_give_the_serial_results(tmp_path, calibration_file):
     pytest.importorskip("distributed")
     from distributed import LocalCluster
 
-    args = ["repeatability", "--trials", 6, "--calibration", calibration_file, "--seed", 5]
+    args = ["repeatability", "--trials", 6, "--calibration", calibration_file, "--plant", "documented", "--seed", 5]
     outs = {}
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         for name, extra in (("serial", []), ("pool", ["--workers", 2]), ("dask", ["--scheduler", cluster.scheduler_address])):
@@ -72,7 +72,7 @@ def test_processes_and_dask_give_the_serial_results(tmp_path, calibration_file):
 
 def test_unanswered_scheduler_is_a_one_line_error(tmp_path, calibration_file, dead_scheduler):
     res = CliRunner().invoke(cli, ["repeatability", "--trials", "1", "--out", str(tmp_path / "o"), "--calibration",
-                                   str(calibration_file), "--scheduler", dead_scheduler])
+                                   str(calibration_file), "--plant", "documented", "--scheduler", dead_scheduler])
     assert res.exit_code == 1 and "no Dask scheduler answers" in res.output and "Traceback" not in res.output
     assert not (tmp_path / "o" / "trials.csv").exists()
 
@@ -107,7 +107,7 @@ def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path, calib
 
     one = tmp_path / "repeatability.toml"  # a chain per loop: 30 tasks, so the kill lands mid-run
     one.write_text(settings_path("repeatability").read_text().replace("chain_loops = 10 ", "chain_loops = 1 ", 1))
-    args = ["repeatability", "--trials", str(n), "--seed", "3", "--calibration", str(calibration_file),
+    args = ["repeatability", "--trials", str(n), "--seed", "3", "--calibration", str(calibration_file), "--plant", "documented",
             "--settings", str(one)]
     base = [sys.executable, "-m", "p5cli.cli", *args]
     whole = tmp_path / "whole"

@@ -120,7 +120,7 @@ def test_servo_end_to_end_on_the_plant(tmp_path, calibration_file):
     out = tmp_path / "servo"
     res = CliRunner().invoke(cli, ["servo", "--target", "static", "--target", "circular", "--duration", "6",
                                    "--law", "paper", "--speed", "1", "--out", str(out),
-                                   "--calibration", str(calibration_file)])
+                                   "--calibration", str(calibration_file), "--plant", "documented"])
     assert res.exit_code == 0, res.output
     s = pd.read_csv(out / "summary.csv").set_index("row")
     assert list(s.index) == ["static paper", "circular paper 1x"] and (s.status == "ok").all()

@@ -1,9 +1,12 @@
 """The plant's chosen parameters, loaded from ``plant.toml``.
 
-The default file ships inside the package (``p5cli/data/plant.toml``; the checkout's
-``experiments/plant.toml`` is the same file); ``--plant FILE`` passes another with the
-same sections and keys.  Every number the thesis leaves open lives in that one file with
-its reason; this module only reads it.  Sections and keys are reached as attributes (``spec.camera.fps``); a
+Two plants ship inside the package, by name (``--plant NAME``): ``documented``
+(``p5cli/data/plant.toml``, = the checkout's ``experiments/plant.toml``: every number the
+thesis leaves open, with its reason and admissible range) and ``identified`` (the default:
+``plant-identified.toml``, the same file with its open parameters fitted by ``p5
+identify`` to the thesis's training rows; the plant the committed reference ran on).
+``--plant FILE`` passes another with the same sections and keys.  This module only reads
+them.  Sections and keys are reached as attributes (``spec.camera.fps``); a
 missing key is an error that names the file and the key.
 """
 
@@ -18,8 +21,15 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-#: The project's plant file, package data (a wheel carries it).
-DEFAULT_PLANT_TOML = Path(str(resources.files("p5cli.data").joinpath("plant.toml")))
+#: The documented plant file, package data (a wheel carries it): the reference every plant
+#: file is checked against (its sections, keys and [ranges]).
+DOCUMENTED_PLANT_TOML = Path(str(resources.files("p5cli.data").joinpath("plant.toml")))
+#: The identified plant (``p5 identify --write-plant``), package data too.
+IDENTIFIED_PLANT_TOML = Path(str(resources.files("p5cli.data").joinpath("plant-identified.toml")))
+#: The plants ``--plant NAME`` names; a FILE of one of these names is passed as ``./NAME``.
+PLANTS = {"identified": IDENTIFIED_PLANT_TOML, "documented": DOCUMENTED_PLANT_TOML}
+#: The plant every command and ``load_spec()`` use unless told otherwise.
+DEFAULT_PLANT = "identified"
 
 _REQUIRED_SECTIONS = (
     "physics", "geometry", "arm", "controller", "disturbance", "mount", "camera",
@@ -74,6 +84,13 @@ class PlantSpec:
 
     def __repr__(self) -> str:
         return f"PlantSpec({self.source!r})"
+
+    def digest(self) -> str:
+        """16 hex digits that name this plant's values (faults aside): equal plants, equal digests."""
+        import hashlib
+
+        data = {k: v for k, v in self._data.items() if k != "faults"}
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
     def __getattr__(self, key: str) -> Section:
         if key.startswith("_"):
@@ -138,6 +155,15 @@ def same_plant(a: dict[str, Any] | None, b: dict[str, Any] | None) -> bool:
     if a is None or b is None:
         return False
     return {k: v for k, v in a.items() if k != "faults"} == {k: v for k, v in b.items() if k != "faults"}
+
+
+def plant_name(plant: dict[str, Any] | None) -> str | None:
+    """Which packaged plant (a name of ``PLANTS``) a manifest's plant dict is, faults aside;
+    None for any other plant."""
+    for name in PLANTS:
+        if PLANTS[name].exists() and same_plant(plant, load_spec(name).as_dict()):
+            return name
+    return None
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
@@ -243,12 +269,24 @@ def _check_value(v: Any, ref: Any, where: str) -> None:
             _check_value(item, ref[min(i, len(ref) - 1)], f"{where}[{i}]")
 
 
+def plant_path(plant: str | Path | None = None) -> Path:
+    """The file of ``plant``: a name of ``PLANTS`` (None: ``DEFAULT_PLANT``) or a path."""
+    plant = DEFAULT_PLANT if plant is None else plant
+    return PLANTS[plant] if isinstance(plant, str) and plant in PLANTS else Path(plant)
+
+
 def load_spec(path: str | Path | None = None) -> PlantSpec:
-    """Read a plant file (default: the package's ``plant.toml``), checked
-    against the project's file: the same sections and keys with values of the same kinds."""
-    path = Path(path) if path is not None else DEFAULT_PLANT_TOML
+    """Read a plant (``plant_path``: a name, default the identified plant, or a file),
+    checked against the documented file: the same sections and keys with values of the same
+    kinds, inside its [ranges]."""
+    path = plant_path(path)
+    if path == IDENTIFIED_PLANT_TOML and not path.exists():
+        raise SpecError(f"plant file {path} not found: the package lacks its identified plant (`p5 identify "
+                        f"--write-plant` writes it); use --plant documented")
+    if not path.exists():
+        raise SpecError(f"plant file {path} not found: --plant takes {', '.join(PLANTS)} or a plant FILE")
     data = read_toml(path, "plant")
-    reference = data if path == DEFAULT_PLANT_TOML else reference_plant()
+    reference = data if path == DOCUMENTED_PLANT_TOML else reference_plant()
     check_values(data, reference, str(path))
     check_geometry(data, str(path))
     check_plant(data, reference.get("ranges", {}), str(path))
@@ -257,9 +295,9 @@ def load_spec(path: str | Path | None = None) -> PlantSpec:
 
 @functools.lru_cache(maxsize=1)
 def reference_plant() -> dict[str, Any]:
-    """The project's plant.toml as read once per process (read only: the reference every
+    """The documented plant.toml as read once per process (read only: the reference every
     plant file and override is checked against)."""
-    return read_toml(DEFAULT_PLANT_TOML, "plant")
+    return read_toml(DOCUMENTED_PLANT_TOML, "plant")
 
 
 def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> None:
