@@ -95,70 +95,9 @@ def test_thesis_claims(quick_results):
         assert mag[(t - 3) // 2] > max(lin.at[f"linear x T={t}", "mean_err_x"], lin.at[f"linear y T={t}", "mean_err_y"])
 
 
-#: The held-out Table 4.2 means (every row but the identification's training rows linear y
-#: T=5, linear x T=5 and circular T=3) of the quick run, 10 trials per row, against the
-#: THESIS's: (lowest, highest) ratio simulated / thesis.  Each band is what the identified
-#: plant (experiments/plant-identified.toml) reached in its reference run, 100 trials per row
-#: (the comment), +- 3 standard errors of a 10-trial mean drawn from those 100 trials
-#: (s sqrt(1/10 - 1/100), s the row's standard deviation), rounded outwards.  The bands hold
-#: the thesis, not the committed files: a plant or estimator change that moves a row out turns
-#: CI red whatever results/ says.  Where the identified plant misses the 0.5-2x goal (the
-#: inactive axes of the linear rows, 2.6-7.5x) the band holds today's miss and no worse; the
-#: heavy-tailed 10-trial means leave the single rows wide, so HELDOUT_GROUPS pools them.
-#: scripts/heldout_bands.py prints both dicts from a reference run by this rule.
-HELDOUT_BANDS = {
-    ("linear y T=3", "mean_err_x"): (0.00, 12.38),  # 5.36
-    ("linear y T=3", "mean_err_y"): (0.66, 1.76),  # 1.21
-    ("linear y T=7", "mean_err_x"): (0.00, 16.51),  # 6.44
-    ("linear y T=7", "mean_err_y"): (0.64, 1.87),  # 1.26
-    ("linear y T=9", "mean_err_x"): (0.00, 18.53),  # 7.47
-    ("linear y T=9", "mean_err_y"): (0.47, 1.39),  # 0.93
-    ("linear x T=3", "mean_err_x"): (0.57, 2.06),  # 1.32
-    ("linear x T=3", "mean_err_y"): (0.00, 7.16),  # 2.75
-    ("linear x T=7", "mean_err_x"): (0.79, 2.15),  # 1.47
-    ("linear x T=7", "mean_err_y"): (0.00, 8.68),  # 3.49
-    ("linear x T=9", "mean_err_x"): (0.76, 2.16),  # 1.46
-    ("linear x T=9", "mean_err_y"): (0.00, 6.30),  # 2.60
-    ("circular T=5", "mean_err_x"): (0.25, 0.93),  # 0.59
-    ("circular T=5", "mean_err_y"): (0.21, 0.90),  # 0.56
-    ("circular T=7", "mean_err_x"): (0.44, 1.41),  # 0.92
-    ("circular T=7", "mean_err_y"): (0.39, 1.22),  # 0.81
-    ("circular T=9", "mean_err_x"): (0.41, 1.42),  # 0.91
-    ("circular T=9", "mean_err_y"): (0.41, 1.21),  # 0.81
-}
-#: The same rows pooled by group: the sum of the group's quick means over the sum of the
-#: thesis's, banded as above with the rows' standard errors added in quadrature (the
-#: identified plant's reference run's pooled ratio in the comment).
-HELDOUT_GROUPS = {
-    "linear inactive": (1.40, 6.47),  # 3.94: the thesis's own is 0.16, the one claim missed
-    "linear active": (0.97, 1.51),  # 1.24
-    "circular": (0.60, 0.98),  # 0.79
-}
-
-
-def _group(row: str, quantity: str) -> str:
-    if row.startswith("circular"):
-        return "circular"
-    return "linear active" if row.split()[1] == quantity[-1] else "linear inactive"
-
-
-def test_quick_run_holds_the_thesis_on_the_held_out_rows(quick_results):
-    th = thesis_tables().query("table == '4.2'").set_index(["row", "quantity"]).value
-    sims, pooled = {}, {g: [0.0, 0.0] for g in HELDOUT_GROUPS}
-    for name in ("intercept-linear", "intercept-circular"):
-        for r in _read(quick_results, name, "summary.csv").itertuples():
-            for a in ("x", "y"):
-                sims[(r.row, f"mean_err_{a}")] = getattr(r, f"mean_err_{a}")
-    assert set(HELDOUT_BANDS) <= set(sims)
-    for key, (lo, hi) in HELDOUT_BANDS.items():
-        ratio = sims[key] / th[key]
-        assert lo <= ratio <= hi, f"{key}: {sims[key]:.3g} is {ratio:.3g}x the thesis's {th[key]:.3g}, band [{lo}, {hi}]"
-        pooled[_group(*key)][0] += sims[key]
-        pooled[_group(*key)][1] += th[key]
-    for g, (lo, hi) in HELDOUT_GROUPS.items():
-        ratio = pooled[g][0] / pooled[g][1]
-        assert lo <= ratio <= hi, f"{g}: pooled ratio {ratio:.3g}, band [{lo}, {hi}]"
-    # the thesis's qualitative findings that the identified plant keeps (REPORT.md's claims table)
+def test_quick_run_keeps_the_thesis_s_findings(quick_results):
+    """The thesis's qualitative findings that the identified plant keeps (REPORT.md's claims
+    table); the numbers themselves are held by the bands of tests/thesis_bands.py."""
     lin = _read(quick_results, "intercept-linear", "summary.csv").set_index("row")
     for axis in ("x", "y"):
         active = [lin.at[f"linear {axis} T={t}", f"mean_err_{axis}"] for t in (3, 5, 7, 9)]
