@@ -21,18 +21,115 @@ def fmt(v) -> str:
     return "" if pd.isna(v) else f"{v:.4g}"
 
 
-def pivot(comp: pd.DataFrame) -> str:
-    """Rows x quantities, each cell 'simulated / thesis (ratio)'."""
+#: How REPORT.md and the README mark a training statistic of the identification.
+FIT_MARK = "*fit*"
+FIT_LEGEND = (f"{FIT_MARK}: a training statistic of the identification (the plant was fitted to it); every "
+              "other cell is a prediction.\n")
+
+
+def pivot(comp: pd.DataFrame, fitted: frozenset = frozenset()) -> str:
+    """Rows x quantities, each cell 'simulated / thesis (ratio)'; a cell whose (experiment,
+    row, quantity) is in ``fitted`` (``fitted_statistics``) carries ``FIT_MARK``, and the
+    table a legend saying what it means."""
     if comp.empty:
         return "_No thesis numbers to compare._\n"
     qs = list(dict.fromkeys(comp.quantity))
     lines = ["| row | " + " | ".join(qs) + " |", "|---|" + "---|" * len(qs)]
+    marked = False
     for row, g in comp.groupby("row", sort=False):
         g = g.set_index("quantity")
-        cells = [f"{fmt(g.at[q, 'simulated'])} / {fmt(g.at[q, 'thesis'])} ({fmt(g.at[q, 'ratio'])})"
-                 if q in g.index else "" for q in qs]
+        cells = []
+        for q in qs:
+            if q not in g.index:
+                cells.append("")
+                continue
+            fit = (g.at[q, "experiment"], row, q) in fitted if "experiment" in g.columns else False
+            marked |= fit
+            cells.append(f"{fmt(g.at[q, 'simulated'])} / {fmt(g.at[q, 'thesis'])} ({fmt(g.at[q, 'ratio'])})"
+                         + (f" {FIT_MARK}" if fit else ""))
         lines.append(f"| {row} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + ("\n" + FIT_LEGEND if marked else "")
+
+
+def run_spec(root: Path) -> dict | None:
+    """The plant (its manifest dict) the experiments in ``root`` ran on: the first
+    experiment manifest's."""
+    from .protocols import EXPERIMENTS
+
+    for name in EXPERIMENTS:
+        if (Path(root) / name / "manifest.json").exists():
+            return read_manifest(Path(root) / name).get("spec")
+    return None
+
+
+def fitted_statistics(root: Path) -> frozenset:
+    """The (experiment, row, quantity) statistics the run's plant was fitted to: the
+    identification's training set (experiments/identify.toml) when the run in ``root``
+    ran on the packaged identified plant; none for the documented plant or another file
+    (whose fit, if any, this project cannot know)."""
+    from .identify import load_identify
+    from .plant.spec import plant_name
+
+    if plant_name(run_spec(root)) != "identified":
+        return frozenset()
+    return frozenset(tuple(part.strip() for part in stat.split("|")) for stat in load_identify().training)
+
+
+def plant_words(root: Path) -> str:
+    """The run's plant in words, for REPORT.md's head."""
+    from .identify import load_identify
+    from .plant.spec import plant_name
+
+    name = plant_name(run_spec(root))
+    if name == "identified":
+        n = len(load_identify().training)
+        return (f"the identified plant (`--plant identified`, the default: experiments/plant-identified.toml, the "
+                f"documented plant.toml with its open parameters fitted by `p5 identify` to {n} training statistics "
+                f"of the thesis; the cells marked {FIT_MARK} are those statistics, every other number is a "
+                f"prediction)")
+    if name == "documented":
+        return "the documented plant (`--plant documented`: plant.toml's chosen values, none fitted to the thesis)"
+    return "a plant file of its own (neither packaged plant: its manifest's spec is below)"
+
+
+def counts_words(root: Path) -> str:
+    """Each experiment's count (its ``--trials`` setting) as the run's manifests hold it,
+    and whether those are the thesis's (the settings files') or reduced."""
+    from .protocols import EXPERIMENTS
+
+    parts, reduced = [], []
+    for name, exp in EXPERIMENTS.items():
+        d = Path(root) / name
+        if exp.count is None or not (d / "manifest.json").exists():
+            continue
+        have = read_manifest(d).get("settings", {}).get(exp.count)
+        default = getattr(exp.default_settings(), exp.count)
+        parts.append(f"{name} {have} {exp.count}")
+        if have != default:
+            reduced.append(name)
+    if not parts:
+        return ""
+    which = ("the full counts of the settings files (the thesis's where it gives one)" if not reduced else
+             f"reduced counts in {', '.join(reduced)} (e.g. `p5 reproduce --quick`): not the thesis's")
+    return f"{which}: {'; '.join(parts)}"
+
+
+def fitted_settings_line(exp, folder: Path) -> str:
+    """The experiment's settings its run's plant fixed (an identified plant's
+    ``[settings.NAME]``: identified with the plant), beside the settings file's values;
+    empty when none."""
+    from .plant.spec import read_toml
+    from .settings import settings_path
+
+    spec = read_manifest(folder).get("spec") or {}
+    fixed = (spec.get("settings") or {}).get(exp.settings_name) or {}
+    if not fixed:
+        return ""
+    default = read_toml(settings_path(exp.settings_name), "settings")
+    said = ", ".join(f"{k} = {fmt(v) if isinstance(v, float) else v} (the settings file's "
+                     f"{default.get(k)})" for k, v in fixed.items())
+    return (f"\nSettings fitted with the plant (its [settings.{exp.settings_name}]): {said}; the numbers above ran "
+            f"with them.\n")
 
 
 def table(df: pd.DataFrame, drop=("seed",)) -> str:
@@ -52,8 +149,9 @@ def counts_line(folder: Path) -> str:
 def section(exp, folder: Path, root: Path) -> list[str]:
     """One experiment's part of the page."""
     plots = " ".join(f"![{p}]({exp.name}/{p})" for p in exp.plots if (folder / p).exists())
-    return [f"## {exp.title}\n", exp.report_body(folder, root), f"\n{exp.why_label}: {exp.why(folder, root)}\n",
-            "\n" + plots + "\n"]
+    fitted = fitted_settings_line(exp, folder)
+    return [f"## {exp.title}\n", exp.report_body(folder, root), *([fitted] if fitted else []),
+            f"\n{exp.why_label}: {exp.why(folder, root)}\n", "\n" + plots + "\n"]
 
 
 def write_report(root: Path) -> Path:
@@ -61,7 +159,10 @@ def write_report(root: Path) -> Path:
     from .protocols import EXPERIMENTS
 
     root = Path(root)
+    counts = counts_words(root)
     parts = ["# p5: the thesis's experiments on the simulated P-5\n",
+             f"**Plant**: {plant_words(root)}.\n",
+             *([f"**Counts**: {counts}.\n"] if counts else []),
              "Each table: simulated / thesis (ratio). Written by `p5 reproduce` from the files beside it; every "
              "number in the explanations is read from the same files. docs/experiments.md describes each "
              "experiment's protocol.\n"]
@@ -257,12 +358,19 @@ def unreached_sentence(root: Path, held: pd.DataFrame) -> str:
 
 def headline(root: Path) -> str:
     """The README's headline table from a results folder: Table 4.1's average sigmas and
-    Table 4.2's mean |error| per row, simulated / thesis."""
+    Table 4.2's mean |error| per row, simulated / thesis, each line marked fitted (a
+    training statistic of the run's identified plant) or predicted."""
     root = Path(root)
-    lines = ["| table | row | simulated | thesis |", "|---|---|---|---|"]
+    fitted = fitted_statistics(root)
+
+    def role(*stats) -> str:
+        return "fitted" if all(s in fitted for s in stats) else "predicted"
+
+    lines = ["| table | row | simulated | thesis | role |", "|---|---|---|---|---|"]
     c41 = pd.read_csv(root / "static-imaging" / "comparison.csv")
     for r in c41[c41.row == "average"].itertuples():
-        lines.append(f"| 4.1 | average {r.quantity} (zoomed px) | {r.simulated:.3f} | {r.thesis:.3f} |")
+        lines.append(f"| 4.1 | average {r.quantity} (zoomed px) | {r.simulated:.3f} | {r.thesis:.3f} | "
+                     f"{role(('static-imaging', 'average', r.quantity))} |")
     for name in ("intercept-linear", "intercept-circular"):
         c = pd.read_csv(root / name / "comparison.csv")
         c = c[c.quantity.str.startswith("mean_err")]
@@ -270,8 +378,47 @@ def headline(root: Path) -> str:
             g = g.set_index("quantity")
             sim = f"{g.at['mean_err_x', 'simulated']:.1f}, {g.at['mean_err_y', 'simulated']:.1f}"
             th = f"{g.at['mean_err_x', 'thesis']:.2f}, {g.at['mean_err_y', 'thesis']:.2f}"
-            lines.append(f"| 4.2 | {row}: mean \\|error\\| x, y (full-frame px) | {sim} | {th} |")
+            lines.append(f"| 4.2 | {row}: mean \\|error\\| x, y (full-frame px) | {sim} | {th} | "
+                         f"{role((name, row, 'mean_err_x'), (name, row, 'mean_err_y'))} |")
     return "\n".join(lines) + "\n"
+
+
+#: The README's first run: a row of Table 4.2 and a reduced count, run from an empty folder.
+FIRST_RUN = {"experiment": "intercept-circular", "row": "circular T=5", "motion": "circular", "horizon": 5, "trials": 10}
+
+
+def first_run_numbers(root: Path) -> dict[str, float]:
+    """What the README's first run prints, from the reference run in ``root``: the row's mean
+    |error| over its first ``trials`` trials (the same trials: each trial's seed derives
+    from the run's seed and its index), and the standard error of such a mean (the row's
+    standard deviation over the reference's trials, sqrt(1/n - 1/N))."""
+    import math
+
+    t = pd.read_csv(Path(root) / FIRST_RUN["experiment"] / "trials.csv")
+    g = t[(t.row == FIRST_RUN["row"]) & (t.status == "ok")]
+    n = FIRST_RUN["trials"]
+    out = {}
+    for a in ("x", "y"):
+        e = g[f"err_{a}"].abs()
+        out[f"mean_err_{a}"] = float(e[g.trial < n].mean())
+        out[f"se_{a}"] = float(e.std(ddof=1) * math.sqrt(max(1 / n - 1 / len(e), 0.0)))
+    return out
+
+
+def first_run(root: Path) -> str:
+    """The README's first run: the commands and what they print, from the reference run."""
+    from .reference import thesis_tables
+
+    v = first_run_numbers(root)
+    th = thesis_tables().set_index(["row", "quantity"]).value
+    row, n = FIRST_RUN["row"], FIRST_RUN["trials"]
+    return (f"    p5 calibrate                                   # the default plant's calibration -> results/calibration/\n"
+            f"    p5 run intercept --motion {FIRST_RUN['motion']} --horizon {FIRST_RUN['horizon']} --trials {n}\n\n"
+            f"prints for `{row}` a mean |error| of {v['mean_err_x']:.1f} px in x and {v['mean_err_y']:.1f} in y "
+            f"(full-frame px; the thesis's {th[(row, 'mean_err_x')]:.2f} and {th[(row, 'mean_err_y')]:.2f} over its 100 "
+            f"trials): the committed reference's first {n} trials of that row, since every trial's seed derives from "
+            f"the run's seed and the trial's index. Another {n} trials of the row would give a mean within about "
+            f"{v['se_x']:.0f} px (x) and {v['se_y']:.0f} px (y) of the reference row's (one standard error).\n")
 
 
 def films_section(root: Path) -> list[str]:

@@ -72,7 +72,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     the run's plant); ``sensitivity``: also ``p5
     sensitivity`` (experiments/sensitivity.toml, never reduced: its counts are its own)
     into ``root/sensitivity`` (kept on resume when finished), around the run's plant;
-    ``plant_file``: the plant (default the package's plant.toml), with the settings its
+    ``plant_file``: the plant (a name or a file; default the identified plant), with the settings its
     ``[settings.NAME]`` tables fix; ``grasp_sweep``: also the grasp's speed sweep (``p5 grasp
     --speed-sweep``, never reduced) into ``root/grasp-sweep`` (kept on resume when finished);
     ``films``: one trial of each Table 4.2 motion and one grasp per target filmed into

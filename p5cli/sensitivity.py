@@ -192,7 +192,7 @@ def design(cfg: SensitivityConfig) -> np.ndarray:
 
 def point_setup(factors, x, base=None) -> tuple:
     """(the point's plant, {settings file: {key: value}}) for the values ``x`` of ``factors``
-    (a sequence of Factor) around plant ``base`` (default: the package's plant.toml)."""
+    (a sequence of Factor) around plant ``base`` (default: the identified plant)."""
     base = load_spec() if base is None else base
     plant = base.as_dict()
     overrides: dict = {}
@@ -291,7 +291,7 @@ def points_wall_s(folder: Path) -> float:
 def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None, base=None) -> pd.DataFrame:
     """Every point of the design into ``out/points/NNN``, then effects.csv, points.csv,
     values.csv, effects.png and manifest.json in ``out``; returns effects.csv's frame.
-    ``base``: the plant the factors vary around (default the package's plant.toml)."""
+    ``base``: the plant the factors vary around (default the identified plant)."""
     base = load_spec() if base is None else base
     from SALib.analyze import morris as morris_analyze
 

@@ -1,5 +1,5 @@
 """Regenerate README.md's parts that come from the committed reference run (results/):
-the headline table and the reproduction's wall time.
+the headline table, the first run and the reproduction's wall time.
 
     .venv/bin/python scripts/update_readme.py
 
@@ -9,10 +9,10 @@ what this script would write, so the README never shows numbers the run did not 
 
 from pathlib import Path
 
-from p5cli.report import headline, run_time
+from p5cli.report import first_run, headline, run_time
 
 ROOT = Path(__file__).resolve().parents[1]
-PARTS = {"headline": headline, "runtime": run_time}
+PARTS = {"headline": headline, "first-run": first_run, "runtime": run_time}
 
 
 def render(text: str, root: Path) -> str:

@@ -90,6 +90,12 @@ def test_quick_reproduce_runs_every_experiment(quick_results):
                   "Plant parameters"):
         assert title in report
     assert "![table-4.2.png](intercept-linear/table-4.2.png)" in report
+    # its head names the plant and says the counts are reduced; the training cells are marked
+    head = report.split("## ", 1)[0]
+    assert "**Plant**: the identified plant" in head and "reduced counts in static-imaging" in head
+    assert "intercept-linear 10 trials" in head
+    assert "| linear y T=5 | " in report and "*fit*" in report.split("| linear y T=5 | ", 1)[1].split("\n", 1)[0]
+    assert "*fit*" not in report.split("| linear y T=3 | ", 1)[1].split("\n", 1)[0]
 
 
 def test_reproduce_refuses_a_bad_plant_file_before_touching_the_folder(run, tmp_path):
@@ -203,3 +209,46 @@ def test_gui_without_a_display_is_one_line_and_exit_1(tmp_path, monkeypatch):
     res = CliRunner().invoke(cli, ["--gui", "snapshot", "--out", str(tmp_path / "s")])
     assert res.exit_code == 1 and "--gui needs a display" in res.output and "Traceback" not in res.output
     assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / "s").exists()
+
+
+def test_the_plants_go_by_name_and_the_identified_one_is_the_default(tmp_path):
+    from p5cli.plant.spec import DOCUMENTED_PLANT_TOML, IDENTIFIED_PLANT_TOML, load_spec, plant_name
+
+    assert load_spec().as_dict() == load_spec("identified").as_dict() == load_spec(IDENTIFIED_PLANT_TOML).as_dict()
+    assert load_spec("documented").as_dict() == load_spec(DOCUMENTED_PLANT_TOML).as_dict()
+    assert load_spec().as_dict() != load_spec("documented").as_dict()
+    assert plant_name(load_spec().with_faults({"drop": 0.1}).as_dict()) == "identified"
+    assert plant_name(load_spec("documented").with_overrides({"camera": {"fps": 25.0}}).as_dict()) is None
+    res = CliRunner().invoke(cli, ["snapshot", "--out", str(tmp_path / "x"), "--plant", "identifed"])
+    assert res.exit_code == 1 and "identified, documented or a plant FILE" in res.output
+
+
+def test_a_calibration_of_another_plant_is_refused(run, tmp_path):
+    cal = tmp_path / "cal"
+    assert run("calibrate", "--points", "4", "--out", str(cal), "--plant", "documented").exit_code == 0
+    res = run("repeatability", "--trials", "1", "--out", str(tmp_path / "o"), "--calibration",
+              str(cal / "calibration.json"))
+    assert res.exit_code == 1 and "Traceback" not in res.output and len(res.output.strip().splitlines()) == 1
+    assert "made on the documented plant, not this run's (identified)" in res.output
+    assert not (tmp_path / "o").exists()
+    ok = run("repeatability", "--trials", "1", "--out", str(tmp_path / "o"), "--calibration",
+             str(cal / "calibration.json"), "--plant", "documented")
+    assert ok.exit_code == 0, ok.output
+
+
+def test_report_marks_what_the_run_s_plant_was_fitted_to(tmp_path):
+    """The identified plant's runs mark the identification's training statistics; a run of
+    the documented plant (nothing fitted) marks none."""
+    import json
+
+    from p5cli.plant import load_spec
+    from p5cli.report import fitted_statistics
+
+    d = tmp_path / "intercept-linear"
+    d.mkdir()
+    for plant, n in (("identified", 15), ("documented", 0)):
+        (d / "manifest.json").write_text(json.dumps({"spec": load_spec(plant).as_dict()}))
+        fitted = fitted_statistics(tmp_path)
+        assert len(fitted) == n, plant
+    (d / "manifest.json").write_text(json.dumps({"spec": load_spec("identified").as_dict()}))
+    assert ("intercept-circular", "circular T=3", "mean_err_x") in fitted_statistics(tmp_path)

@@ -1,7 +1,7 @@
 """The package as a user installs it: a wheel built from the checkout, installed into a
-fresh virtual environment outside it, runs a short calibration and a short Table 4.2
-run from a folder that is not the checkout (the default plant and settings come from
-the package's own data), and the checkout's experiments/ holds the same files."""
+fresh virtual environment outside it, runs the README's first run from an empty folder
+(the default plant, the identified one, and the settings come from the package's own
+data) and gives the README's numbers; the checkout's experiments/ holds the same files."""
 
 import os
 import subprocess
@@ -20,7 +20,8 @@ def test_experiments_folder_is_the_packaged_defaults():
     assert tomls, "no packaged settings"
     for name in tomls:
         assert (ROOT / "experiments" / name).read_bytes() == (data / "experiments" / name).read_bytes(), name
-    assert (ROOT / "experiments" / "plant.toml").read_bytes() == (data / "plant.toml").read_bytes()
+    for plant in ("plant.toml", "plant-identified.toml"):
+        assert (ROOT / "experiments" / plant).read_bytes() == (data / plant).read_bytes(), plant
 
 
 def _run(cmd, cwd, env=None, timeout=600):
@@ -52,7 +53,7 @@ def test_wheel_installs_into_a_fresh_venv_and_runs_outside_the_checkout(tmp_path
         names = z.namelist()
     declared = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
     assert {r.replace(" ", "") for r in requires} == {d.replace(" ", "") for d in declared}
-    assert "p5cli/data/plant.toml" in names and "p5cli/data/thesis_tables.csv" in names
+    assert {"p5cli/data/plant.toml", "p5cli/data/plant-identified.toml", "p5cli/data/thesis_tables.csv"} <= set(names)
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], cwd=tmp_path)
     py = venv / "bin" / "python"
@@ -66,8 +67,22 @@ def test_wheel_installs_into_a_fresh_venv_and_runs_outside_the_checkout(tmp_path
     where = _run([py, "-c", "import p5cli, sys; print(p5cli.__file__)"], cwd=work, env=env).stdout.strip()
     assert where.startswith(str(venv)), where  # the installed copy, not the checkout
     p5 = str(venv / "bin" / "p5")
-    _run([p5, "calibrate", "--points", "4", "--out", "cal"], cwd=work, env=env)
-    res = _run([p5, "intercept-circular", "--horizon", "3", "--trials", "2", "--calibration",
-                "cal/calibration.json", "--out", "run"], cwd=work, env=env)
-    assert "circular T=3" in res.stdout
-    assert (work / "run" / "trials.csv").read_text().count("\n") == 3  # a header and two trials
+    # the README's first run, as it says: a calibration, then one Table 4.2 row at a reduced count
+    import pandas as pd
+
+    from p5cli.report import FIRST_RUN, first_run, first_run_numbers
+
+    readme = (ROOT / "README.md").read_text()
+    assert first_run(ROOT / "results") in readme
+    _run([p5, "calibrate"], cwd=work, env=env)
+    n = FIRST_RUN["trials"]
+    res = _run([p5, "run", "intercept", "--motion", FIRST_RUN["motion"], "--horizon", str(FIRST_RUN["horizon"]),
+                "--trials", str(n)], cwd=work, env=env)
+    assert FIRST_RUN["row"] in res.stdout
+    t = pd.read_csv(work / "results" / FIRST_RUN["experiment"] / "trials.csv")
+    assert len(t) == n and (t.status == "ok").all()
+    want = first_run_numbers(ROOT / "results")
+    for a in ("x", "y"):  # the README's numbers within three standard errors of a mean of n trials
+        got = t[f"err_{a}"].abs().mean()
+        assert abs(got - want[f"mean_err_{a}"]) <= 3 * want[f"se_{a}"], (a, got, want)
+        assert f"{got:.3g}" in res.stdout  # and the command printed it

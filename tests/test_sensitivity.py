@@ -105,7 +105,10 @@ def test_a_small_sensitivity_run_end_to_end(tmp_path):
     e = effects.set_index(["statistic", "parameter"]).mu_star
     linear = [s for s in stats if s.startswith("intercept-linear")]
     circular = [s for s in stats if s.startswith("intercept-circular")]
-    assert len(linear) == 32 and len(circular) == 16
+    # every Table 4.2 statistic that every point gave (a row of 2 trials with one lost has no std)
+    values = pd.read_csv(out / "values.csv")
+    given = {c for c in values.columns if c.startswith("intercept") and values[c].notna().all()}
+    assert set(linear) | set(circular) == given and len(linear) == 32 and len(circular) >= 12
     assert all(e[s, "plant.targets.circle_rpm"] == 0 for s in linear)
     assert all(e[s, "plant.targets.linear_speed_px_s"] == 0 for s in circular)
     assert any(e[s, "plant.targets.linear_speed_px_s"] > 0 for s in linear)  # ... while its own speed moves them

@@ -631,13 +631,21 @@ def intercept_why(folder: Path, root: Path | None = None) -> str:
         g = ok[ok.axis == axis]
         lead = (g[f"err_{axis}"] * g.direction_px).groupby(g.row, sort=False).mean()
         word = "lags behind" if lead.mean() > 0 else "leads"
+        free = g[(g.d2_x == 0) & (g.d2_y == 0)].groupby("row", sort=False)
+        ef_act = [free[f"err_{axis}"].apply(lambda e: e.abs().mean()).get(r, math.nan) / a.thesis
+                  for r, a in zip(rows, act)]
+        ef_ina = [free[f"err_{other}"].apply(lambda e: e.abs().mean()).get(r, math.nan) / i.thesis
+                  for r, i in zip(rows, ina)]
+        events = (f"On the {int(free.size().sum())} of {len(g)} looks without an event (INTEGER centres whose "
+                  f"second difference is zero on both axes, the looks the thesis mostly had) the active axis is "
+                  f"{_span(ef_act)} and the inactive {_span(ef_ina)} times the thesis's mean. " if len(g) and "d2_x" in g else "")
         parts.append(
             f"Linear {axis}: the active axis is {_span([a.ratio for a in act])} times the thesis's over "
             f"{rows[0].split()[-1]} to {rows[-1].split()[-1]}; on average the laser {word} the disk by "
             f"{_span(abs(lead))} px along the motion (the signed error). The inactive axis is "
             f"{_span([i.simulated / a.simulated for i, a in zip(ina, act)])} of the active one (thesis: "
             f"{_span([i.thesis / a.thesis for i, a in zip(ina, act)])}), {_span([i.ratio for i in ina])} times the "
-            f"thesis's; the standard deviations are {_span(std)} times the thesis's. " + effects_sentence(
+            f"thesis's; the standard deviations are {_span(std)} times the thesis's. " + events + effects_sentence(
                 root, folder, name, lambda row, q, a=axis, o=other: row.startswith(f"linear {a} ")
                 and q == f"mean_err_{o}", f"the inactive {other} error of the linear {axis} rows"))
     rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if r.startswith("circular")]
@@ -778,20 +786,32 @@ class Intercept(Experiment):
 
 def events_table(folder: Path) -> str:
     """REPORT.md's lines beside the means: per row and axis the event fraction (looks whose
-    INTEGER centres have a non-zero second difference) and the median |error| beside the
+    INTEGER centres have a non-zero second difference), the median |error| beside the mean,
+    the mean |error| of the looks without an event (on either axis) beside the thesis's
     mean, and the share of loops that took the catch-up block."""
+    from ..reference import thesis_tables
     from ..report import fmt
 
     s = pd.read_csv(Path(folder) / "summary.csv")
     if "events_x" not in s:
         return ""
-    lines = ["\nEvents (the look's INTEGER second difference non-zero: the estimator multiplies it by T/dT) and "
-             "medians beside the means (full-frame px):\n",
-             "| row | events x | events y | median / mean x | median / mean y | catch-up |",
-             "|---|---|---|---|---|---|"]
+    t = pd.read_csv(Path(folder) / "trials.csv").query("status == 'ok'")
+    free = t[(t.d2_x == 0) & (t.d2_y == 0)].groupby("row")
+    th = thesis_tables().set_index(["row", "quantity"]).value
+    lines = ["\nEvents (the look's INTEGER second difference non-zero: the estimator multiplies it by T/dT), "
+             "medians beside the means, and the looks without an event (on either axis: their count, their mean "
+             "|error| beside the thesis's mean) (full-frame px):\n",
+             "| row | events x | events y | median / mean x | median / mean y | event-free looks | "
+             "event-free mean / thesis x | event-free mean / thesis y | catch-up |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in s.itertuples():
+        n = int(free.size().get(r.row, 0))
+        ef = {a: free[f"err_{a}"].apply(lambda e: e.abs().mean()).get(r.row, math.nan) if n else math.nan
+              for a in ("x", "y")}
         lines.append(f"| {r.row} | {fmt(r.events_x)} | {fmt(r.events_y)} | {fmt(r.median_err_x)} / "
-                     f"{fmt(r.mean_err_x)} | {fmt(r.median_err_y)} / {fmt(r.mean_err_y)} | {fmt(r.catch_up)} |")
+                     f"{fmt(r.mean_err_x)} | {fmt(r.median_err_y)} / {fmt(r.mean_err_y)} | {n} | "
+                     + " | ".join(f"{fmt(ef[a])} / {fmt(th.get((r.row, f'mean_err_{a}'), math.nan))}"
+                                  for a in ("x", "y")) + f" | {fmt(r.catch_up)} |")
     return "\n".join(lines) + "\n"
 
 

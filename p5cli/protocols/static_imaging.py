@@ -431,10 +431,10 @@ class StaticImaging(Experiment):
         return comparison[comparison.row == "average"]
 
     def report_body(self, folder: Path, root: Path) -> str:
-        from ..report import counts_line, fmt, pivot
+        from ..report import counts_line, fitted_statistics, fmt, pivot
 
         comp = pd.read_csv(folder / "comparison.csv")
-        text = pivot(comp[comp.quantity.str.startswith("std")]) + counts_line(folder)
+        text = pivot(comp[comp.quantity.str.startswith("std")], fitted_statistics(root)) + counts_line(folder)
         m = pd.read_csv(folder / "methods.csv")
         m = m[m.row == "average"][["method", "std_x", "std_y", "std_R"]]
         return text + ("\nEvery centre method on the same frames (average of the runs' sigma, zoomed px):\n\n"
