@@ -43,7 +43,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .plant.spec import DOCUMENTED_PLANT_TOML, SpecError, load_spec, read_toml
+from .config import SpecError, read_toml
+from .plant.spec import DOCUMENTED_PLANT_TOML, load_spec
 from .sensitivity import _FACTOR, Factor, parse_factor, point_setup, point_statistics, run_plant_point
 from .settings import settings_path, shown_path
 

@@ -118,7 +118,7 @@ def fitted_settings_line(exp, folder: Path) -> str:
     """The experiment's settings its run's plant fixed (an identified plant's
     ``[settings.NAME]``: identified with the plant), beside the settings file's values;
     empty when none."""
-    from .plant.spec import read_toml
+    from .config import read_toml
     from .settings import settings_path
 
     spec = read_manifest(folder).get("spec") or {}

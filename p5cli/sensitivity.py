@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .plant.spec import SpecError, load_spec, read_toml, reference_plant, same_plant
+from .config import SpecError, read_toml
+from .plant.spec import load_spec, reference_plant, same_plant
 from .settings import settings_path
 
 #: The experiments a point runs, in order (timing reads the interception trials).

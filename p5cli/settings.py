@@ -15,11 +15,10 @@ import dataclasses
 import math
 import types
 import typing
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .plant.spec import SpecError, check_range, read_toml
+from .config import SpecError, check_range, read_toml, settings_path, shown_path  # noqa: F401 (re-exported)
 
 
 class SettingsError(SpecError):
@@ -28,22 +27,6 @@ class SettingsError(SpecError):
     def __init__(self, message: str, option: str | None = None):
         super().__init__(message)
         self.option = option
-
-
-def settings_path(name: str) -> Path:
-    """The package's default settings file of experiment ``name``."""
-    return Path(str(resources.files("p5cli.data").joinpath("experiments", f"{name}.toml")))
-
-
-def shown_path(path: str | Path) -> str:
-    """``path`` as a written file names it: a package settings or plant file as its
-    ``experiments/NAME.toml`` (the repository's links to them), anything else as given, so
-    a result does not carry the absolute path of the checkout that made it."""
-    p = Path(path)
-    package = settings_path("intercept").resolve().parent
-    if p.resolve().parent in (package, package.parent):
-        return f"experiments/{p.name}"
-    return str(path)
 
 
 def load_settings(cls, name: str, path: str | Path | None = None, fixed: dict[str, Any] | None = None):

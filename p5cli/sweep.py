@@ -20,7 +20,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from .plant.spec import SpecError, load_spec, read_toml
+from .config import SpecError, read_toml
+from .plant.spec import load_spec
 from .protocols.intercept import LINEAR, MOTIONS, LookSettings, check_in_view
 from .settings import SettingsError
 

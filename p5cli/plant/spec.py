@@ -16,16 +16,16 @@ import copy
 import functools
 import json
 import math
-import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..config import DATA, SpecError, check_range, read_toml, settings_path
+
 #: The documented plant file, package data (a wheel carries it): the reference every plant
 #: file is checked against (its sections, keys and [ranges]).
-DOCUMENTED_PLANT_TOML = Path(str(resources.files("p5cli.data").joinpath("plant.toml")))
+DOCUMENTED_PLANT_TOML = DATA / "plant.toml"
 #: The identified plant (``p5 identify --write-plant``), package data too.
-IDENTIFIED_PLANT_TOML = Path(str(resources.files("p5cli.data").joinpath("plant-identified.toml")))
+IDENTIFIED_PLANT_TOML = DATA / "plant-identified.toml"
 #: The plants ``--plant NAME`` names; a FILE of one of these names is passed as ``./NAME``.
 PLANTS = {"identified": IDENTIFIED_PLANT_TOML, "documented": DOCUMENTED_PLANT_TOML}
 #: The plant every command and ``load_spec()`` use unless told otherwise.
@@ -35,10 +35,6 @@ _REQUIRED_SECTIONS = (
     "physics", "geometry", "arm", "controller", "disturbance", "mount", "camera",
     "laser", "object", "table", "targets", "play",
 )
-
-
-class SpecError(ValueError):
-    """A plant file that is missing, unreadable or lacks a needed key."""
 
 
 class Section:
@@ -166,19 +162,6 @@ def plant_name(plant: dict[str, Any] | None) -> str | None:
     return None
 
 
-def read_toml(path: str | Path, what: str) -> dict[str, Any]:
-    """A TOML file as a dict; SpecError "``what`` file PATH not found / is not valid TOML"."""
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise SpecError(f"{what} file {path} not found") from None
-    except IsADirectoryError:
-        raise SpecError(f"{what} file {path} is a folder") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{what} file {path} is not valid TOML: {exc}") from None
-
-
 #: How a held joint is corrected (plant.toml [controller] hold; see p5cli.plant.arm).
 HOLD_MODES = ("tolerance", "deadband", "continuous")
 #: How the gears sit between motors and links (plant.toml [play] model; see p5cli.plant.arm).
@@ -237,8 +220,6 @@ def check_values(data: dict[str, Any], reference: dict[str, Any], source: str) -
 def _check_settings_section(section: Any, source: str) -> None:
     """SpecError unless ``[settings]`` is a table of tables named after settings files, each
     giving keys that file has."""
-    from ..settings import settings_path
-
     if not isinstance(section, dict) or not all(isinstance(v, dict) for v in section.values()):
         raise SpecError(f"{source}: [settings] must hold tables [settings.NAME] of experiments/NAME.toml keys")
     for name, keys in section.items():
@@ -321,22 +302,6 @@ def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> No
         if len(homes) != 1:
             raise SpecError(f"{source}: [ranges] {key} must name a key of exactly one section, not {len(homes)}")
         check_range(f"{source}: [{homes[0]}] {key}", data[homes[0]][key], rng, f"{source}: [ranges] {key}")
-
-
-def check_range(what: str, value: Any, rng: Any, where: str, error: type = SpecError) -> None:
-    """``error`` unless ``rng`` is [lower, upper] (numbers, lower <= upper; ``where`` names
-    it) and ``value`` (``what``; a list: each of its numbers) lies inside it: the one check
-    of an admissible range, for plant files and settings files."""
-    ok = (isinstance(rng, list) and len(rng) == 2
-          and all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in rng) and rng[0] <= rng[1])
-    if not ok:
-        raise error(f"{where} must be [lower, upper] with lower <= upper, not {rng!r}")
-    if isinstance(value, (list, tuple)):
-        for i, v in enumerate(value):
-            check_range(f"{what}[{i}]", v, rng, where, error)
-        return
-    if not rng[0] <= value <= rng[1]:
-        raise error(f"{what} = {value!r} is outside its admissible range [{rng[0]}, {rng[1]}]")
 
 
 def table_extent_cm(centre_xy, size_xy, margin: float = 0.0) -> tuple[float, float, float, float]:
