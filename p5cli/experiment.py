@@ -132,17 +132,6 @@ class Experiment:
         """Further lines the command prints after the comparison."""
         return []
 
-    def report_body(self, folder: Path, root: Path) -> str:
-        """REPORT.md's table for this experiment (default: simulated / thesis (ratio) per
-        row and quantity, and the counts)."""
-        from .report import counts_line, fitted_statistics, pivot
-
-        return pivot(pd.read_csv(folder / "comparison.csv"), fitted_statistics(root)) + counts_line(folder)
-
-    def why(self, folder: Path, root: Path) -> str:
-        """How this run differs from the thesis, in words computed from ``folder``'s files."""
-        return ""
-
 
 def replace(settings, changes: dict, option: str):
     """``dataclasses.replace`` whose SettingsError names a CLI option: the one the check

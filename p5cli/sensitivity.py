@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .config import SpecError, read_toml
-from .plant.spec import load_spec, reference_plant, same_plant
+from .plant.spec import load_spec, reference_plant
 from .settings import settings_path
 
 #: The experiments a point runs, in order (timing reads the interception trials).
@@ -422,36 +422,3 @@ def axis_role(row: str, quantity: str) -> str | None:
 def inactive_statistics(effects: pd.DataFrame) -> list[str]:
     """The Table 4.2 statistics of the inactive axis: x on the linear-y rows, y on linear-x."""
     return [s for s in effects.statistic.unique() if axis_role(*s.split(" | ")[1:]) == "inactive"]
-
-
-def effects_sentence(root: Path, folder: Path, experiment: str, select, what: str, n: int = 3,
-                     unit: str = "px") -> str:
-    """A sentence naming the ``n`` parameters with the largest mean mu* on the statistics of
-    ``experiment`` that ``select(row, quantity)`` picks (mu* in ``unit``), from
-    ``root/sensitivity``'s effects.csv; what to run instead when there is none, or when it was measured around
-    another plant than the one of ``folder``'s run."""
-    import json
-
-    d = Path(root) / "sensitivity"
-    if not (d / "effects.csv").exists():
-        return ("Which open parameter moves these numbers is not measured in this folder "
-                "(`p5 reproduce --with-sensitivity` measures it).")
-    man = json.loads((d / "manifest.json").read_text())
-    run_spec = json.loads((Path(folder) / "manifest.json").read_text()).get("spec")
-    if not same_plant(run_spec, man.get("spec")):
-        return "The sensitivity in this folder was measured around another plant than this run's; it is not quoted."
-    effects = pd.read_csv(d / "effects.csv")
-    stats = [st for st in effects.statistic.unique()
-             if st.split(" | ")[0] == experiment and select(*st.split(" | ")[1:])]
-    if not stats:
-        return ""
-    top = top_effects(effects, stats, n)
-    e = effects.iloc[0]
-    parts = ", ".join(f"{r.parameter.split('.', 1)[1]} ({r.mu_star:.2g})" for r in top.itertuples())
-    se = effects[effects.statistic.isin(stats)].groupby("statistic").noise_se.first().mean() \
-        if "noise_se" in effects else float("nan")
-    noise = (f"; a row mean's standard error at these counts is {se:.2g} px: a mu* below ~{1.4 * se:.2g} px is "
-             f"within the trials' own noise" if np.isfinite(se) else "")
-    return (f"Over the open parameters' admissible ranges (Morris elementary effects, {int(e.points)} points of "
-            f"{int(e.intercept_trials_per_row)} trials per row, common random numbers: results/sensitivity), "
-            f"the largest effects on {what} are {parts} (mean mu*, {unit}{noise}).")

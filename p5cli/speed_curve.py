@@ -134,33 +134,3 @@ def plot_curve(curve: pd.DataFrame, path: Path, plant_speed: float) -> None:
     axes[0].legend(fontsize=7)
     fig.suptitle("The linear rows against the speed (dashed: the thesis; vertical: the plant's speed)")
     save(fig, path)
-
-
-def speed_curve_section(root: Path) -> list[str]:
-    """REPORT.md's section from ``root/speed-curve`` (none without it)."""
-    from .report import fmt
-
-    f = Path(root) / "speed-curve" / "curve.csv"
-    if not f.exists():
-        return []
-    c = pd.read_csv(f)
-    c["refused"] = c.refused.fillna("")  # written on every line; "" reads back as NaN
-    good = c[c.refused == ""]
-    lines = ["## The linear rows against the speed\n",
-             "The thesis's \"36 pixels/sec\" is a figure of a measurement, so the speed is identified inside "
-             "[31.7, 36.5] px/s; here the linear rows run at each speed on the same plant and seed. The event "
-             "fraction is the share of looks whose INTEGER centres have a non-zero second difference on that "
-             "axis (the thesis's estimator multiplies it by T/dT).\n",
-             "| speed px/s | row | axis | events | mean (thesis) | median | std (thesis) |\n|---|---|---|---|---|---|---|"]
-    for r in good.itertuples():
-        lines.append(f"| {r.speed_px_s:g} | {r.row} | {r.axis} ({r.role}) | {fmt(r.event_fraction)} | "
-                     f"{fmt(r.mean_err)} ({fmt(r.thesis_mean_err)}) | {fmt(r.median_err)} | "
-                     f"{fmt(r.std)} ({fmt(r.thesis_std)}) |")
-    for r in c[c.refused != ""].itertuples():
-        lines.append(f"| {r.speed_px_s:g} | refused: {r.refused} | | | | | |")
-    if len(good):
-        ev = good.groupby("speed_px_s").event_fraction.max()
-        lines.append(f"\nThe largest event fraction of any row and axis is {fmt(ev.min())} at {ev.idxmin():g} px/s "
-                     f"and {fmt(ev.max())} at {ev.idxmax():g} px/s.\n")
-    lines.append("\n![speed-curve.png](speed-curve/speed-curve.png)\n")
-    return lines

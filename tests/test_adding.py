@@ -42,6 +42,11 @@ def test_the_recipe_makes_a_working_experiment(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, mod.__name__, mod)
     exec(compile(code, "docs/adding-an-experiment.md", "exec"), mod.__dict__)
     exp = mod.EXPERIMENT
+    page_code = next(b for b in blocks if "class DriftPage(Page)" in b)
+    from p5cli.report.pages import PAGES, page_for
+
+    monkeypatch.setattr("p5cli.report.pages.base.PAGES", dict(PAGES))
+    exec(compile(page_code, "docs/adding-an-experiment.md", "exec"), {"__name__": "p5cli.report.pages.drift"})
     out = tmp_path / "out"
     res = CliRunner().invoke(make_command(exp), ["--settings", str(tmp_path / "drift.toml"), "--trials", "2",
                                                  "--out", str(out)])
@@ -53,4 +58,4 @@ def test_the_recipe_makes_a_working_experiment(tmp_path, monkeypatch):
     assert (summary.std_x > 0).all() and (summary.std_x < 5).all()  # the held camera drifts, by pixels at most
     man = json.loads((out / "manifest.json").read_text())
     assert man["experiment"] == "drift" and man["settings"]["runs"] == 2
-    assert "scatter over a hold" in exp.why(out, tmp_path)
+    assert "scatter over a hold" in page_for(exp).why(exp, out, tmp_path)

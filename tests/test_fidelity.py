@@ -208,7 +208,8 @@ def test_the_speed_curve_runs_the_linear_rows_at_each_speed(tmp_path, calibratio
     from p5cli.calibration import load_calibration
     from p5cli.plant.spec import DOCUMENTED_PLANT_TOML, load_spec
     from p5cli.runner import RunOptions
-    from p5cli.speed_curve import SpeedCurveSettings, run_speed_curve, speed_curve_section
+    from p5cli.report import speed_curve_section
+    from p5cli.speed_curve import SpeedCurveSettings, run_speed_curve
 
     spec = load_spec(DOCUMENTED_PLANT_TOML)
     s = SpeedCurveSettings(speeds_px_s=(31.7, 36.0), horizons_s=(3.0,), trials=2)

@@ -13,7 +13,8 @@ from click.testing import CliRunner
 from p5cli.cli import cli
 from p5cli.plant.spec import SpecError, reference_plant
 from p5cli.plant.spec import load_spec
-from p5cli.sensitivity import (design, effects_sentence, inactive_statistics, load_sensitivity, point_setup,
+from p5cli.report import effects_sentence
+from p5cli.sensitivity import (design, inactive_statistics, load_sensitivity, point_setup,
                                settings_path)
 
 TINY = """

@@ -231,19 +231,5 @@ class Kalman(Experiment):
                      fig41.dropna(subset=cols, how="all")[["prediction_time_s", *cols]],
                      f["figure-4.2.csv"], f["figure-4.3.csv"], out)
 
-    def report_body(self, folder: Path, root: Path) -> str:
-        from ..report import counts_line
-
-        return ("_The thesis gives these as figures only; the numbers behind the plots are in the CSVs._\n"
-                + counts_line(folder))
-
-    def why(self, folder: Path, root: Path) -> str:
-        f = pd.read_csv(folder / "figure-4.1.csv").dropna(subset=["var_x_px2", "var_y_px2"])
-        ratio = (f[["var_x_px2", "var_y_px2"]].min(axis=1) / f.filter_var_px2)
-        return (f"Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; "
-                f"the system's variance is {ratio.min():.2g}-{ratio.max():.2g} times it over T = "
-                f"{f.prediction_time_s.min():g}-{f.prediction_time_s.max():g} s (the smaller of X and Y), the "
-                f"second-difference noise of Table 4.2 and the plant's slow motion added to the centre noise.")
-
 
 EXPERIMENT = Kalman()

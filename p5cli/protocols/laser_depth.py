@@ -19,7 +19,6 @@ import pandas as pd
 
 from ..calibration import Calibration
 from ..experiment import Context, Experiment, Outcome
-from ..output import read_manifest
 from ..kinematics import fk, working_joints
 from ..plant import Plant, PlantSpec, Static, Surface, TableScene
 from ..seeding import derive_seed
@@ -166,23 +165,6 @@ class LaserDepth(Experiment):
             ax.set(title=surf, xlabel="base x (cm)", ylabel="height (cm)")
             ax.legend(fontsize=8)
         save(fig, out / "laser-depth.png")
-
-    def report_body(self, folder: Path, root: Path) -> str:
-        from ..report import table
-
-        return table(pd.read_csv(folder / "summary.csv"))
-
-    def why(self, folder: Path, root: Path) -> str:
-        s = pd.read_csv(folder / "summary.csv")
-        man = read_manifest(folder)
-        k = np.mean([d["k"] for d in man["depth_calibration"]])
-        z = man["settings"]["standoff_cm"] - man["spec"]["mount"]["drop_cm"]
-        return (f"The spot's image column shifts as f b / Z with the range Z; two snaps at known heights calibrate "
-                f"it (here {k / z ** 2:.2g} full-frame px per cm of height at the working range); the spot maps "
-                f"the surface ahead of the camera and each move commands the standoff above the mapped height. "
-                f"The height error's RMS is {', '.join(f'{v:.2g}' for v in s.height_error_rms_cm)} cm and the "
-                f"standoff's worst error {', '.join(f'{v:.2g}' for v in s.standoff_error_max_cm)} cm "
-                f"({', '.join(s.row)}): the spot's sub-pixel centre, and the spot straddling an edge.")
 
 
 EXPERIMENT = LaserDepth()

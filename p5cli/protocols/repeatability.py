@@ -25,7 +25,6 @@ from ..calibration import Calibration
 from ..experiment import Context, Experiment, Outcome
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
 from ..plant import Plant, PlantSpec, Static
-from ..reference import thesis_value
 from ..seeding import derive_seed
 from ..settings import SettingsError
 from .intercept import centre_px
@@ -158,21 +157,6 @@ class Repeatability(Experiment):
         ax.set(xlabel="error x (full-frame px)", ylabel="error y (full-frame px)", aspect="equal",
                title=f"repeatability: disk minus laser after the move ({len(ok)} trials)")
         save(fig, out / "repeatability.png")
-
-    def why(self, folder: Path, root: Path) -> str:
-        s = pd.read_csv(folder / "summary.csv").iloc[0]
-        tx, ty, tr = (thesis_value(self.table, ROW, f"std_{q}") for q in ("x", "y", "r"))
-        bound = math.sqrt(tx ** 2 + ty ** 2)
-        from ..sensitivity import effects_sentence
-
-        return (f"The simulated sigma_x, sigma_y are {s.std_x / tx:.2g} and {s.std_y / ty:.2g} times the thesis's "
-                f"({s.std_x:.2f}, {s.std_y:.2f} against {tx:g}, {ty:g} px). Where the arm stops is set by the end of "
-                f"the move inside the CAMAC's count tolerance, the mount's ring-down before the snap and the gears' "
-                f"dead bands; the thesis blames the P-5's end-of-move dynamics. "
-                + effects_sentence(root, folder, self.name, lambda row, q: q in ("std_x", "std_y"), "sigma_x and sigma_y",
-                                   unit="full-frame px")
-                + f" The thesis's sigma_r is read as {tr:g} px (the scan's \"35\" cannot be the spread of r given its "
-                f"sigma_x and sigma_y: at most {bound:.1f} px); simulated {s.std_r:.2f}.")
 
 
 EXPERIMENT = Repeatability()

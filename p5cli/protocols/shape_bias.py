@@ -125,20 +125,5 @@ class ShapeBias(Experiment):
         ax.legend(fontsize=8)
         save(fig, out / "shapes.png")
 
-    def report_body(self, folder: Path, root: Path) -> str:
-        from ..report import table
-
-        return table(pd.read_csv(folder / "summary.csv"), drop=("shape", "method", "seed"))
-
-    def why(self, folder: Path, root: Path) -> str:
-        s = pd.read_csv(folder / "summary.csv")
-        worst = s.loc[s.off_moments.idxmax()]
-        turtle = s[s.method == "turtle"].off_moments.max()
-        return (f"The cross-hairs take chord midpoints, the centre only of shapes symmetric about the chords: the "
-                f"largest departure from the area centroid is {worst.off_moments:.2g} zoomed px ({worst.method} on "
-                f"the {worst['shape']}), while the turtle's boundary centroid stays within {turtle:.2g} px of it on "
-                f"every shape. The common offset of all methods from the pinhole truth is the camera's pose, not the "
-                f"methods.")
-
 
 EXPERIMENT = ShapeBias()

@@ -1,0 +1,105 @@
+"""The package's imports go one way: each module imports only from its own layer or the
+layers below (docs/design.md), function-local imports included, and no two modules
+import each other, directly or round a loop.  The graph is grimp's (every import
+statement of every module, wherever in the module it stands)."""
+
+import grimp
+import pytest
+
+#: The layers, bottom first: a module belongs to the first entry that is it or a package
+#: above it (docs/design.md draws the same).
+LAYERS = (
+    ("foundation", ("p5cli", "p5cli.config", "p5cli.data", "p5cli.reference", "p5cli.seeding", "p5cli.faults",
+                    "p5cli.kinematics")),
+    ("science", ("p5cli.plant", "p5cli.vision", "p5cli.estimation", "p5cli.servo")),
+    ("infrastructure", ("p5cli.settings", "p5cli.output", "p5cli.plots", "p5cli.distributed", "p5cli.runner",
+                        "p5cli.calibration", "p5cli.experiment")),
+    ("experiments", ("p5cli.protocols",)),
+    ("studies", ("p5cli.sensitivity", "p5cli.identify", "p5cli.speed_curve", "p5cli.sweep")),
+    ("presentation", ("p5cli.report", "p5cli.record")),
+    ("orchestration", ("p5cli.reproduce",)),
+    ("interface", ("p5cli.cli",)),
+)
+
+
+@pytest.fixture(scope="module")
+def graph():
+    return grimp.build_graph("p5cli", include_external_packages=False)
+
+
+def layer_of(module: str) -> int:
+    """The index in LAYERS of the most specific entry that holds ``module``."""
+    best = None
+    for i, (_, names) in enumerate(LAYERS):
+        for name in names:
+            if module == name or module.startswith(name + "."):
+                if best is None or len(name) > len(best[1]):
+                    best = (i, name)
+    assert best is not None, f"{module} is in no layer: add it to LAYERS and docs/design.md"
+    return best[0]
+
+
+def upward_imports(graph) -> list[str]:
+    """Every import of a module from a layer above its own."""
+    out = []
+    for m in sorted(graph.modules):
+        for d in sorted(graph.find_modules_directly_imported_by(m)):
+            if layer_of(d) > layer_of(m):
+                out.append(f"{m} ({LAYERS[layer_of(m)][0]}) imports {d} ({LAYERS[layer_of(d)][0]})")
+    return out
+
+
+def import_loops(graph) -> list[list[str]]:
+    """The sets of modules that import each other round a loop (Tarjan's strongly connected
+    components with more than one module)."""
+    edges = {m: set(graph.find_modules_directly_imported_by(m)) for m in graph.modules}
+    index, low, stack, on, loops, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in edges[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = set()
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.add(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                loops.append(sorted(comp))
+
+    for m in sorted(edges):
+        if m not in index:
+            visit(m)
+    return loops
+
+
+def test_every_module_has_a_layer_and_imports_only_downwards(graph):
+    assert upward_imports(graph) == []
+
+
+def test_no_import_cycles(graph):
+    assert import_loops(graph) == []
+
+
+def test_the_checks_see_a_local_import_an_upward_one_and_a_loop(graph):
+    """The graph holds function-local imports (the CLI imports the reproduction only inside
+    its command), and the checks catch an experiment importing the report and a loop."""
+    assert "p5cli.reproduce" in graph.find_modules_directly_imported_by("p5cli.cli")
+    g = grimp.ImportGraph()
+    for m in ("p5cli.protocols.intercept", "p5cli.report", "p5cli.experiment", "p5cli.runner"):
+        g.add_module(m)
+    g.add_import(importer="p5cli.protocols.intercept", imported="p5cli.report")
+    g.add_import(importer="p5cli.experiment", imported="p5cli.runner")
+    g.add_import(importer="p5cli.runner", imported="p5cli.experiment")
+    assert upward_imports(g) == ["p5cli.protocols.intercept (experiments) imports p5cli.report (presentation)"]
+    assert import_loops(g) == [["p5cli.experiment", "p5cli.runner"]]
