@@ -301,7 +301,8 @@ def make_command(exp, name: str | None = None, out_default: str | None = None, e
 
 @cli.group("run")
 def run_group():
-    """Run an experiment by name: `p5 run NAME ...` is `p5 NAME ...`."""
+    """Run a command by name: `p5 run NAME ...` is `p5 NAME ...` for every command (and `p5 run
+    intercept --motion linear|circular` is the Table 4.2 commands by motion)."""
 
 
 def _register() -> None:
@@ -550,6 +551,16 @@ def step_label(steps: list[str], name: str) -> str:
     """``[k/n] name`` of a reproduction's step, or of a part of one (``"speed-curve 31.7
     px/s"`` counts as its step, the first word)."""
     return f"[{steps.index(name.split(' ', 1)[0]) + 1}/{len(steps)}] {name}"
+
+
+def _alias_every_command() -> None:
+    """`p5 run NAME` for every command, not only the experiments."""
+    for name, cmd in cli.commands.items():
+        if name != "run" and name not in run_group.commands:
+            run_group.add_command(cmd)
+
+
+_alias_every_command()
 
 
 def main(argv=None) -> None:

@@ -252,3 +252,14 @@ def test_report_marks_what_the_run_s_plant_was_fitted_to(tmp_path):
         assert len(fitted) == n, plant
     (d / "manifest.json").write_text(json.dumps({"spec": load_spec("identified").as_dict()}))
     assert ("intercept-circular", "circular T=3", "mean_err_x") in fitted_statistics(tmp_path)
+
+
+def test_p5_run_name_is_p5_name_for_every_command():
+    from p5cli.cli import cli as group
+
+    run_group = group.commands["run"]
+    for name, cmd in group.commands.items():
+        if name != "run":
+            assert run_group.commands.get(name) is cmd, name
+    res = CliRunner().invoke(group, ["run", "snapshot", "--help"])
+    assert res.exit_code == 0 and "--joints" in res.output

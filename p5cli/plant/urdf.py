@@ -122,7 +122,7 @@ def _rotors(inertia) -> list[str]:
     return out
 
 
-def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False, rotor_inertia=None) -> str:
+def p5_urdf(spec: PlantSpec, gripper: bool = False, rotor_inertia=None) -> str:
     """The URDF text of the P-5 with its camera bracket, for ``spec``'s masses; with
     ``gripper`` also the two-finger hand of ``spec.gripper`` on link 5 (the grasp world);
     with ``rotor_inertia`` (five, kg m^2: the geared plant's) also the motors' rotors."""
@@ -130,7 +130,7 @@ def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False, rotor_in
     masses = arm.link_mass_kg
     radii = [r * M_PER_CM for r in arm.link_radius_cm]
     damping = arm.joint_damping_Nms
-    dh = dh_table(d5_cm)
+    dh = dh_table()  # d5 = 0: link 5's frame at the wrist (kinematics.dh_table)
     out = ['<?xml version="1.0"?>', '<robot name="ge_p5">']
     # Frame 0: the base, at the table-top plane; the pedestal reaches down to the floor.
     ped_len = -spec.geometry.floor_z_cm * M_PER_CM
@@ -181,9 +181,8 @@ def p5_urdf(spec: PlantSpec, d5_cm: float = 0.0, gripper: bool = False, rotor_in
     return "\n".join(out) + "\n"
 
 
-def write_p5_urdf(spec: PlantSpec, path: str | Path, d5_cm: float = 0.0, gripper: bool = False,
-                  rotor_inertia=None) -> Path:
-    """Write ``p5_urdf(spec, d5_cm, gripper, rotor_inertia)`` to ``path`` and return it."""
+def write_p5_urdf(spec: PlantSpec, path: str | Path, gripper: bool = False, rotor_inertia=None) -> Path:
+    """Write ``p5_urdf(spec, gripper, rotor_inertia)`` to ``path`` and return it."""
     path = Path(path)
-    path.write_text(p5_urdf(spec, d5_cm, gripper, rotor_inertia))
+    path.write_text(p5_urdf(spec, gripper, rotor_inertia))
     return path

@@ -86,19 +86,19 @@ def _give_client(bc: BulletClient) -> None:
         bc.disconnect()
 
 
-def _load_p5(bc: BulletClient, spec: PlantSpec, d5_cm: float, gripper: bool, rotor_inertia=None) -> int:
+def _load_p5(bc: BulletClient, spec: PlantSpec, gripper: bool, rotor_inertia=None) -> int:
     """The P-5's URDF (``urdf.p5_urdf``) loaded into ``bc``; its body id."""
     fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
     os.close(fd)
     try:
-        write_p5_urdf(spec, path, d5_cm, gripper, rotor_inertia)
+        write_p5_urdf(spec, path, gripper, rotor_inertia)
         return bc.loadURDF(path, [0, 0, 0], useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE)
     finally:
         os.unlink(path)
 
 
 @functools.lru_cache(maxsize=64)
-def rotor_inertias(spec: PlantSpec, d5_cm: float, gripper: bool) -> tuple[float, ...]:
+def rotor_inertias(spec: PlantSpec, gripper: bool) -> tuple[float, ...]:
     """Each motor's rotor inertia through its gear, kg m^2: ``[play] rotor_inertia_ratio``
     times its link's inertia at home (the mass matrix's diagonal at that joint: the link and
     all it carries, the bracket and the hand included).  Computed once per plant, in a
@@ -106,7 +106,7 @@ def rotor_inertias(spec: PlantSpec, d5_cm: float, gripper: bool) -> tuple[float,
     with quiet_fds():
         bc = BulletClient(connection_mode=pb.DIRECT)
     try:
-        robot = _load_p5(bc, spec, d5_cm, gripper)
+        robot = _load_p5(bc, spec, gripper)
         movable = movable_joints(bc, robot)
         names = [bc.getJointInfo(robot, j)[1].decode() for j in movable]
         q = [0.0] * len(movable)
@@ -179,7 +179,7 @@ class Plant:
     The plant keeps the clock, the drive, the camera and the laser.
     """
 
-    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, d5_cm: float = 0.0, scene=None):
+    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, scene=None):
         self.spec = spec if spec is not None else load_spec()
         self.seed = int(seed)
         # the camera's, the drive's and the held pose's wander's streams (a SeedSequence's first children
@@ -213,7 +213,7 @@ class Plant:
         self.frames_seen: list | None = None
         self.frames_given: list = []
         with quiet_fds():
-            self._build_world(d5_cm)
+            self._build_world()
         self.faults = FaultInjector(self.spec.fault_rates(), self.seed)
         self.drive = CamacDrive(self._bc, self.robot, self._arm_idx, self._mount_idx, self.spec,
                                 np.random.default_rng(dist_ss), self.dt,
@@ -233,14 +233,14 @@ class Plant:
         return int(round(n))
 
     # ----------------------------------------------------------------- world
-    def _build_world(self, d5_cm: float) -> None:
+    def _build_world(self) -> None:
         """Ground, robot (a URDF generated from the DH table), objects, hand, laser spot:
         always in this order (PyBullet's body order is part of what makes frames repeat)."""
         bc, spec, scene = self._bc, self.spec, self.scene
         scene.build_ground(bc, spec)
         geared = spec.play.model == "gear"
-        rotors = rotor_inertias(spec, float(d5_cm), scene.needs_hand) if geared else None
-        self.robot = _load_p5(bc, spec, d5_cm, scene.needs_hand, rotors)
+        rotors = rotor_inertias(spec, scene.needs_hand) if geared else None
+        self.robot = _load_p5(bc, spec, scene.needs_hand, rotors)
         names = {bc.getJointInfo(self.robot, j)[1].decode(): j for j in range(bc.getNumJoints(self.robot))}
         self._arm_idx = [names[n] for n in ARM_JOINTS]
         self._mount_idx = [names[n] for n in MOUNT_JOINTS]
