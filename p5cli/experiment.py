@@ -81,6 +81,7 @@ class Experiment:
     count: ClassVar[str | None] = None      # the settings field `--trials` sets
     count_help: ClassVar[str] = ""
     quick: ClassVar[dict] = {}              # settings for `p5 reproduce --quick`
+    studied: ClassVar[bool] = False         # run at every point of `p5 sensitivity` and `p5 identify`
     plots: ClassVar[tuple[str, ...]] = ()
     inputs: ClassVar[tuple[Input, ...]] = ()
     units: ClassVar[str] = ""
@@ -106,6 +107,17 @@ class Experiment:
     def quick_settings(self, settings):
         """The reduced settings of ``p5 reproduce --quick``."""
         return dataclasses.replace(settings, **self.quick) if self.quick else settings
+
+    def study_settings(self, settings, counts: dict):
+        """``settings`` at a study's reduced ``counts`` (the [counts] table of
+        experiments/sensitivity.toml or identify.toml: static_measurements, static_runs,
+        repeatability_trials, intercept_trials); only a ``studied`` experiment has them."""
+        raise NotImplementedError(f"the studies do not run {self.name}")
+
+    def study_statistics(self, comparison: pd.DataFrame, every_row: bool = False) -> pd.DataFrame:
+        """The comparison lines a study takes as this experiment's statistics (default: all;
+        ``every_row``: also the per-run lines an average summarises)."""
+        return comparison
 
     # ------------------------------------------------------------------ run
     def check(self, ctx: Context) -> None:

@@ -34,10 +34,12 @@ import pandas as pd
 
 from .config import SpecError, read_toml
 from .plant.spec import load_spec, reference_plant
+from .protocols import EXPERIMENTS
 from .settings import settings_path
 
-#: The experiments a point runs, in order (timing reads the interception trials).
-POINT_EXPERIMENTS = ("static-imaging", "repeatability", "intercept-linear", "intercept-circular", "timing")
+#: The experiments a point runs, in the registry's order (timing reads the interception
+#: trials): every ``studied`` one.
+POINT_EXPERIMENTS = tuple(name for name, exp in EXPERIMENTS.items() if exp.studied)
 #: A factor: plant.SECTION.KEY (a vector key: every element), plant.SECTION.KEY[i] or
 #: plant.SECTION.KEY[i:j] (those elements), or settings.FILE.KEY (an experiment settings
 #: file's key, e.g. settings.intercept.change_px).
@@ -219,15 +221,8 @@ def point_setup(factors, x, base=None) -> tuple:
 def point_settings(exp, counts: dict, changes: dict, spec=None):
     """An experiment's settings at a point: the defaults (with those plant ``spec`` fixes),
     the point's ``counts`` (a [counts] table), its factors' ``changes``."""
-    s = exp.default_settings(spec=spec)
-    c = counts
-    counts = {"static-imaging": {"measurements": c["static_measurements"], "runs": tuple(c["static_runs"]),
-                                 "methods": ("crosshairs",), "held_series_s": (0.0, 0.0), "bursts": 0},
-              "repeatability": {"trials": c["repeatability_trials"]},
-              "intercept-linear": {"trials": c["intercept_trials"]},
-              "intercept-circular": {"trials": c["intercept_trials"]},
-              "timing": {"runs": 12 * c["intercept_trials"]}}[exp.name]
-    return dataclasses.replace(s, **counts, **changes.get(exp.settings_name, {}))
+    s = exp.study_settings(exp.default_settings(spec=spec), counts)
+    return dataclasses.replace(s, **changes.get(exp.settings_name, {}))
 
 
 def point_statistics(folder: Path, experiments=POINT_EXPERIMENTS, static_rows: str = "average") -> pd.Series:
@@ -238,12 +233,7 @@ def point_statistics(folder: Path, experiments=POINT_EXPERIMENTS, static_rows: s
     out = {}
     for name in experiments:
         comp = pd.read_csv(Path(folder) / name / "comparison.csv")
-        for r in comp.itertuples():
-            if name == "static-imaging" and not (r.quantity.startswith("std")
-                                                 and (static_rows == "all" or r.row == "average")):
-                continue
-            if r.quantity.startswith("calculation_time"):
-                continue
+        for r in EXPERIMENTS[name].study_statistics(comp, every_row=static_rows == "all").itertuples():
             out[f"{r.experiment} | {r.row} | {r.quantity}"] = r.simulated
     return pd.Series(out, dtype=float)
 
@@ -256,7 +246,6 @@ def run_plant_point(factors, x, counts: dict, experiments: dict, seed: int, fold
     kept when the same plant made it."""
     from .calibration import ensure_calibration
     from .experiment import Context
-    from .protocols import EXPERIMENTS
     from .runner import is_complete, made_by, run_experiment
 
     spec, changes = point_setup(factors, x, base)

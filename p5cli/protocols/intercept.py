@@ -680,6 +680,7 @@ class Intercept(Experiment):
     count = "trials"
     count_help = "Trials per row (default 100, the thesis's)."
     quick = {"trials": 10}
+    studied = True
     plots = ("table-4.2.png",)
     units = "full-frame px (X = 2x - 256, Y = 2y - 240); err = object centre minus laser spot"
 
@@ -688,6 +689,13 @@ class Intercept(Experiment):
 
     def default_settings(self, path=None, spec=None):
         return replace(super().default_settings(path, spec), motions=self.motions)
+
+    def study_settings(self, settings, counts):
+        return replace(settings, trials=counts["intercept_trials"])
+
+    def rows(self, settings) -> int:
+        """How many Table 4.2 rows ``settings`` run (motion x horizon)."""
+        return len(settings.motions) * len(settings.horizons_s)
 
     def options(self):
         axis = [click.option("--axis", type=click.Choice(list(AXES)), default="both", show_default=True,

@@ -16,7 +16,7 @@ the error over the loops is the repeatability of arm plus imaging.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pandas as pd
@@ -131,6 +131,10 @@ class Repeatability(Experiment):
     count = "trials"
     count_help = "Trials (default 100, the thesis's)."
     quick = {"trials": 20}
+    studied = True
+
+    def study_settings(self, settings, counts):
+        return replace(settings, trials=counts["repeatability_trials"])
     plots = ("repeatability.png",)
     units = "full-frame px (X = 2x - 256, Y = 2y - 240); std with ddof=1"
 

@@ -389,6 +389,18 @@ class StaticImaging(Experiment):
     count = "measurements"
     count_help = "Measurements per run (default 1000, the thesis's)."
     quick = {"measurements": 50, "held_series_s": (10.0, 120.0), "bursts": 5}
+    studied = True
+
+    def study_settings(self, settings, counts):
+        """The studies' Table 4.1: their measurements and runs, the cross-hairs alone, no
+        held-pose series and no bursts (the statistics are the runs' sigmas)."""
+        return replace(settings, {"measurements": counts["static_measurements"], "runs": tuple(counts["static_runs"]),
+                                  "methods": ("crosshairs",), "held_series_s": (0.0, 0.0), "bursts": 0}, "[counts]")
+
+    def study_statistics(self, comparison, every_row=False):
+        """The sigmas (the means are where the disk was put), of the average unless ``every_row``."""
+        keep = comparison.quantity.str.startswith("std") & (every_row | (comparison.row == "average"))
+        return comparison[keep]
 
     def options(self):
         return [click.option("--held-series", "held_series", callback=_held_option, metavar="FAST,SLOW",

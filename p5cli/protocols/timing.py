@@ -15,7 +15,7 @@ those folders, on the machine and the worker count it had.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pandas as pd
@@ -24,7 +24,7 @@ from ..experiment import Context, Experiment, Input, Outcome
 from ..reference import thesis_value
 from ..runner import UsageError
 from ..settings import SettingsError
-from .intercept import MOTIONS
+from .intercept import CIRCULAR, LINEAR, MOTIONS
 
 ROW = "1000 runs"  # the thesis's row name, whatever the run count (n is a column)
 #: Where each motion's trials are: the experiment that makes them, and the row's motion/axis.
@@ -108,6 +108,16 @@ class Timing(Experiment):
     count = "runs"
     count_help = "Runs (default 1000, the thesis's); at most what the interception folders hold."
     quick = {"runs": 60}
+    studied = True
+
+    def study_settings(self, settings, counts):
+        """Every interception trial of a study's point: its Table 4.2 rows times their count."""
+        rows = sum(e.rows(e.default_settings()) for e in (LINEAR, CIRCULAR))
+        return replace(settings, runs=rows * counts["intercept_trials"])
+
+    def study_statistics(self, comparison, every_row=False):
+        """The move time: the calculation's wall time measures the machine, not the plant."""
+        return comparison[~comparison.quantity.str.startswith("calculation_time")]
     plots = ("timing.png",)
     inputs = (Input("--linear", "intercept-linear", ("trials.csv",), "Folder of a `p5 intercept-linear` run "
                     "(the linear motions' looks and moves)."),
