@@ -82,6 +82,9 @@ class Experiment:
     count_help: ClassVar[str] = ""
     quick: ClassVar[dict] = {}              # settings for `p5 reproduce --quick`
     studied: ClassVar[bool] = False         # run at every point of `p5 sensitivity` and `p5 identify`
+    filmable: ClassVar[bool] = False        # `p5 record` films its trials
+    films: ClassVar[tuple[str, ...]] = ()   # the rows `p5 reproduce` films (trial 0 of each)
+    quick_films: ClassVar[tuple[str, ...]] = ()  # ... and `p5 reproduce --quick`
     plots: ClassVar[tuple[str, ...]] = ()
     inputs: ClassVar[tuple[Input, ...]] = ()
     units: ClassVar[str] = ""
@@ -107,6 +110,11 @@ class Experiment:
     def quick_settings(self, settings):
         """The reduced settings of ``p5 reproduce --quick``."""
         return dataclasses.replace(settings, **self.quick) if self.quick else settings
+
+    def film_key(self, task) -> tuple[str, int]:
+        """(row, trial) of one of this experiment's tasks, as ``p5 record --row --trial``
+        names it (default: the task's ``row`` and ``trial``)."""
+        return task.row, int(task.trial)
 
     def study_settings(self, settings, counts: dict):
         """``settings`` at a study's reduced ``counts`` (the [counts] table of

@@ -27,12 +27,13 @@ from pathlib import Path
 import numpy as np
 
 from .plant._quiet import quiet_fds
+from .protocols import EXPERIMENTS
 
 with quiet_fds():
     import pybullet as pb
 
-#: The experiments ``p5 record`` films.
-FILMABLE = ("intercept-linear", "intercept-circular", "servo", "grasp")
+#: The experiments ``p5 record`` films (each ``filmable`` one of the registry).
+FILMABLE = tuple(name for name, exp in EXPERIMENTS.items() if exp.filmable)
 #: The outside camera: eye and target (base frame, cm), vertical field of view (deg).
 OUTSIDE_EYE_CM = (200.0, -220.0, 160.0)
 OUTSIDE_TARGET_CM = (85.0, 0.0, 20.0)
@@ -72,7 +73,7 @@ class Recorder:
                 for k, (t, w, o, spot) in enumerate(self.raw)]
 
 
-def trial_notes(name: str, record):
+def trial_notes(record):
     """What a filmed frame at plant time t (``last``: the film's last) shows of the trial's
     record: a Table 4.2 trial's three look images (as they are taken), the predicted point
     on the table (a cross in the outside view, once predicted) and in the third look image
@@ -80,7 +81,7 @@ def trial_notes(name: str, record):
     (at the last snap); (lines, points, wrist points)."""
     from .vision import centred_to_zoomed
 
-    if not (name.startswith("intercept") and isinstance(record, dict) and "t3_s" in record):
+    if not (isinstance(record, dict) and "t3_s" in record):  # a Table 4.2 trial's record
         return None
     looks = list(record.get("t_images_s") or [])
     t3, t_final = record.get("t3_s", math.inf), record.get("t_final_s", math.inf)
@@ -237,15 +238,8 @@ def write_film(frames: list, path: Path, fps: float) -> Path:
 
 
 def task_key(name: str, task) -> tuple[str, int]:
-    """(row, trial) of an experiment's task: Table 4.2's row, the servo's run label (its
-    target, law and speed), the grasp's target; the trial index within it."""
-    if name in ("intercept-linear", "intercept-circular"):
-        return task.row, int(task.trial)
-    if name == "servo":
-        from .protocols.servo import run_label
-
-        return run_label(task.target, task.law, task.speed), 0
-    return task.target, int(task.trial)
+    """(row, trial) of experiment ``name``'s task (``Experiment.film_key``)."""
+    return EXPERIMENTS[name].film_key(task)
 
 
 def choose_task(name: str, tasks: list, row: str | None, trial: int):
@@ -284,15 +278,15 @@ def film_trial(exp, task, fps: float, binary: bool = True):
         start = float(record["t_start_s"])
         rec.raw = [f for f in rec.raw if f[0] >= start - 1e-9]
         rec._t0 = rec.raw[0][0] if rec.raw else start
-    return record, rec.films(trial_notes(exp.name, record))
+    return record, rec.films(trial_notes(record))
 
 
-#: What ``p5 reproduce`` films into OUT/films: one trial of each Table 4.2 motion, one grasp per target.
-REFERENCE_FILMS = (("intercept-linear", "linear x T=5"), ("intercept-linear", "linear y T=5"),
-                   ("intercept-circular", "circular T=5"), ("grasp", "static"), ("grasp", "linear"),
-                   ("grasp", "circular"), ("grasp", "bar"))
-#: What ``p5 reproduce --quick`` films: one Table 4.2 trial and one grasp (what a film shows is the same).
-QUICK_FILMS = (("intercept-linear", "linear x T=5"), ("grasp", "linear"))
+#: What ``p5 reproduce`` films into OUT/films: (experiment, row) of every experiment's ``films``
+#: (one trial of each Table 4.2 motion, one grasp per target).
+REFERENCE_FILMS = tuple((name, row) for name, exp in EXPERIMENTS.items() for row in exp.films)
+#: What ``p5 reproduce --quick`` films: every experiment's ``quick_films`` (one Table 4.2 trial and
+#: one grasp: what a film shows is the same).
+QUICK_FILMS = tuple((name, row) for name, exp in EXPERIMENTS.items() for row in exp.quick_films)
 
 
 def film_name(name: str, row: str) -> str:
@@ -304,8 +298,6 @@ def film_name(name: str, row: str) -> str:
 def _film_one(job: dict) -> dict:
     """One reference film (a runner task: runs in whichever worker takes it): the trial
     filmed, its GIF written, its films.csv row returned."""
-    from .protocols import EXPERIMENTS
-
     record, frames = film_trial(EXPERIMENTS[job["name"]], job["task"], job["fps"])
     f = write_film(frames, Path(job["path"]), job["fps"])
     status = record.get("status", "") if isinstance(record, dict) else record[0].get("status", "")
@@ -322,7 +314,6 @@ def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0, workers
     processes (each film is its trial rerun: the same bytes on any worker)."""
     import pandas as pd
 
-    from .protocols import EXPERIMENTS
     from .runner import run_tasks
 
     folder = Path(folder)

@@ -70,13 +70,13 @@ def test_a_table_4_2_film_names_its_looks_prediction_and_error():
 
     rec = {"t3_s": 2.0, "t_images_s": [1.5, 1.75, 2.0], "t_final_s": 7.0, "target_x_cm": 92.0, "target_y_cm": -15.0,
            "err_x": -2.1, "err_y": -17.0, "pred_x": 30.0, "pred_y": 206.0}
-    notes = trial_notes("intercept-linear", rec)
+    notes = trial_notes(rec)
     assert notes(1.52) == (["look image 1"], [], [])
     lines, points, seen = notes(3.0)
     assert points == [(92.0, -15.0)] and "predicted (92.0, -15.0) cm" in lines
     assert seen == [(128.0 + 15.0, 120.0 + 103.0)]  # full-frame centred (30, 206) -> zoomed
     final = notes(6.9, True)
     assert any("final error (-2.1, -17.0) px" in line for line in final[0]) and final[2] == []
-    assert trial_notes("grasp", {"status": "ok"}) is None
+    assert trial_notes({"status": "ok"}) is None
     c, r = outside_pixel(90.0, 0.0)  # home, on the table: inside the outside pane
     assert 0 < c < PANE[0] and 0 < r < PANE[1]

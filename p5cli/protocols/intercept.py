@@ -681,11 +681,14 @@ class Intercept(Experiment):
     count_help = "Trials per row (default 100, the thesis's)."
     quick = {"trials": 10}
     studied = True
+    filmable = True
     plots = ("table-4.2.png",)
     units = "full-frame px (X = 2x - 256, Y = 2y - 240); err = object centre minus laser spot"
 
-    def __init__(self, name: str, motions: tuple[str, ...], title: str, help: str, axis_option: bool):
+    def __init__(self, name: str, motions: tuple[str, ...], title: str, help: str, axis_option: bool,
+                 films: tuple[str, ...] = (), quick_films: tuple[str, ...] = ()):
         self.name, self.motions, self.title, self.help, self.axis_option = name, motions, title, help, axis_option
+        self.films, self.quick_films = films, quick_films
 
     def default_settings(self, path=None, spec=None):
         return replace(super().default_settings(path, spec), motions=self.motions)
@@ -727,8 +730,8 @@ class Intercept(Experiment):
 LINEAR = Intercept("intercept-linear", AXES["both"],
                    "Table 4.2: overall system error, linear motion (full-frame px, mean |error|)",
                    "Table 4.2, linear motion: three images, predict T ahead, move, error at T (full-frame px).",
-                   axis_option=True)
+                   axis_option=True, films=("linear x T=5", "linear y T=5"), quick_films=("linear x T=5",))
 CIRCULAR = Intercept("intercept-circular", ("circular",),
                      "Table 4.2: overall system error, circular motion (full-frame px, mean |error|)",
                      "Table 4.2, circular motion (10.16 cm at 1.5 rpm): the same look-then-move trials.",
-                     axis_option=False)
+                     axis_option=False, films=("circular T=5",))

@@ -282,7 +282,12 @@ class Servo(Experiment):
     settings_name = "servo"
     calibration = True
     quick = {"duration_s": 6.0, "speeds": (1.0,)}
+    filmable = True
     plots = ("servo.png",)
+
+    def film_key(self, task):
+        """A servo run's row is its label (target, law, speed); one trial each."""
+        return run_label(task.target, task.law, task.speed), 0
     units = "full-frame px (error = disk centre minus the laser's calibrated pixel); cm/s; cm"
     why_label = "Why it matters"
 

@@ -237,7 +237,14 @@ class Grasp(Experiment):
     count = "trials"
     count_help = "Attempts per target (default: experiments/grasp.toml's 75, 300 over the four targets)."
     quick = {"trials": 2}
+    filmable = True
+    films = ("static", "linear", "circular", "bar")
+    quick_films = ("linear",)
     plots = ("grasp.png", "sweep.png")
+
+    def film_key(self, task):
+        """A grasp attempt's row is its target."""
+        return task.target, int(task.trial)
     units = "s (sim time from the attempt's start to both fingers on the object)"
     why_label = "Why it matters"
 
