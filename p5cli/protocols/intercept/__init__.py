@@ -1,0 +1,187 @@
+"""Look-then-move interception: Table 4.2 (thesis ch. IV p. 72-75, the listing's MAIN loop).
+
+One trial: the arm at home; the disk moving; ``images`` snaps ``interval_s`` apart (the
+program snaps, waits, snaps: the field sync makes the real spacing 17/60 s); the
+calculation (centres, estimate, calibration, kinematics; its wall time measured around
+the real code); the sim clock advanced by the calculation's latency; the catch-up guard;
+the move; a wait until ``horizon`` s after the last image; a last snap; the error =
+object centre minus the laser spot's calibrated pixel, full-frame centred px.
+``timing`` runs the same trial up to the move; ``compare-estimators`` and ``p5 sweep``
+run it with other settings.
+
+The package: ``settings`` (the look settings), ``look`` (how a look fits the plant),
+``trial`` (one trial and a row's chain), ``table`` (Table 4.2's summary and plot); this
+module holds the CLI options and the two experiments, and re-exports the rest."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import click
+import pandas as pd
+
+from ...experiment import Context, Experiment, Outcome
+from ...settings import SettingsError
+from .look import (check_change_threshold, check_in_view, circular_displacement_px, field_room_cm,
+                   in_view_start_box_cm, linear_displacement_px, look_duration_s, row_name, snap_spacing_s)
+from .settings import (check_estimator, check_horizons, check_images, check_interval, check_latency, ESTIMATORS,
+                       horizon_error, IMAGES_RANGE, LookSettings, LOOPS, MAX_HORIZON_S, MAX_INTERVAL_S,
+                       MAX_LATENCY_S, MOTIONS)
+from .table import plot_table_42, summarise_table, SUMMARY_COLUMNS
+from .trial import (_intercept, _loop, branch_trial, BranchTask, calculate, centre_px, draw_motion,
+                    intercept_trial, listing_path, look_and_move, look_differences, look_task, look_tasks,
+                    LookTask, row_chain, row_or_trial, row_tasks, RowTask)
+
+
+# ----------------------------------------------------------------- CLI options
+def _horizons_option(ctx, param, value):
+    """--horizon 5, --horizon 3,5,7,9 or --horizon 3 --horizon 5 -> [floats] (None: the TOML's)."""
+    if not value:
+        return None
+    out = []
+    for text in value:
+        for part in text.split(","):
+            try:
+                h = float(part)
+            except ValueError:
+                h = math.nan
+            if not 0 < h <= MAX_HORIZON_S:
+                raise click.BadParameter(horizon_error(repr(part.strip())))
+            out.append(h)
+    return tuple(dict.fromkeys(out))
+
+
+def _latency_option(ctx, param, value):
+    if value in ("thesis", "measured"):
+        return value
+    try:
+        v = float(value)
+    except ValueError:
+        v = math.nan
+    try:
+        check_latency(v)
+    except SettingsError:
+        raise click.BadParameter(f"{value!r}: use 'thesis' (experiments/intercept.toml's), 'measured' (this "
+                                 f"machine's wall time) or seconds in [0, {MAX_LATENCY_S:g}]") from None
+    return v
+
+
+def look_options() -> list:
+    """The options every look-then-move command takes (Table 4.2's and the sweep's knobs)."""
+    return [
+        click.option("--horizon", "horizons", multiple=True, callback=_horizons_option, metavar="T[,T...]",
+                     help="Estimation time(s) T in s, repeatable or comma-separated (default 3,5,7,9)."),
+        click.option("--estimator", type=click.Choice(list(ESTIMATORS)), default=None,
+                     help="thesis (default): the listing's arithmetic (which made Table 4.2); thesis-text: its "
+                          "equations; cv, ca: Kalman filters; circle: a circle fit; select: the better of cv and "
+                          "circle."),
+        click.option("--images", type=click.IntRange(*IMAGES_RANGE), default=None,
+                     help="Images before the prediction (default 3; the thesis's estimator takes exactly 3)."),
+        click.option("--interval", "interval_s", type=click.FloatRange(0.0, MAX_INTERVAL_S, min_open=True),
+                     default=None, help="Wait between snaps, s (default 0.25, the thesis's)."),
+        click.option("--latency", default="thesis", show_default=True, callback=_latency_option,
+                     help="Sim time the calculation takes: 'thesis' (experiments/intercept.toml), "
+                          "'measured' (this machine's wall time) or seconds."),
+    ]
+
+
+def configure_look(look: LookSettings, opts: dict) -> LookSettings:
+    """``look`` with the look options applied (each checked by LookSettings itself)."""
+    changes = {}
+    if opts.get("horizons"):
+        changes["horizons_s"] = tuple(opts["horizons"])
+    for key, field in (("estimator", "estimator"), ("images", "images"), ("interval_s", "interval_s")):
+        if opts.get(key) is not None:
+            changes[field] = opts[key]
+    if opts.get("latency") not in (None, "thesis"):
+        changes["latency_s"] = opts["latency"]
+    if opts.get("trials") is not None:
+        changes["trials"] = opts["trials"]
+    return replace(look, **changes)
+
+
+# ----------------------------------------------------------------- the experiments
+AXES = {"x": ("linear-x",), "y": ("linear-y",), "both": ("linear-y", "linear-x")}
+
+
+class Intercept(Experiment):
+    """Table 4.2 for some motions: trials.csv, summary.csv, comparison.csv, table-4.2.png."""
+
+    settings_class = LookSettings
+    settings_name = "intercept"
+    table = "4.2"
+    calibration = True
+    count = "trials"
+    count_help = "Trials per row (default 100, the thesis's)."
+    quick = {"trials": 10}
+    studied = True
+    filmable = True
+    plots = ("table-4.2.png",)
+    units = "full-frame px (X = 2x - 256, Y = 2y - 240); err = object centre minus laser spot"
+
+    def __init__(self, name: str, motions: tuple[str, ...], title: str, help: str, axis_option: bool,
+                 films: tuple[str, ...] = (), quick_films: tuple[str, ...] = ()):
+        self.name, self.motions, self.title, self.help, self.axis_option = name, motions, title, help, axis_option
+        self.films, self.quick_films = films, quick_films
+
+    def default_settings(self, path=None, spec=None):
+        return replace(super().default_settings(path, spec), motions=self.motions)
+
+    def study_settings(self, settings, counts):
+        return replace(settings, trials=counts["intercept_trials"])
+
+    def rows(self, settings) -> int:
+        """How many Table 4.2 rows ``settings`` run (motion x horizon)."""
+        return len(settings.motions) * len(settings.horizons_s)
+
+    def options(self):
+        axis = [click.option("--axis", type=click.Choice(list(AXES)), default="both", show_default=True,
+                             help="Pure x motion, pure y motion, or both (Table 4.2's two linear blocks).")]
+        return (axis if self.axis_option else []) + look_options()
+
+    def configure(self, settings, opts):
+        if self.axis_option and opts.get("axis"):
+            settings = replace(settings, motions=AXES[opts["axis"]])
+        return configure_look(settings, opts)
+
+    def tasks(self, ctx: Context):
+        return row_tasks(look_tasks(ctx.spec, ctx.calibration, ctx.settings, ctx.seed), ctx.settings.loops)
+
+    trial = staticmethod(row_or_trial)
+
+    def summarise(self, ctx: Context, records: list) -> Outcome:
+        trials = pd.DataFrame([r for rec in records for r in (rec if isinstance(rec, list) else [rec])])
+        return Outcome(trials, summarise_table(trials), float(trials.sim_s.sum()),
+                       manifest={"summary_columns": SUMMARY_COLUMNS})
+
+    def plot(self, ctx, outcome, out: Path) -> None:
+        plot_table_42(outcome.summary, out / "table-4.2.png")
+
+    def headline(self, comparison):
+        return comparison[comparison.quantity.str.startswith("mean_err")]
+
+
+LINEAR = Intercept("intercept-linear", AXES["both"],
+                   "Table 4.2: overall system error, linear motion (full-frame px, mean |error|)",
+                   "Table 4.2, linear motion: three images, predict T ahead, move, error at T (full-frame px).",
+                   axis_option=True, films=("linear x T=5", "linear y T=5"), quick_films=("linear x T=5",))
+
+
+CIRCULAR = Intercept("intercept-circular", ("circular",),
+                     "Table 4.2: overall system error, circular motion (full-frame px, mean |error|)",
+                     "Table 4.2, circular motion (10.16 cm at 1.5 rpm): the same look-then-move trials.",
+                     axis_option=False, films=("circular T=5",))
+
+#: The package's names (the submodules' re-exported for the callers of the old module).
+__all__ = [
+    "check_change_threshold", "check_in_view", "circular_displacement_px", "field_room_cm", "in_view_start_box_cm",
+    "linear_displacement_px", "look_duration_s", "row_name", "snap_spacing_s", "check_estimator", "check_horizons",
+    "check_images", "check_interval", "check_latency", "ESTIMATORS", "horizon_error", "IMAGES_RANGE",
+    "LookSettings", "LOOPS", "MAX_HORIZON_S", "MAX_INTERVAL_S", "MAX_LATENCY_S", "MOTIONS", "plot_table_42",
+    "summarise_table", "SUMMARY_COLUMNS", "_intercept", "_loop", "branch_trial", "BranchTask", "calculate",
+    "centre_px", "draw_motion", "intercept_trial", "listing_path", "look_and_move", "look_differences",
+    "look_task", "look_tasks", "LookTask", "row_chain", "row_or_trial", "row_tasks", "RowTask", "_horizons_option",
+    "_latency_option", "look_options", "configure_look", "AXES", "Intercept", "LINEAR", "CIRCULAR"
+]

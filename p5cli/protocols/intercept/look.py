@@ -1,0 +1,104 @@
+"""How a look fits the plant: its duration, the field it must stay in, the images' spacing
+and the displacements the listing's change test compares (thesis ch. IV p. 72-75)."""
+
+from __future__ import annotations
+
+import math
+
+from ...plant import PlantSpec
+from ...plant.spec import SpecError
+from .settings import LookSettings
+
+
+def row_name(motion: str, horizon: float) -> str:
+    """Table 4.2's row names: ``linear y T=5``, ``circular T=9``."""
+    t = f"{horizon:g}"
+    return f"circular T={t}" if motion == "circular" else f"linear {motion[-1]} T={t}"
+
+
+def look_duration_s(spec: PlantSpec, look: LookSettings) -> float:
+    """How long a look takes: the images' spacing, plus a frame of sync wait and readout
+    before each."""
+    return (look.images - 1) * look.interval_s + look.images * 2.0 / spec.camera.fps
+
+
+def field_room_cm(spec: PlantSpec) -> float:
+    """How far the disk's centre may go from home and keep the whole disk in view, cm."""
+    cam = spec.camera
+    return min(n / 2 / cam.px_per_cm_full for n in cam.full_size_px) - spec.object.radius_cm
+
+
+def in_view_start_box_cm(spec: PlantSpec, look: LookSettings) -> float:
+    """The largest start box (cm off home on each axis) from which a linear motion stays in
+    view for the whole of ``look``, rounded down to a mm: a longer look must start nearer home."""
+    v = spec.targets.linear_speed_px_s / spec.camera.px_per_cm_full
+    return max(math.floor(10 * (field_room_cm(spec) - v * look_duration_s(spec, look))) / 10, 0.0)
+
+
+def check_in_view(spec: PlantSpec, look: LookSettings, motions) -> None:
+    """SpecError unless the disk stays inside the camera's field for the whole look (the
+    images a trial takes from home), wherever the settings may start it: a linear motion
+    from start_box_cm off home moving away for the look; the circle about its centre."""
+    cam, geo, tg = spec.camera, spec.geometry, spec.targets
+    half = [n / 2 / cam.px_per_cm_full for n in cam.full_size_px]  # the field's half-width, half-height at the table
+    room = field_room_cm(spec)
+    look_s = look_duration_s(spec, look)
+    if any(m.startswith("linear") for m in motions):
+        v = tg.linear_speed_px_s / cam.px_per_cm_full
+        reach = float(look.start_box_cm) + v * look_s
+        if reach > room:
+            v_max = max(room - float(look.start_box_cm), 0.0) / look_s * cam.px_per_cm_full
+            raise SpecError(f"targets.linear_speed_px_s = {tg.linear_speed_px_s:g} takes the disk out of the "
+                            f"{2 * half[0]:g} x {2 * half[1]:g} cm field during the {look_s:.2f} s look (it may start "
+                            f"{look.start_box_cm:g} cm off home): at most {v_max:.0f} px/s is allowed here")
+    if "circular" in motions:
+        off = math.hypot(tg.circle_centre_xy_cm[0] - geo.home_xyz_cm[0], tg.circle_centre_xy_cm[1] - geo.home_xyz_cm[1])
+        if off + tg.circle_radius_cm > room:
+            raise SpecError(f"targets.circle_radius_cm = {tg.circle_radius_cm:g} with the shaft {off:.1f} cm off home "
+                            f"leaves the field: radius + offset must be at most {room:.1f} cm")
+
+
+def snap_spacing_s(spec: PlantSpec, interval_s: float) -> float:
+    """The time from one snap of a look to the next: the frame's readout, the program's
+    wait, then the next field sync (17/60 s for the thesis's 0.25 s)."""
+    cam = spec.camera
+    fields = (interval_s + max(1, int(cam.readout_frames)) / cam.fps) * cam.sync_hz
+    return math.ceil(fields - 1e-9) / cam.sync_hz
+
+
+def linear_displacement_px(spec: PlantSpec, look: LookSettings) -> float:
+    """How far a linear motion moves from the look's first image to its last, zoomed px
+    (the unit of the listing's change test)."""
+    return spec.targets.linear_speed_px_s * (look.images - 1) * snap_spacing_s(spec, look.interval_s) / spec.camera.zoom
+
+
+def circular_displacement_px(spec: PlantSpec, look: LookSettings) -> float:
+    """The smallest larger component, max(|dx|, |dy|), of the circle's move from the look's
+    first image to its last, zoomed px: its chord 2 r sin(w t / 2) where it runs at 45
+    degrees to both axes (chord / sqrt 2); the listing's change test compares both."""
+    tg, cam = spec.targets, spec.camera
+    r_px = tg.circle_radius_cm * cam.px_per_cm_full / cam.zoom
+    t = (look.images - 1) * snap_spacing_s(spec, look.interval_s)
+    return 2 * r_px * math.sin(2 * math.pi * tg.circle_rpm / 60 * t / 2) / math.sqrt(2)
+
+
+def check_change_threshold(spec: PlantSpec, look: LookSettings, motions) -> None:
+    """SpecError when the listing's change test would call a moving object still: "still"
+    is |DX| and |DY| both below the threshold, on INTEGER centres, so the threshold must be
+    below the smallest whole-pixel displacement each motion shows from image 1 to image 3:
+    floor of the linear motion's, floor of the circle's larger component where it is
+    least (one pixel lower still when a centre flickers)."""
+    if look.estimator != "thesis":
+        return
+    checks = []
+    if any(m.startswith("linear") for m in motions):
+        checks.append(("linear motion's", linear_displacement_px(spec, look),
+                       f"targets.linear_speed_px_s = {spec.targets.linear_speed_px_s:g}"))
+    if "circular" in motions:
+        checks.append(("circle's larger component of", circular_displacement_px(spec, look),
+                       f"a {spec.targets.circle_radius_cm:g} cm circle at {spec.targets.circle_rpm:g} rpm"))
+    for what, d, why in checks:
+        if look.change_px >= math.floor(d):
+            raise SpecError(f"change_px = {look.change_px} is not below the {what} {d:.2f} zoomed px from image 1 to "
+                            f"image 3 ({why}), {math.floor(d)} in whole pixels: the listing's change test would call "
+                            f"the moving object still; use at most {math.floor(d) - 1}")

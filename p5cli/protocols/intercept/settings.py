@@ -1,0 +1,108 @@
+"""Table 4.2's look settings (experiments/intercept.toml) and their checks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...estimation.predictors import PREDICTORS
+from ...settings import SettingsError
+
+
+#: Table 4.2's target motions (linear along base x or y, the circle): the one definition.
+MOTIONS = ("linear-x", "linear-y", "circular")
+
+
+#: The predictors a look-then-move trial can use (``p5cli.estimation.predictors``).
+ESTIMATORS = PREDICTORS
+
+
+MAX_HORIZON_S = 60.0
+
+
+MAX_INTERVAL_S = 5.0
+
+
+IMAGES_RANGE = (2, 100)
+
+
+MAX_LATENCY_S = 10.0
+
+
+@dataclass(frozen=True)
+class LookSettings:
+    """The look-then-move trial's settings (experiments/intercept.toml), checked here for
+    every caller: the CLI, ``p5 sweep``, timing and compare-estimators."""
+
+    images: int
+    interval_s: float
+    latency_s: float | str          # sim s of the calculation, or "measured" (this machine's wall time)
+    estimator: str
+    sigma_px: float
+    settle_s: float
+    start_box_cm: float
+    horizons_s: tuple[float, ...]
+    trials: int
+    change_px: int                  # the listing's change test, INTEGER zoomed px (illegible in the scan; see the TOML)
+    motions: tuple[str, ...] = ("linear-y", "linear-x")
+    loops: str = "chain"            # "chain": a row's loops in order on one plant, PREV carried (the thesis's run);
+                                    # "independent": every trial on a plant of its own from home, PREV = home
+
+    def __post_init__(self):
+        check_estimator(self.estimator, self.images)
+        if self.change_px < 0:
+            raise SettingsError(f"change_px must be a whole number of pixels >= 0, not {self.change_px}")
+        check_images(self.images)
+        check_interval(self.interval_s)
+        check_latency(self.latency_s)
+        check_horizons(self.horizons_s)
+        for m in self.motions:
+            if m not in MOTIONS:
+                raise SettingsError(f"unknown motion {m!r}; choose from {', '.join(MOTIONS)}")
+        if self.trials < 1:
+            raise SettingsError(f"trials must be at least 1, not {self.trials}")
+        if self.loops not in LOOPS:
+            raise SettingsError(f"loops must be one of {', '.join(LOOPS)}, not {self.loops!r}")
+
+
+#: How a row's trials run (LookSettings.loops).
+LOOPS = ("chain", "independent")
+
+
+def check_estimator(estimator: str, images: int) -> None:
+    if estimator not in ESTIMATORS:
+        raise SettingsError(f"unknown estimator {estimator!r}; choose from {', '.join(ESTIMATORS)}", "--estimator")
+    if estimator.startswith("thesis") and images != 3:
+        raise SettingsError(f"the thesis's estimator takes exactly 3 images, not {images}; use --estimator cv, ca, "
+                            f"circle or select for more", "--images")
+
+
+def check_images(images) -> None:
+    lo, hi = IMAGES_RANGE
+    if isinstance(images, bool) or not isinstance(images, int) or not lo <= images <= hi:
+        raise SettingsError(f"images must be a whole number in [{lo}, {hi}], not {images!r}", "--images")
+
+
+def check_interval(interval_s) -> None:
+    if isinstance(interval_s, bool) or not isinstance(interval_s, (int, float)) or not 0 < interval_s <= MAX_INTERVAL_S:
+        raise SettingsError(f"the interval must be seconds in (0, {MAX_INTERVAL_S:g}], not {interval_s!r}", "--interval")
+
+
+def check_latency(latency_s) -> None:
+    if latency_s == "measured":
+        return
+    if isinstance(latency_s, bool) or not isinstance(latency_s, (int, float)) or not 0 <= latency_s <= MAX_LATENCY_S:
+        raise SettingsError(f"{latency_s!r}: use 'thesis' (experiments/intercept.toml's), 'measured' (this machine's "
+                            f"wall time) or seconds in [0, {MAX_LATENCY_S:g}]", "--latency")
+
+
+def horizon_error(shown: str) -> str:
+    return (f"{shown} is not an estimation time in seconds in (0, {MAX_HORIZON_S:g}]; e.g. --horizon 5 or "
+            f"--horizon 3,5,7,9")
+
+
+def check_horizons(horizons) -> None:
+    if not horizons:
+        raise SettingsError("give at least one estimation time", "--horizon")
+    for h in horizons:
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0 < h <= MAX_HORIZON_S:
+            raise SettingsError(horizon_error(repr(h)), "--horizon")

@@ -1,0 +1,328 @@
+"""One Table 4.2 trial and a row's chain of them: look, calculate, move, the final snap
+(thesis ch. IV p. 72-75 and the listing)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ...calibration import Calibration
+from ...estimation import catch_up_hold
+from ...estimation.predictors import make_predictor
+from ...estimation.thesis import catch_up, listing_estimate, listing_p
+from ...kinematics import fk, home_joints, UnreachableError, working_joints
+from ...plant import Plant, PlantSpec
+from ...plant.targets import thesis_circular, thesis_linear
+from ...seeding import derive_seed
+from ...vision import crosshairs_centre, zoomed_to_centred
+from .look import check_change_threshold, check_in_view, row_name
+from .settings import LookSettings, MOTIONS
+
+
+@dataclass(frozen=True)
+class LookTask:
+    """One look-then-move trial: the plant, calibration, seed and the settings it runs."""
+
+    spec: PlantSpec
+    calibration: Calibration
+    trial: int
+    seed: int
+    motion: str
+    horizon_s: float
+    images: int
+    interval_s: float
+    latency_s: float | str
+    estimator: str
+    sigma_px: float
+    settle_s: float
+    start_box_cm: float
+    change_px: int
+    row: str = ""
+
+
+def look_task(spec: PlantSpec, cal: Calibration, look: LookSettings, trial: int, seed: int, motion: str,
+              horizon_s: float, row: str = "") -> LookTask:
+    """The task of one trial with ``look``'s settings."""
+    return LookTask(spec, cal, trial, seed, motion, float(horizon_s), int(look.images), float(look.interval_s),
+                    look.latency_s, look.estimator, float(look.sigma_px), float(look.settle_s),
+                    float(look.start_box_cm), int(look.change_px), row)
+
+
+def draw_motion(spec: PlantSpec, motion: str, rng: np.random.Generator, start_box_cm: float, t0_s: float):
+    """The trial's target motion: a linear start and direction, or a circle phase, from ``rng``."""
+    hx, hy = spec.geometry.home_xyz_cm[:2]
+    if motion == "circular":
+        return thesis_circular(spec, phase0_rad=float(rng.uniform(0, 2 * math.pi)), t0_s=t0_s)
+    if motion not in ("linear-x", "linear-y"):
+        raise ValueError(f"unknown motion {motion!r}; choose from {', '.join(MOTIONS)}")
+    start = (hx + rng.uniform(-start_box_cm, start_box_cm), hy + rng.uniform(-start_box_cm, start_box_cm))
+    direction = 1.0 if rng.random() < 0.5 else -1.0
+    return thesis_linear(spec, motion[-1], start, direction, t0_s)
+
+
+def centre_px(frame, integer: bool = False):
+    """The disk's cross-hairs centre in full-frame centred px (the listing's camera
+    coordinates), or None; ``integer``: from the INTEGER zoomed centre the listing had."""
+    c = crosshairs_centre(frame.binary, integer=integer)
+    return None if c is None else zoomed_to_centred(np.array(c, dtype=float))
+
+
+def listing_path(task: LookTask) -> bool:
+    """Whether the trial runs the listing as it ran (estimator "thesis"): INTEGER zoomed
+    centres end to end, the change test and the catch-up mode."""
+    return task.estimator == "thesis"
+
+
+def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm=None):
+    """The images to joint angles (the timed part): centres, estimate, calibration, IK.
+
+    Estimator "thesis" is the listing as it ran (``estimation.thesis.listing_estimate``):
+    INTEGER zoomed centres, the change test, the estimate in zoomed px and only then the
+    P vector's full-frame px; a still object goes to the catch-up mode (``catch_up``),
+    whose PREV starts at home, the program's initial value.  The others work on the
+    fractional centres' full-frame px with the frames' exposure times.  The prediction is
+    for ``horizon_s`` after the last image.  ``prev_xy_cm``: the listing's PREV, where the
+    program last sent the arm (base x, y cm; None: the pose of ``T_base_link5``, home,
+    the program's initial value).  Returns (q, predicted px, base target, status,
+    branch, pbuf): branch "estimate", "catch-up" (the arm sent to PREV, or where the object
+    was last seen when that is outside PREV's box) or "catch-up hold" (that point is where
+    the arm already is: it stays); pbuf the listing's INTEGER centres (None off the
+    listing's path)."""
+    pbuf = None
+    if listing_path(task):
+        pbuf = [crosshairs_centre(f.binary, integer=True) for f in frames]
+        if any(c is None for c in pbuf):
+            return None, None, None, "lost", "", pbuf
+        branch, eav = listing_estimate(pbuf, task.interval_s, task.horizon_s, task.change_px)
+        pred = listing_p(eav)
+        target = cal.pointer_target(pred, T_base_link5)
+        if branch == "still":
+            here = T_base_link5[:2, 3]
+            prev = here if prev_xy_cm is None else np.asarray(prev_xy_cm, dtype=float)
+            target, _prev = catch_up(target, prev)
+            branch = "catch-up hold" if np.array_equal(target, here) else "catch-up"
+    else:
+        branch, obs = "estimate", []
+        for f in frames:
+            c = centre_px(f)
+            if c is None:
+                return None, None, None, "lost", "", pbuf
+            obs.append(c)
+        t = np.array([f.t_s for f in frames]) - frames[-1].t_s
+        predictor = make_predictor(task.estimator, sigma_px=task.sigma_px, dt_s=task.interval_s)
+        pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
+        target = cal.pointer_target(pred, T_base_link5)
+    try:
+        q = working_joints(*target)
+    except UnreachableError:
+        return None, pred, target, "unreachable", branch, pbuf
+    return q, pred, target, "ok", branch, pbuf
+
+
+def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None,
+                  prev_xy_cm=None) -> dict:
+    """Setup, images, calculation, latency, guard and move; leaves the plant after the move.
+    The look's clean images are left in ``plant.frames_seen``; given ``look_frames`` (those
+    of a run with the same seed), the look uses them instead of rendering again.
+    ``prev_xy_cm``: the listing's PREV (None: home).  The record's ``prev_x_cm``,
+    ``prev_y_cm`` are the PREV the loop leaves: where the arm was sent (unchanged when it
+    was not sent anywhere)."""
+    spec, cal = plant.spec, task.calibration
+    plant.frames_seen, plant.frames_given = [], list(look_frames or [])
+    plant.laser_on = False  # the pointer's pixel is known from the calibration
+    q_home = home_joints()
+    plant.step(task.settle_s)
+    target_motion = draw_motion(spec, task.motion, rng, task.start_box_cm, plant.now)
+    plant.place_object(target_motion)
+    frames = []
+    for k in range(int(task.images)):
+        if k:
+            plant.step(task.interval_s)
+        frames.append(plant.snap())
+    plant.frames_given = []
+    t3 = frames[-1].t_s
+    T05 = fk(q_home)  # the pose the program commanded
+    t_wall = time.perf_counter()
+    q, pred, target, status, branch, pbuf = calculate(frames, cal, T05, task, prev_xy_cm)
+    calc_wall_s = time.perf_counter() - t_wall
+    look = look_differences(frames if pbuf is None else None, pbuf)
+    latency = calc_wall_s if task.latency_s == "measured" else float(task.latency_s)
+    plant.step(latency)
+    # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
+    if task.motion == "linear-x":
+        direction = math.copysign(1.0, target_motion.vx_cm_s)
+    elif task.motion == "linear-y":
+        direction = -math.copysign(1.0, target_motion.vy_cm_s)
+    else:
+        direction = math.nan
+    rec = {"status": status, "direction_px": direction, "t_images_s": [round(f.t_s, 6) for f in frames], "t3_s": t3,
+           "calc_wall_s": calc_wall_s, "latency_s": latency,
+           "pred_x": pred[0] if pred is not None else math.nan, "pred_y": pred[1] if pred is not None else math.nan,
+           "target_x_cm": target[0] if target is not None else math.nan,
+           "target_y_cm": target[1] if target is not None else math.nan,
+           "hold": False, "move_s": math.nan, "settled": False, "branch": branch, **look}
+    prev = T05[:2, 3] if prev_xy_cm is None else np.asarray(prev_xy_cm, dtype=float)
+    rec.update(prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]))
+    if status != "ok":
+        return rec
+    rec.update(prev_x_cm=float(target[0]), prev_y_cm=float(target[1]))  # UPDATE PREV VALUES: where the arm is sent
+    if branch == "catch-up hold" or (not listing_path(task) and catch_up_hold(target, T05[:2, 3])):
+        rec.update(hold=True, move_s=0.0, settled=True)
+        return rec
+    res = plant.move_to(q)
+    rec.update(move_s=res.duration_s, settled=res.settled)
+    return rec
+
+
+def look_differences(frames, centres=None) -> dict:
+    """The look's INTEGER cross-hairs centres (zoomed px, the listing's) as the estimator
+    sees them: ``d2_x``, ``d2_y``, the second difference c_last - 2 c_mid + c_first of the
+    last three images (non-zero: an "event", which the thesis's estimator multiplies by
+    T/dT), and ``d13_x``, ``d13_y``, the displacement from the first image to the last;
+    NaN when a frame lost the disk.  ``centres``: those centres already found (the
+    listing's pbuf), else they are found in ``frames``."""
+    if centres is None:
+        centres = [crosshairs_centre(f.binary, integer=True) for f in frames[-3:]]
+    cs = list(centres)[-3:]
+    if len(cs) < 3 or any(c is None for c in cs):
+        return {"d2_x": math.nan, "d2_y": math.nan, "d13_x": math.nan, "d13_y": math.nan}
+    (x1, y1), (x2, y2), (x3, y3) = cs
+    return {"d2_x": x3 - 2 * x2 + x1, "d2_y": y3 - 2 * y2 + y1, "d13_x": x3 - x1, "d13_y": y3 - y1}
+
+
+def intercept_trial(task: LookTask) -> dict:
+    """One Table 4.2 trial: look, move, wait until ``horizon_s`` after the last image, snap;
+    err = object centre minus the laser's calibrated pixel (full-frame px)."""
+    return _intercept(task)[0]
+
+
+@dataclass(frozen=True)
+class RowTask:
+    """A row's loops run as the thesis's modified program ran them (ch. IV): one after
+    another on one plant, "the robot directed back to its home position" after each, the
+    listing's PREV carried from loop to loop.  The plant is seeded with the first loop's
+    seed, so the chain's first loop is that trial run alone."""
+
+    loops: tuple[LookTask, ...]
+
+    @property
+    def spec(self) -> PlantSpec:
+        return self.loops[0].spec
+
+    @property
+    def seed(self) -> int:
+        return self.loops[0].seed
+
+
+def row_tasks(tasks: list[LookTask], loops: str) -> list:
+    """``tasks`` (in row order) as ``loops`` runs them: one RowTask per row ("chain") or
+    the trials themselves ("independent")."""
+    if loops == "independent":
+        return list(tasks)
+    rows: dict[str, list[LookTask]] = {}
+    for t in tasks:
+        rows.setdefault(t.row, []).append(t)
+    return [RowTask(tuple(v)) for v in rows.values()]
+
+
+def row_or_trial(task) -> list[dict] | dict:
+    """A runner task of the Table 4.2 commands: a row's chain (its records) or one trial."""
+    return row_chain(task) if isinstance(task, RowTask) else intercept_trial(task)
+
+
+def row_chain(task: RowTask) -> list[dict]:
+    """The row's records in loop order.  Between loops the arm moves home (a real move;
+    ``home_s``) and the next loop's setup waits its ``settle_s`` there as the first did; each
+    loop draws its own target motion from its own seed (the object set going again), so a
+    loop differs from its trial run alone only by where the plant was left and by PREV."""
+    q_home = home_joints()
+    records, prev = [], None
+    with Plant(seed=task.seed, spec=task.spec) as plant:
+        for k, loop in enumerate(task.loops):
+            home_s = plant.move_to(q_home).duration_s if k else 0.0
+            t_start = plant.now
+            rec, _seen = _loop(loop, plant, None, prev)
+            prev = (rec["prev_x_cm"], rec["prev_y_cm"])
+            records.append({**rec, "home_s": home_s, "t_start_s": t_start})
+    return records
+
+
+@dataclass(frozen=True)
+class BranchTask:
+    """One look and every estimator in ``estimators`` applied to it: ``look`` is the first
+    estimator's trial; the others are the same trial with their own estimator."""
+
+    look: LookTask
+    estimators: tuple[str, ...]
+
+    @property
+    def spec(self) -> PlantSpec:
+        return self.look.spec
+
+    @property
+    def seed(self) -> int:
+        return self.look.seed
+
+
+def branch_trial(task: BranchTask) -> list[dict]:
+    """``intercept_trial`` for each estimator, the look rendered once: each later run of the
+    same seed is given the first run's look images (``Plant.frames_given``), so every
+    record is the one its own trial gives."""
+    records, frames = [], None
+    for est in task.estimators:
+        rec, seen = _intercept(replace(task.look, estimator=est), frames)
+        frames = seen if frames is None else frames
+        records.append(rec)
+    return records
+
+
+def _intercept(task: LookTask, look_frames: list | None = None) -> tuple[dict, list]:
+    """The trial's record, and the look's clean images: one loop on a plant of its own."""
+    with Plant(seed=task.seed, spec=task.spec) as plant:
+        return _loop(task, plant, look_frames)
+
+
+def _loop(task: LookTask, plant: Plant, look_frames: list | None = None, prev_xy_cm=None) -> tuple[dict, list]:
+    """One loop of the program on ``plant`` with the arm at home: look, move, wait until
+    ``horizon_s`` after the last image, snap, the error; the record and the look's images."""
+    cal = task.calibration
+    rng = np.random.default_rng([task.seed, 1])
+    t0 = plant.now
+    rec = look_and_move(task, plant, rng, look_frames, prev_xy_cm)
+    seen, plant.frames_seen = plant.frames_seen, None
+    err = (math.nan, math.nan)
+    if rec["status"] == "ok":
+        plant.step(max(0.0, rec["t3_s"] + task.horizon_s - plant.now))
+        frame = plant.snap()
+        c = centre_px(frame, integer=listing_path(task))
+        if c is None:
+            rec["status"] = "lost"
+        else:
+            err = tuple(c - cal.laser_px)
+        rec["t_final_s"] = frame.t_s
+    ox, oy = plant.object_xy()
+    sim_s = plant.now - t0
+    motion = task.motion
+    return {"row": task.row, "trial": task.trial, "seed": task.seed, "motion": motion.split("-")[0],
+            "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task.horizon_s,
+            "status": rec["status"], "err_x": err[0], "err_y": err[1], "estimator": task.estimator,
+            "images": task.images, "interval_s": task.interval_s,
+            **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},
+            "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}, seen
+
+
+def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,
+               trials: int | None = None) -> list[LookTask]:
+    """One task per (motion, horizon, trial), in Table 4.2's row order; each trial's seed
+    derives from (seed, row name, trial index) alone, so every estimator and look sees
+    the same trials."""
+    motions = look.motions if motions is None else motions
+    horizons = look.horizons_s if horizons is None else horizons
+    n = look.trials if trials is None else trials
+    check_in_view(spec, look, motions)
+    check_change_threshold(spec, look, motions)
+    return [look_task(spec, cal, look, i, derive_seed(seed, "intercept", row_name(m, T), i), m, T, row_name(m, T))
+            for m in motions for T in horizons for i in range(n)]
