@@ -39,7 +39,7 @@ BUCKETS = [
     ("physics steps", ("arm.py:physics_step", "world.py:_advance", "p5cli/plant/scene.py", "p5cli/plant/targets.py",
                        "arm.py:_camac_tick", "arm.py:counts_of", "arm.py:step", "arm.py:_refresh")),
     ("start-up", ("world.py:__init__", "world.py:_build_world", "p5cli/plant/urdf.py", "gripper.py:__init__",
-                  "arm.py:__init__", "world.py:_take_client", "world.py:_give_client", "world.py:close")),
+                  "arm.py:__init__", "clients.py:take_client", "clients.py:give_client", "world.py:close")),
     ("vision", ("p5cli/vision/", "scipy/ndimage", "p5cli/servo/tracker.py", "attempt.py:find_blob")),
     ("camera noise", ("camera.py:expose", "camera.py:binarise", "camera.py:rgb_to_grey", "world.py:_depth_cm",
                       "world.py:_table_depth_cm")),

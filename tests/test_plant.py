@@ -355,3 +355,20 @@ def test_the_gears_numbers_are_checked(spec, tmp_path):
         spec.with_overrides({"play": {"backlash_rad": [0.001, 0.001, 0.01, 0.001, 0.001]}})
     with pytest.raises(SpecError, match="play. model must be one of gear, rigid"):
         spec.with_overrides({"play": {"model": "elastic"}})
+
+
+def test_the_client_pool_never_hands_out_a_dead_client():
+    """A pooled PyBullet client whose server went away is dropped, not given to the next
+    plant (it once failed a later test with "Not connected to physics server")."""
+    import pybullet as pb
+
+    from p5cli.plant import Plant, clients, load_spec
+
+    spec = load_spec("documented")
+    with Plant(seed=0, spec=spec):
+        pass
+    dead = clients._FREE_CLIENTS[-1]
+    pb.disconnect(physicsClientId=dead._client)
+    with Plant(seed=0, spec=spec) as plant:
+        assert plant._bc is not dead
+        plant.step(0.01)

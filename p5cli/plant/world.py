@@ -13,10 +13,7 @@ class's API.  The table top is the plane z = 0 (the thesis places objects at z =
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,100 +22,26 @@ from ._quiet import quiet_fds
 
 with quiet_fds():
     import pybullet as pb
-    from pybullet_utils.bullet_client import BulletClient
 
 from ..kinematics import check_joint_limits, home_joints
 from ..faults import FaultInjector
-from .arm import CamacDrive, MoveResult, movable_joints
+from .arm import CamacDrive, MoveResult
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
 from .spec import PlantSpec, SpecError, load_spec
 from .gripper import Gripper
 from .scene import TableScene, pose_matrix
 from .targets import Static
-from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, ROTOR_JOINTS, write_p5_urdf
+from .clients import GuiError, give_client, gui_on, take_client, use_gui
+from .robot import load_p5, rotor_inertias
+from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, ROTOR_JOINTS
+
+#: ``p5 --gui``'s switch and its error, as the CLI and the runner reach them (p5cli.plant.clients).
+__all__ = ["Plant", "Frame", "filming", "GuiError", "gui_on", "use_gui", "rotor_inertias"]
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0
 #: The table top's grey by (table colour, lighting, image size): see ``Plant._table_grey``.
 _TABLE_GREY: dict = {}
-#: Emptied PyBullet clients kept for the next plants of this process (at most ``_MAX_FREE``).
-_FREE_CLIENTS: list = []
-_MAX_FREE = 4
-
-
-#: ``p5 --gui``: whether the next client opens PyBullet's window, and the one open.
-_GUI = {"wanted": False, "client": None}
-
-
-class GuiError(RuntimeError):
-    """The simulator's window cannot be opened here (one line: why)."""
-
-
-def use_gui(on: bool = True) -> None:
-    """Make the next plant's PyBullet client the GUI window (``p5 --gui``): the same
-    physics and the camera's same TinyRenderer, so the numbers are DIRECT mode's."""
-    _GUI["wanted"] = bool(on)
-
-
-def gui_on() -> bool:
-    return _GUI["wanted"]
-
-
-def _take_client() -> BulletClient:
-    if _FREE_CLIENTS:
-        return _FREE_CLIENTS.pop()
-    if _GUI["wanted"] and _GUI["client"] is None:
-        try:
-            bc = BulletClient(connection_mode=pb.GUI)
-        except Exception as exc:  # no GL context, no window system
-            raise GuiError(f"--gui could not open PyBullet's window ({exc}); run without --gui") from None
-        _GUI["client"] = bc
-        return bc
-    with quiet_fds():
-        return BulletClient(connection_mode=pb.DIRECT)
-
-
-def _give_client(bc: BulletClient) -> None:
-    if len(_FREE_CLIENTS) < _MAX_FREE:
-        bc.resetSimulation()
-        _FREE_CLIENTS.append(bc)
-    else:
-        bc.disconnect()
-
-
-def _load_p5(bc: BulletClient, spec: PlantSpec, gripper: bool, rotor_inertia=None) -> int:
-    """The P-5's URDF (``urdf.p5_urdf``) loaded into ``bc``; its body id."""
-    fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
-    os.close(fd)
-    try:
-        write_p5_urdf(spec, path, gripper, rotor_inertia)
-        return bc.loadURDF(path, [0, 0, 0], useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE)
-    finally:
-        os.unlink(path)
-
-
-@functools.lru_cache(maxsize=64)
-def rotor_inertias(spec: PlantSpec, gripper: bool) -> tuple[float, ...]:
-    """Each motor's rotor inertia through its gear, kg m^2: ``[play] rotor_inertia_ratio``
-    times its link's inertia at home (the mass matrix's diagonal at that joint: the link and
-    all it carries, the bracket and the hand included).  Computed once per plant, in a
-    client of its own, on the arm without rotors (they sit in the base and change no link's)."""
-    with quiet_fds():
-        bc = BulletClient(connection_mode=pb.DIRECT)
-    try:
-        robot = _load_p5(bc, spec, gripper)
-        movable = movable_joints(bc, robot)
-        names = [bc.getJointInfo(robot, j)[1].decode() for j in movable]
-        q = [0.0] * len(movable)
-        for name, v in zip(ARM_JOINTS, home_joints()):
-            q[names.index(name)] = float(v)
-        M = bc.calculateMassMatrix(robot, q)
-        return tuple(float(r) * float(M[names.index(n)][names.index(n)])
-                     for n, r in zip(ARM_JOINTS, spec.play.rotor_inertia_ratio))
-    finally:
-        bc.disconnect()
-
-
 #: A fragment this close to the table's plane (relative depth) counts as meeting it.
 _TIE = 2e-5
 
@@ -187,7 +110,7 @@ class Plant:
         cam_ss, dist_ss, wander_ss = np.random.SeedSequence(self.seed).spawn(3)
         self.intrinsics = Intrinsics.from_spec(self.spec)
         self.vidicon = Vidicon(self.spec, np.random.default_rng(cam_ss))
-        self._bc = _take_client()
+        self._bc = take_client()
         self._closed = False
         self.recorder = _FILMING[-1] if _FILMING else None  # p5 record's, while one films (``filming``)
         self.last_frame = None  # the last frame snapped
@@ -240,7 +163,7 @@ class Plant:
         scene.build_ground(bc, spec)
         geared = spec.play.model == "gear"
         rotors = rotor_inertias(spec, scene.needs_hand) if geared else None
-        self.robot = _load_p5(bc, spec, scene.needs_hand, rotors)
+        self.robot = load_p5(bc, spec, scene.needs_hand, rotors)
         names = {bc.getJointInfo(self.robot, j)[1].decode(): j for j in range(bc.getNumJoints(self.robot))}
         self._arm_idx = [names[n] for n in ARM_JOINTS]
         self._mount_idx = [names[n] for n in MOUNT_JOINTS]
@@ -511,7 +434,7 @@ class Plant:
         the next plant in this process (a fresh connection costs more than the reset)."""
         if not self._closed:
             self._closed = True
-            _give_client(self._bc)
+            give_client(self._bc)
 
     def __enter__(self) -> "Plant":
         return self

@@ -1,0 +1,63 @@
+"""PyBullet clients for the plants of this process: a small pool of emptied DIRECT
+clients (a new plant takes one instead of connecting again), and ``p5 --gui``'s switch
+to PyBullet's window (the same physics and the camera's same TinyRenderer, so the
+numbers are DIRECT mode's)."""
+
+from __future__ import annotations
+
+from ._quiet import quiet_fds
+
+with quiet_fds():
+    import pybullet as pb
+    from pybullet_utils.bullet_client import BulletClient
+
+#: Emptied PyBullet clients kept for the next plants of this process (at most ``_MAX_FREE``).
+_FREE_CLIENTS: list = []
+_MAX_FREE = 4
+
+
+#: ``p5 --gui``: whether the next client opens PyBullet's window, and the one open.
+_GUI = {"wanted": False, "client": None}
+
+
+class GuiError(RuntimeError):
+    """The simulator's window cannot be opened here (one line: why)."""
+
+
+def use_gui(on: bool = True) -> None:
+    """Make the next plant's PyBullet client the GUI window (``p5 --gui``): the same
+    physics and the camera's same TinyRenderer, so the numbers are DIRECT mode's."""
+    _GUI["wanted"] = bool(on)
+
+
+def gui_on() -> bool:
+    return _GUI["wanted"]
+
+
+def take_client() -> BulletClient:
+    """A client for a new plant: a pooled one, the GUI window once when asked, else a new DIRECT one."""
+    while _FREE_CLIENTS:
+        bc = _FREE_CLIENTS.pop()
+        if bc.isConnected():
+            return bc
+        # its server went away: drop it, and forget its id, which PyBullet hands to the next
+        # connection (the wrapper's __del__ would otherwise disconnect that one)
+        bc._client = -1
+    if _GUI["wanted"] and _GUI["client"] is None:
+        try:
+            bc = BulletClient(connection_mode=pb.GUI)
+        except Exception as exc:  # no GL context, no window system
+            raise GuiError(f"--gui could not open PyBullet's window ({exc}); run without --gui") from None
+        _GUI["client"] = bc
+        return bc
+    with quiet_fds():
+        return BulletClient(connection_mode=pb.DIRECT)
+
+
+def give_client(bc: BulletClient) -> None:
+    """Back to the pool, emptied (or disconnected when the pool is full)."""
+    if len(_FREE_CLIENTS) < _MAX_FREE:
+        bc.resetSimulation()
+        _FREE_CLIENTS.append(bc)
+    else:
+        bc.disconnect()
