@@ -1,0 +1,105 @@
+"""The fit's objective: the thesis's statistics, each training statistic's sampling variance,
+and the loss (a sum of squared log ratios weighted by it)."""
+
+from __future__ import annotations
+
+import math
+
+import functools
+import numpy as np
+import pandas as pd
+
+from ..config import SpecError
+
+
+#: The thesis's trial counts behind its statistics (Table 4.2 rows, the repeatability).
+THESIS_TRIALS = 100
+
+
+#: A simulated statistic below this fraction of the thesis's counts as this fraction (loss_terms).
+FLOOR = 0.1
+
+
+#: A loss for a candidate that could not give a training statistic (a row of lost trials).
+FAILED_LOSS = 1.0e4
+
+
+#: The move time as a training statistic: the mean sim time of the training rows' moves (the
+#: timing experiment's statistic, which averages every row, is held out with those rows).
+MOVE_TIME = "timing | 1000 runs | robot_move_time"
+
+
+#: Its sampling variance of log: a move time's spread over moves of a few to twenty cm,
+#: about a fifth of its mean (cv), over n moves of a row ...
+MOVE_TIME_CV = 0.2
+
+
+#: ... plus the difference between the training rows' moves and the thesis's average over
+#: every row and horizon (longer horizons, longer moves): a tenth, as a log's std.
+MOVE_TIME_ROWS = 0.1
+
+
+# ------------------------------------------------------------------ statistics
+@functools.lru_cache(maxsize=1)
+def thesis_statistics() -> dict[str, float]:
+    """Every statistic the thesis reports that a point's experiments compare (name ->
+    thesis value; read once per process, read only), named as in the comparison files:
+    "experiment | row | quantity", each experiment's rows of its own thesis table (the
+    interception's linear and circular blocks split by their rows' motion)."""
+    from ..protocols import EXPERIMENTS
+    from ..reference import thesis_tables
+    from ..sensitivity import POINT_EXPERIMENTS
+
+    t = thesis_tables()
+    out = {}
+    for exp in POINT_EXPERIMENTS:
+        for r in t[t.table == EXPERIMENTS[exp].table].itertuples():
+            if exp.startswith("intercept") and (r.row.startswith("circular") != (exp == "intercept-circular")):
+                continue
+            out[f"{exp} | {r.row} | {r.quantity}"] = float(r.value)
+    return out
+
+
+def log_variance(stat: str, counts: dict) -> float:
+    """The variance of log(simulated / thesis) from sampling alone, at ``counts`` and the
+    thesis's own counts: a standard deviation over n trials, 1 / (2 (n - 1)); a mean |error|
+    over n trials, cv^2 / n with cv the thesis's own std / mean of that row and axis; Table
+    4.1's average sigma, the thesis's spread of log sigma over its 10 runs over the number
+    of runs averaged (5 per run letter in the simulation, 10 in the thesis)."""
+    thesis = thesis_statistics()
+    exp, row, q = stat.split(" | ")
+    if exp == "static-imaging":
+        per_run = [math.log(v) for k, v in thesis.items()
+                   if k.startswith("static-imaging | ") and k.endswith(f" | {q}") and " | average | " not in k]
+        v = float(np.var(per_run, ddof=1))
+        return v / (5 * len(counts["static_runs"])) + v / len(per_run)
+    n = counts["repeatability_trials"] if exp == "repeatability" else counts["intercept_trials"]
+    if stat == MOVE_TIME:
+        return MOVE_TIME_CV ** 2 * (1 / n + 1 / 1000) + MOVE_TIME_ROWS ** 2
+    if q.startswith("std"):
+        return 1 / (2 * (n - 1)) + 1 / (2 * (THESIS_TRIALS - 1))
+    if q.startswith("mean_err_"):
+        cv = thesis[f"{exp} | {row} | std_{q[-1]}"] / thesis[stat]
+        return cv ** 2 * (1 / n + 1 / THESIS_TRIALS)
+    raise SpecError(f"no sampling variance known for training statistic {stat!r}")
+
+
+def loss_terms(stats: pd.Series, training, counts: dict) -> pd.DataFrame:
+    """One line per training statistic: simulated, thesis, ratio, log-variance, and the term
+    (log ratio)^2 / variance; a statistic the candidate could not give has term FAILED_LOSS."""
+    thesis = thesis_statistics()
+    rows = []
+    for stat in training:
+        sim = float(stats.get(stat, math.nan))
+        th = thesis[stat]
+        var = log_variance(stat, counts)
+        if not math.isfinite(sim):
+            term = FAILED_LOSS
+        else:
+            # a statistic below a tenth of the thesis's (a zero scatter: an integer centre that never flipped)
+            # counts as a tenth: far off, yet finite and not outweighing every other term
+            term = math.log(max(sim, FLOOR * th) / th) ** 2 / var
+        exp, row, q = stat.split(" | ")
+        rows.append({"experiment": exp, "row": row, "quantity": q, "simulated": sim, "thesis": th,
+                     "ratio": sim / th if math.isfinite(sim) else math.nan, "log_variance": var, "term": term})
+    return pd.DataFrame(rows)

@@ -1,0 +1,93 @@
+"""The identified plant file: plant.toml with the fitted values written in, each with its
+range's reason."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pandas as pd
+
+from ..config import read_toml
+from ..plant.spec import DOCUMENTED_PLANT_TOML
+from ..sensitivity import _FACTOR, point_setup
+from ..settings import settings_path, shown_path
+from .config import IdentifyConfig
+
+
+def range_reason(name: str) -> str:
+    """The reason its file gives for parameter ``name``'s admissible range (the comment on
+    its line in the [ranges] table of plant.toml or of its settings file)."""
+    m = _FACTOR.match(name)
+    path, key = (DOCUMENTED_PLANT_TOML, m.group(3)) if m.group(1) else (settings_path(m.group(7)), m.group(8))
+    in_ranges = False
+    lines = Path(path).read_text().splitlines()
+    for i, line in enumerate(lines):
+        if re.match(r"^\[ranges\]", line):
+            in_ranges = True
+        elif line.startswith("["):
+            in_ranges = False
+        elif in_ranges and re.match(rf"^{key}\s*=", line) and "#" in line:
+            parts = [line.split("#", 1)[1].strip()]
+            for more in lines[i + 1:]:  # its comment's continuation lines
+                if not re.match(r"^\s+#", more):
+                    break
+                parts.append(more.split("#", 1)[1].strip())
+            return " ".join(parts)
+    return ""
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    return repr(float(f"{v:.6g}"))
+
+
+def identified_plant_text(cfg: IdentifyConfig, params: pd.DataFrame, base) -> str:
+    """plant.toml's text with each fitted key's value replaced and a comment saying it was
+    identified and from what; the fitted program settings in ``[settings.NAME]`` tables."""
+    spec, changes = point_setup(cfg.parameters, list(params.fitted), base)
+    fitted = spec.as_dict()
+    doc = base.as_dict()
+    names = {}
+    for f in cfg.parameters:
+        m = _FACTOR.match(f.name)
+        if m.group(1):
+            names.setdefault((m.group(2), m.group(3)), []).append(f.name)
+    source = Path(base.source) if Path(base.source).exists() else DOCUMENTED_PLANT_TOML
+    lines = source.read_text().splitlines()
+    out = [f"# The plant identified by `p5 identify` ({shown_path(cfg.source)}): the documented plant.toml with the fitted",
+           "# values of its open parameters (each marked 'identified'), fitted inside their admissible ranges to",
+           "# the training statistics alone: " + "; ".join(cfg.training[:2]) + " ... (" + str(len(cfg.training)) +
+           " in all, results/identify/train.csv); every other number is a prediction (results/identify/heldout.csv).",
+           "# Written by p5 identify: regenerate it rather than editing it."]
+    section = None
+    for line in lines:
+        m = re.match(r"^\[(\w+)\]\s*$", line)
+        if m:
+            section = m.group(1)
+        k = re.match(r"^(\w+)(\s*=\s*)(\[[^\]]*\]|[^#\s]+)(\s*)(#.*)?$", line)
+        if k and section and (section, k.group(1)) in names and section in fitted:
+            key = k.group(1)
+            value = fitted[section][key]
+            bounds = "; ".join(c for c in params[params.name.isin(names[(section, key)])].comment if c)
+            comment = (f"# identified (from the training set): was {_toml_value(doc[section][key])}; "
+                       + (f"{bounds}; " if bounds else "") + (k.group(5) or "").lstrip("# "))
+            line = f"{key}{k.group(2)}{_toml_value(value)}   {comment}".rstrip()
+        out.append(line)
+    if changes:
+        out.append("")
+        out.append("# The program's open settings, identified with the plant (they override the settings files'")
+        out.append("# values when this plant runs without an explicit --settings file).")
+        for name, keys in changes.items():
+            out.append(f"[settings.{name}]")
+            for key, value in keys.items():
+                was = read_toml(settings_path(name), "settings")[key]
+                bounds = "".join(params[params.name == f"settings.{name}.{key}"].comment)
+                out.append(f"{key} = {_toml_value(value)}   # identified (from the training set): {name}.toml has "
+                           f"{_toml_value(was)}" + (f"; {bounds}" if bounds else ""))
+    return "\n".join(out) + "\n"
