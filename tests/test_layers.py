@@ -94,7 +94,7 @@ def test_no_import_cycles(graph):
 def test_the_checks_see_a_local_import_an_upward_one_and_a_loop(graph):
     """The graph holds function-local imports (the CLI imports the reproduction only inside
     its command), and the checks catch an experiment importing the report and a loop."""
-    assert "p5cli.reproduce" in graph.find_modules_directly_imported_by("p5cli.cli")
+    assert "p5cli.reproduce" in graph.find_modules_directly_imported_by("p5cli.cli.studies")
     g = grimp.ImportGraph()
     for m in ("p5cli.protocols.intercept", "p5cli.report", "p5cli.experiment", "p5cli.runner"):
         g.add_module(m)

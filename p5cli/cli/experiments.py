@@ -1,0 +1,141 @@
+"""Every experiment's command, generated from its declarations (``make_command``), and ``p5
+run``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import sys
+
+from ..experiment import Context
+from ..plant.spec import load_spec
+from ..runner import is_complete, output_folder, RunOptions, UsageError
+from ..settings import SettingsError
+from .group import _FAULTS_HELP, _faults_option, _PLANT_HELP, _scheduler_option, cli
+
+
+def _input_dest(need) -> str:
+    return "input_" + need.experiment.replace("-", "_")
+
+
+def _common_options(exp, out_default: str) -> list:
+    """The options every experiment command takes, from its declarations."""
+    opts = [] if exp.count is None else [
+        click.option("--trials", type=click.IntRange(min=1), default=None, help=exp.count_help)]
+    opts += [
+        click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+                     help="Experiment seed; every trial's seed derives from it and the trial's index."),
+        click.option("--out", default=out_default, show_default=True, type=click.Path(file_okay=False),
+                     help="Folder for the results."),
+        click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
+                     help="Run trials in this many processes (same numbers as 1)."),
+        click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
+                     help="Run trials on this Dask cluster instead (same numbers as 1 worker)."),
+        click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False),
+                     help=_PLANT_HELP),
+        click.option("--settings", "settings_file", type=click.Path(dir_okay=False),
+                     help=f"Settings file (default: the package's {exp.settings_name}.toml, = "
+                          f"experiments/{exp.settings_name}.toml)."),
+        click.option("--force", is_flag=True, help="Start over in a folder that already holds results."),
+        click.option("--resume", is_flag=True,
+                     help="Continue an interrupted run in --out (same options) from its trial journal."),
+        click.option("--faults", callback=_faults_option, metavar="KIND=P,...", help=_FAULTS_HELP),
+    ]
+    if exp.calibration:
+        opts.append(click.option("--calibration", "calibration_file", type=click.Path(dir_okay=False),
+                                 help="calibration.json to use (default: results/calibration/calibration.json)."))
+    for need in exp.inputs:
+        opts.append(click.option(need.option, _input_dest(need),
+                                 default=str(Path("results") / need.experiment), show_default=True,
+                                 type=click.Path(file_okay=False), help=need.help))
+    return opts + exp.options()
+
+
+def _progress(label: str):
+    """A progress-bar factory: ``factory(total)`` -> click.progressbar on stderr."""
+    return lambda total: click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
+
+
+def _echo_comparison(comp) -> None:
+    for r in comp.itertuples():
+        click.echo(f"  {r.row:>12} {r.quantity:<18} simulated {r.simulated:10.4g}   thesis {r.thesis:10.4g}"
+                   f"   ratio {r.ratio:6.3g}")
+
+
+def run_command(exp, o: dict) -> None:
+    """What every experiment command does: load the plant, settings and calibration, check
+    the folder and the inputs, run, print the comparison."""
+    from ..calibration import load_calibration
+    from ..runner import check_inputs, run_experiment
+
+    spec = load_spec(o["plant_file"]).with_faults(o["faults"])
+    try:
+        settings = exp.configure(exp.default_settings(o["settings_file"], spec), o)
+    except SettingsError as exc:
+        if exc.option is None:
+            raise
+        raise UsageError(str(exc), exc.option) from None
+    cal = load_calibration(o["calibration_file"], spec) if exp.calibration else None
+    ctx = Context(spec, o["seed"], settings, cal, {need.experiment: Path(o[_input_dest(need)]) for need in exp.inputs})
+    check_inputs(exp, ctx)  # before the output folder is touched
+    out_dir = output_folder(o["out"], o["force"], o["resume"])
+    if o["resume"] and is_complete(out_dir):
+        click.echo(f"{out_dir} holds a complete run; nothing to resume")
+        return
+    run = RunOptions(o["workers"], o["scheduler"], o["resume"], _progress(exp.name))
+    summary, comp = run_experiment(exp, out_dir, ctx, run)
+    click.echo(f"wrote {out_dir}")
+    _echo_comparison(exp.headline(comp))
+    for line in exp.echo(summary):
+        click.echo(line)
+
+
+def make_command(exp, name: str | None = None, out_default: str | None = None, extra=(), before=None):
+    """The click command of experiment ``exp`` (its options from its declarations)."""
+    def callback(**o):
+        run_command(before(o) if before else exp, o)
+
+    cmd = callback
+    for option in reversed([*extra, *_common_options(exp, out_default or str(Path("results") / exp.name))]):
+        cmd = option(cmd)
+    return click.command(name or exp.name, help=exp.help)(cmd)
+
+
+@cli.group("run")
+def run_group():
+    """Run a command by name: `p5 run NAME ...` is `p5 NAME ...` for every command (and `p5 run
+    intercept --motion linear|circular` is the Table 4.2 commands by motion)."""
+
+
+def _register() -> None:
+    from ..protocols import EXPERIMENTS
+    from ..protocols.intercept import CIRCULAR, LINEAR
+
+    def grasp_folder(o):  # `p5 grasp --speed-sweep` writes beside the grasp run, not over it
+        if o.get("speed_sweep") and o["out"] == str(Path("results") / "grasp"):
+            o["out"] = str(Path("results") / "grasp-sweep")
+        return EXPERIMENTS["grasp"]
+
+    for exp in EXPERIMENTS.values():
+        cmd = make_command(exp, before=grasp_folder if exp.name == "grasp" else None)
+        cli.add_command(cmd)
+        run_group.add_command(cmd)
+
+    def by_motion(o):
+        if o["out"] == str(Path("results") / "intercept-MOTION"):
+            o["out"] = str(Path("results") / f"intercept-{o['motion']}")
+        if o["motion"] == "circular":
+            o["axis"] = None
+        return CIRCULAR if o["motion"] == "circular" else LINEAR
+
+    run_group.add_command(make_command(
+        LINEAR, "intercept", str(Path("results") / "intercept-MOTION"),
+        extra=[click.option("--motion", type=click.Choice(["linear", "circular"]), required=True,
+                            help="Which Table 4.2 block.")],
+        before=by_motion))
+    run_group.commands["intercept"].help = ("Table 4.2 by motion: `p5 run intercept --motion circular --horizon 5` "
+                                            "(--axis applies to linear motion only).")
+
+
+_REGISTERED = _register()
