@@ -152,7 +152,7 @@ def test_each_attempt_draws_its_conditions_from_the_ranges():
     the drawn lamp and puck."""
     from p5cli.plant import load_spec
     from p5cli.protocols.grasp import EXPERIMENT, draw_conditions
-    from p5cli.protocols.grasp.attempt import condition_spec
+    from p5cli.protocols.grasp.conditions import condition_spec
 
     s = EXPERIMENT.default_settings()
     rows = [draw_conditions(tg, np.random.default_rng(i), s) for tg in ("static", "linear", "circular")

@@ -21,7 +21,8 @@ from ...plant import PlantSpec
 from ...seeding import derive_seed
 from ...settings import SettingsError
 from ..servo import LAWS
-from .attempt import CONDITIONS, PHASES, TARGETS, GraspAttempt, draw_conditions, draw_target, failed, grasp_attempt
+from .attempt import PHASES, GraspAttempt, failed, grasp_attempt
+from .conditions import CONDITIONS, TARGETS, draw_conditions, draw_target
 
 __all__ = ["EXPERIMENT", "CONDITIONS", "GraspSettings", "GraspTask", "GraspAttempt", "PHASES", "TARGETS",
            "draw_conditions", "draw_target", "grasp_attempt", "wilson"]
