@@ -59,8 +59,6 @@ JOINT_LIMITS_RAD = np.radians(
 
 #: Working height of link 5 above the table in the listing (PHOME = 90, 0, 60), cm.
 WORK_HEIGHT_CM = 60.0
-#: The listing's home position (x, y, z) in base cm.
-HOME_XYZ_CM = (90.0, 0.0, 60.0)
 
 
 class UnreachableError(ValueError):
@@ -241,6 +239,8 @@ def working_joints(x_cm: float, y_cm: float, z_cm: float = WORK_HEIGHT_CM,
     return ik(working_pose(x_cm, y_cm, z_cm), elbow=elbow)
 
 
-def home_joints() -> np.ndarray:
-    """Joint angles of the listing's home position (90, 0, 60) cm, elbow up."""
-    return working_joints(*HOME_XYZ_CM)
+def home_joints(home_xyz_cm) -> np.ndarray:
+    """Joint angles of the working pose over ``home_xyz_cm`` (base cm), elbow up: the plant's
+    home, its ``[geometry] home_xyz_cm`` (the listing's PHOME, 90, 0, 60 cm), the one
+    definition of home a plant file carries."""
+    return working_joints(*home_xyz_cm)

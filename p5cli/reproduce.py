@@ -26,7 +26,7 @@ def run_snapshot(out: Path, spec, seed: int, joints=None, object_xy=None, settle
     pyplot()
     t_wall = time.perf_counter()
     with Plant(seed=seed, spec=spec) as plant:
-        plant.set_joints(home_joints() if joints is None else joints)
+        plant.set_joints(home_joints(spec.geometry.home_xyz_cm) if joints is None else joints)
         xy = tuple(spec.geometry.home_xyz_cm[:2]) if object_xy is None else tuple(object_xy)
         plant.place_object(Static(*xy))
         plant.step(settle_s)

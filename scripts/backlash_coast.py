@@ -45,7 +45,7 @@ def look(plant: Plant, settle_s: float, interval_s: float) -> tuple[np.ndarray, 
 def measure(spec, moves: int, seed: int, after_move: bool, settle_s=1.0, interval_s=0.25, box_cm=8.0):
     rng = np.random.default_rng([seed, int(after_move)])
     dq, df, dw = [], [], []
-    q_home = home_joints()
+    q_home = home_joints(spec.geometry.home_xyz_cm)
     for _ in range(moves):
         with Plant(seed=int(rng.integers(2 ** 31)), spec=spec) as p:
             p.laser_on = False

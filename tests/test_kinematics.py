@@ -46,8 +46,9 @@ def test_dh_matrix_is_rigid():
 
 def test_home_matches_thesis_solution():
     # Table 3.1: elbow-up home solution (0, 57.3, -101.3, 43.9, 0) deg
-    assert np.allclose(np.degrees(home_joints()), [0, 57.3, -101.3, 43.9, 0], atol=0.05)
-    assert np.allclose(fk(home_joints())[:3, 3], [90, 0, 60], atol=1e-9)
+    phome = (90.0, 0.0, 60.0)  # the listing's PHOME
+    assert np.allclose(np.degrees(home_joints(phome)), [0, 57.3, -101.3, 43.9, 0], atol=0.05)
+    assert np.allclose(fk(home_joints(phome))[:3, 3], [90, 0, 60], atol=1e-9)
 
 
 @pytest.mark.parametrize("elbow", ["up", "down"])

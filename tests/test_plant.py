@@ -62,7 +62,7 @@ def test_joints_arrive_together(plant, goal):
 
 
 def test_longer_move_takes_longer(plant):
-    home = home_joints()
+    home = home_joints(plant.spec.geometry.home_xyz_cm)
     durations = []
     for dx in (3.0, 15.0, 45.0):
         plant.set_joints(home)
@@ -372,3 +372,16 @@ def test_the_client_pool_never_hands_out_a_dead_client():
     with Plant(seed=0, spec=spec) as plant:
         assert plant._bc is not dead
         plant.step(0.01)
+
+
+def test_a_plant_file_s_home_is_the_plant_s_home():
+    """Home is defined once, in the plant file: a plant whose [geometry] home_xyz_cm moves
+    starts there (the arm's joints, link 5's pose) and puts the disk under it."""
+    import numpy as np
+
+    from p5cli.plant import Plant, load_spec
+
+    spec = load_spec("documented").with_overrides({"geometry": {"home_xyz_cm": [95.0, 3.0, 60.0]}})
+    with Plant(seed=0, spec=spec) as plant:
+        assert np.allclose(plant.link5_pose()[:3, 3], [95.0, 3.0, 60.0], atol=0.5)  # the geared arm sags mm
+        assert np.allclose(plant.object_xy(), (95.0, 3.0), atol=1e-6)

@@ -156,7 +156,7 @@ class CamacDrive:
         # switch off PyBullet's default velocity motors: torques are ours
         bc.setJointMotorControlArray(robot, self.all_idx, pb.VELOCITY_CONTROL, forces=[0.0] * len(self.all_idx))
         # gains from the joint-space inertia at home (mass-matrix diagonal, plus the rotors' with gears)
-        inertia = self._inertia_at(dict(zip(self.arm_idx, home_joints())))
+        inertia = self._inertia_at(dict(zip(self.arm_idx, home_joints(spec.geometry.home_xyz_cm))))
         j_drive = np.array([inertia[j] for j in self.arm_idx])
         if self.geared:
             j_drive = j_drive + self._set_gears(spec.play, j_drive, inertia)

@@ -43,7 +43,7 @@ def rotor_inertias(spec: PlantSpec, gripper: bool) -> tuple[float, ...]:
         movable = movable_joints(bc, robot)
         names = [bc.getJointInfo(robot, j)[1].decode() for j in movable]
         q = [0.0] * len(movable)
-        for name, v in zip(ARM_JOINTS, home_joints()):
+        for name, v in zip(ARM_JOINTS, home_joints(spec.geometry.home_xyz_cm)):
             q[names.index(name)] = float(v)
         M = bc.calculateMassMatrix(robot, q)
         return tuple(float(r) * float(M[names.index(n)][names.index(n)])

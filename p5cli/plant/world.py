@@ -146,7 +146,7 @@ class Plant:
         if self.gripper is not None:
             self.gripper.open()
         self.laser_on = True
-        self.set_joints(home_joints())
+        self.set_joints(home_joints(self.spec.geometry.home_xyz_cm))
         self.place_object(Static(*self.spec.geometry.home_xyz_cm[:2]))
 
     def _whole_steps(self, period_s: float, what: str) -> int:

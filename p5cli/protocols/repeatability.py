@@ -65,7 +65,7 @@ class RepeatTask:
 def repeat_chain(task: RepeatTask) -> list[dict]:
     """The chain's loops in order, one record each (``trial``: the loop's number in the run)."""
     cal, s = task.calibration, task.settings
-    q_home = home_joints()
+    q_home = home_joints(task.spec.geometry.home_xyz_cm)
     T_base_link5 = fk(q_home)  # the pose the program commands for its first image
     records = []
     with Plant(seed=task.seed, spec=task.spec) as plant:

@@ -133,7 +133,7 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     spec, cal = plant.spec, task.calibration
     plant.frames_seen, plant.frames_given = [], list(look_frames or [])
     plant.laser_on = False  # the pointer's pixel is known from the calibration
-    q_home = home_joints()
+    q_home = home_joints(spec.geometry.home_xyz_cm)
     plant.step(task.settle_s)
     target_motion = draw_motion(spec, task.motion, rng, task.start_box_cm, plant.now)
     plant.place_object(target_motion)
@@ -238,7 +238,7 @@ def row_chain(task: RowTask) -> list[dict]:
     ``home_s``) and the next loop's setup waits its ``settle_s`` there as the first did; each
     loop draws its own target motion from its own seed (the object set going again), so a
     loop differs from its trial run alone only by where the plant was left and by PREV."""
-    q_home = home_joints()
+    q_home = home_joints(task.spec.geometry.home_xyz_cm)
     records, prev = [], None
     with Plant(seed=task.seed, spec=task.spec) as plant:
         for k, loop in enumerate(task.loops):
