@@ -17,6 +17,13 @@ EXPERIMENTS = {e.name: e for e in (
     servo.EXPERIMENT, grasp.EXPERIMENT)}
 
 
+def of_table(table: str) -> tuple:
+    """The experiments that reproduce the thesis's ``table`` ("4.1", "4.2", "repeatability",
+    "timing", ...), in the registry's order: how a presentation names what it shows by the
+    thesis's own tables rather than by experiment names."""
+    return tuple(e for e in EXPERIMENTS.values() if e.table == table)
+
+
 def get(name: str):
     """The experiment called ``name`` (KeyError naming the known ones)."""
     try:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..output import read_manifest
-from ..protocols import EXPERIMENTS
+from ..protocols import EXPERIMENTS, of_table
 from ..reference import thesis_tables
 from .run import fitted_statistics
 
@@ -25,11 +25,12 @@ def headline(root: Path) -> str:
         return "fitted" if all(s in fitted for s in stats) else "predicted"
 
     lines = ["| table | row | simulated | thesis | role |", "|---|---|---|---|---|"]
-    c41 = pd.read_csv(root / "static-imaging" / "comparison.csv")
+    (t41,) = of_table("4.1")
+    c41 = pd.read_csv(root / t41.name / "comparison.csv")
     for r in c41[c41.row == "average"].itertuples():
         lines.append(f"| 4.1 | average {r.quantity} (zoomed px) | {r.simulated:.3f} | {r.thesis:.3f} | "
-                     f"{role(('static-imaging', 'average', r.quantity))} |")
-    for name in ("intercept-linear", "intercept-circular"):
+                     f"{role((t41.name, 'average', r.quantity))} |")
+    for name in (e.name for e in of_table("4.2")):
         c = pd.read_csv(root / name / "comparison.csv")
         c = c[c.quantity.str.startswith("mean_err")]
         for row, g in c.groupby("row", sort=False):
@@ -118,7 +119,7 @@ def run_time(root: Path) -> str:
              if (root / n / "manifest.json").exists()}
     total = sum(walls.values())
     grasp = walls.get("grasp", 0.0)
-    workers = read_manifest(root / "static-imaging").get("workers", "")
+    workers = read_manifest(root / of_table("4.1")[0].name).get("workers", "")
     sens = (root / "sensitivity" / "manifest.json")
     sens_s = read_manifest(root / "sensitivity")["wall_s"] if sens.exists() else None
     extra = (f" `p5 sensitivity` (`--with-sensitivity`, part of `make reproduce`) took {sens_s / 60:.1f} more."

@@ -11,21 +11,22 @@ import pandas as pd
 
 from ..output import read_manifest
 from ..plant.spec import same_plant
+from ..protocols import of_table
 from ..sensitivity import axis_role, top_effects
 from .format import fmt
+from .run import run_spec
 
 
-#: REPORT.md's groups of thesis statistics for the sensitivity summary: label, experiment,
-#: which (row, quantity) of it.
+#: REPORT.md's groups of thesis statistics for the sensitivity summary: label, the thesis's
+#: table, which (row, quantity) of it.
 SENSITIVITY_GROUPS = (
-    ("Table 4.1 average sigmas", "static-imaging", lambda row, q: True),
+    ("Table 4.1 average sigmas", "4.1", lambda row, q: True),
     ("repeatability sigmas", "repeatability", lambda row, q: q in ("std_x", "std_y")),
     ("robot move time", "timing", lambda row, q: q == "robot_move_time"),
-    ("Table 4.2 linear, active axis mean |error|", "intercept-linear", lambda row, q: axis_role(row, q) == "active"),
-    ("Table 4.2 linear, inactive axis mean |error|", "intercept-linear",
-     lambda row, q: axis_role(row, q) == "inactive"),
-    ("Table 4.2 linear, standard deviations", "intercept-linear", lambda row, q: q.startswith("std")),
-    ("Table 4.2 circular, mean |error|", "intercept-circular", lambda row, q: q.startswith("mean_err")),
+    ("Table 4.2 linear, active axis mean |error|", "4.2", lambda row, q: axis_role(row, q) == "active"),
+    ("Table 4.2 linear, inactive axis mean |error|", "4.2", lambda row, q: axis_role(row, q) == "inactive"),
+    ("Table 4.2 linear, standard deviations", "4.2", lambda row, q: row.startswith("linear") and q.startswith("std")),
+    ("Table 4.2 circular, mean |error|", "4.2", lambda row, q: row.startswith("circular") and q.startswith("mean_err")),
 )
 
 
@@ -46,9 +47,10 @@ def sensitivity_section(root: Path) -> list[str]:
              "the statistic (its unit) per step of a factor across its range; sigma, its spread (nonlinearity "
              "or interaction). Per group, the three parameters of largest mean mu*:\n",
              "| statistics | largest | second | third |", "|---|---|---|---|"]
-    for label, exp, select in SENSITIVITY_GROUPS:
+    for label, table_id, select in SENSITIVITY_GROUPS:
+        names = {e.name for e in of_table(table_id)}
         stats = [st for st in effects.statistic.unique()
-                 if st.split(" | ")[0] == exp and select(*st.split(" | ")[1:])]
+                 if st.split(" | ")[0] in names and select(*st.split(" | ")[1:])]
         if not stats:
             continue
         top = top_effects(effects, stats, 3)
@@ -64,12 +66,11 @@ GOAL_RATIO = (0.5, 2.0)
 
 def _plant_of_run(root: Path, man: dict) -> str:
     """Which of the identification's two plants (its manifest ``man``) made the run in
-    ``root`` (its Table 4.2 manifest's plant), in words."""
-    d = Path(root) / "intercept-linear"
-    run_spec = read_manifest(d).get("spec") if (d / "manifest.json").exists() else None
-    if same_plant(run_spec, man["identified_spec"]):
+    ``root`` (its experiments' plant), in words."""
+    spec = run_spec(root)
+    if same_plant(spec, man["identified_spec"]):
         return "identified"
-    if same_plant(run_spec, man["spec"]):
+    if same_plant(spec, man["spec"]):
         return "documented"
     return "other"
 
@@ -108,8 +109,9 @@ def identify_section(root: Path) -> list[str]:
              f") at its own counts. Cells: simulated (ratio to the thesis).\n",
              "| statistic | role | thesis | documented plant | identified plant | this run |",
              "|---|---|---|---|---|---|"]
+    table_41 = {e.name for e in of_table("4.1")}
     for r in both.itertuples():
-        if r.experiment == "static-imaging" and r.row != "average":
+        if r.experiment in table_41 and r.row != "average":
             continue  # the per-run sigmas are summarised by the claims and Table 4.1's own section
         role = "**train**" if r.role == "train" else "*held out*"
         t = this.get((r.experiment, r.row, r.quantity))

@@ -48,7 +48,7 @@ class GraspPage(Page):
         t = pd.read_csv(folder / "trials.csv")
         fails = t[t.status.map(failed)]
         seen = ", ".join(f"{k} {v}" for k, v in fails.status.value_counts().items()) or "none"
-        return (f"The second source's phases on the grasp world: align on the centroid, reach on SSD features with "
+        return ("The second source's phases on the grasp world: align on the centroid, reach on SSD features with "
                 f"the depth estimated on line from the outline's expansion and the encoders' approach, fine features "
                 f"once the object fills the frame, close on contact, lift and hold for a second. Every attempt draws "
                 f"its own start, speed and direction (or circle), lamp, puck size, mass, friction and heading from "
