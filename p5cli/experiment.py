@@ -111,6 +111,11 @@ class Experiment:
         """The reduced settings of ``p5 reproduce --quick``."""
         return dataclasses.replace(settings, **self.quick) if self.quick else settings
 
+    def thesis_rows(self, rows: pd.DataFrame) -> pd.DataFrame:
+        """Which of the thesis's lines of ``table`` this experiment reproduces (default: all;
+        Table 4.2's two experiments each take their motion's rows)."""
+        return rows
+
     def film_key(self, task) -> tuple[str, int]:
         """(row, trial) of one of this experiment's tasks, as ``p5 record --row --trial``
         names it (default: the task's ``row`` and ``trial``)."""

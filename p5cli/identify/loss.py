@@ -53,9 +53,7 @@ def thesis_statistics() -> dict[str, float]:
     t = thesis_tables()
     out = {}
     for exp in POINT_EXPERIMENTS:
-        for r in t[t.table == EXPERIMENTS[exp].table].itertuples():
-            if exp.startswith("intercept") and (r.row.startswith("circular") != (exp == "intercept-circular")):
-                continue
+        for r in EXPERIMENTS[exp].thesis_rows(t[t.table == EXPERIMENTS[exp].table]).itertuples():
             out[f"{exp} | {r.row} | {r.quantity}"] = float(r.value)
     return out
 
@@ -66,14 +64,17 @@ def log_variance(stat: str, counts: dict) -> float:
     over n trials, cv^2 / n with cv the thesis's own std / mean of that row and axis; Table
     4.1's average sigma, the thesis's spread of log sigma over its 10 runs over the number
     of runs averaged (5 per run letter in the simulation, 10 in the thesis)."""
+    from ..protocols import EXPERIMENTS
+
     thesis = thesis_statistics()
     exp, row, q = stat.split(" | ")
-    if exp == "static-imaging":
+    table = EXPERIMENTS[exp].table
+    if table == "4.1":
         per_run = [math.log(v) for k, v in thesis.items()
-                   if k.startswith("static-imaging | ") and k.endswith(f" | {q}") and " | average | " not in k]
+                   if k.startswith(f"{exp} | ") and k.endswith(f" | {q}") and " | average | " not in k]
         v = float(np.var(per_run, ddof=1))
         return v / (5 * len(counts["static_runs"])) + v / len(per_run)
-    n = counts["repeatability_trials"] if exp == "repeatability" else counts["intercept_trials"]
+    n = counts["repeatability_trials"] if table == "repeatability" else counts["intercept_trials"]
     if stat == MOVE_TIME:
         return MOVE_TIME_CV ** 2 * (1 / n + 1 / 1000) + MOVE_TIME_ROWS ** 2
     if q.startswith("std"):

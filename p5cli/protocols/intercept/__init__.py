@@ -129,6 +129,11 @@ class Intercept(Experiment):
     def default_settings(self, path=None, spec=None):
         return replace(super().default_settings(path, spec), motions=self.motions)
 
+    def thesis_rows(self, rows):
+        """Table 4.2's rows of this experiment's motions (linear or circular)."""
+        kinds = {m.split("-")[0] for m in self.motions}
+        return rows[rows.row.str.split().str[0].isin(kinds)]
+
     def study_settings(self, settings, counts):
         return replace(settings, trials=counts["intercept_trials"])
 
