@@ -103,3 +103,12 @@ def test_the_checks_see_a_local_import_an_upward_one_and_a_loop(graph):
     g.add_import(importer="p5cli.runner", imported="p5cli.experiment")
     assert upward_imports(g) == ["p5cli.protocols.intercept (experiments) imports p5cli.report (presentation)"]
     assert import_loops(g) == [["p5cli.experiment", "p5cli.runner"]]
+
+
+def test_no_module_is_over_450_lines():
+    """A module that grows past 450 lines holds more than one job: split it (docs/design.md)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "p5cli"
+    long = {str(p.relative_to(root)): n for p in root.rglob("*.py") if (n := len(p.read_text().splitlines())) > 450}
+    assert long == {}
