@@ -5,8 +5,11 @@ Every target gives the disk's centre in base coordinates (cm) as a function of s
 
 - ``Static``: a disk at rest (calibration, Table 4.1, repeatability).
 - ``Linear``: constant velocity along base x or y, the thesis's disk pulled by a thread
-  on a DC motor at 36 full-frame px/s.
-- ``Circular``: 10.16 cm (4 in) from a motor shaft at 1.5 rpm.
+  on a DC motor at its "36 pixels/sec".
+- ``Circular``: about a motor shaft at the thesis's "4 inches" and "1.5 rpm".
+
+The speed, radius and rate are plant.toml's [targets]: identified inside the precision of
+those figures.
 """
 
 from __future__ import annotations
@@ -95,8 +98,9 @@ def thesis_linear(spec: PlantSpec, axis: str, start_xy_cm, direction: float = 1.
 
 def thesis_circular(spec: PlantSpec, phase0_rad: float = 0.0, t0_s: float = 0.0, speed: float = 1.0,
                     radius_cm: float | None = None, centre_xy_cm=None) -> Circular:
-    """The thesis's 10.16 cm, 1.5 rpm circle about the shaft of ``plant.toml``, turning at
-    ``speed`` times its rate (and, when given, another radius or centre)."""
+    """The thesis's circle (its 4 in at 1.5 rpm: the plant's [targets] circle_radius_cm and
+    circle_rpm) about the shaft, turning at ``speed`` times its rate (and, when given,
+    another radius or centre)."""
     t = spec.targets
     cx, cy = t.circle_centre_xy_cm if centre_xy_cm is None else centre_xy_cm
     r = t.circle_radius_cm if radius_cm is None else radius_cm

@@ -176,7 +176,8 @@ LINEAR = Intercept("intercept-linear", AXES["both"],
 
 CIRCULAR = Intercept("intercept-circular", ("circular",),
                      "Table 4.2: overall system error, circular motion (full-frame px, mean |error|)",
-                     "Table 4.2, circular motion (10.16 cm at 1.5 rpm): the same look-then-move trials.",
+                     "Table 4.2, circular motion (the plant's circle, [targets]: the thesis's 4 in at 1.5 rpm, "
+                     "measured to two figures): the same look-then-move trials.",
                      axis_option=False, films=("circular T=5",))
 
 #: The package's names (the submodules' re-exported for the callers of the old module).
