@@ -29,6 +29,19 @@ SUMMARY_COLUMNS = {
 }
 
 
+def event_free(trials: pd.DataFrame) -> pd.DataFrame:
+    """Per row (in the trials' order), the ok looks without an event (INTEGER centres whose
+    second difference is zero on both axes): their count ``n`` and mean |error|
+    ``mean_err_x``, ``mean_err_y`` (full-frame px); no rows when the trials carry no
+    second differences."""
+    if "d2_x" not in trials:
+        return pd.DataFrame(columns=["n", "mean_err_x", "mean_err_y"])
+    ok = trials[trials.status == "ok"]
+    free = ok[(ok.d2_x == 0) & (ok.d2_y == 0)]
+    err = free[["err_x", "err_y"]].abs().groupby(free.row, sort=False)
+    return err.mean().rename(columns={"err_x": "mean_err_x", "err_y": "mean_err_y"}).assign(n=err.size())
+
+
 def summarise_table(trials: pd.DataFrame) -> pd.DataFrame:
     """Table 4.2: one line per row, mean and standard deviation of the absolute errors (the
     thesis's statistic), with the signed ones beside them."""

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ...protocols.intercept import Intercept
+from ...protocols.intercept.table import event_free
 from ...reference import thesis_tables
 from ..format import fmt
 from ..studies import effects_sentence
@@ -47,14 +48,14 @@ def intercept_why(folder: Path, root: Path | None = None) -> str:
         g = ok[ok.axis == axis]
         lead = (g[f"err_{axis}"] * g.direction_px).groupby(g.row, sort=False).mean()
         word = "lags behind" if lead.mean() > 0 else "leads"
-        free = g[(g.d2_x == 0) & (g.d2_y == 0)].groupby("row", sort=False)
-        ef_act = [free[f"err_{axis}"].apply(lambda e: e.abs().mean()).get(r, math.nan) / a.thesis
-                  for r, a in zip(rows, act)]
-        ef_ina = [free[f"err_{other}"].apply(lambda e: e.abs().mean()).get(r, math.nan) / i.thesis
-                  for r, i in zip(rows, ina)]
-        events = (f"On the {int(free.size().sum())} of {len(g)} looks without an event (INTEGER centres whose "
-                  f"second difference is zero on both axes, the looks the thesis mostly had) the active axis is "
-                  f"{_span(ef_act)} and the inactive {_span(ef_ina)} times the thesis's mean. " if len(g) and "d2_x" in g else "")
+        free = event_free(g)
+        events = ""
+        if len(g) and "d2_x" in g:
+            ef_act = [free[f"mean_err_{axis}"].get(r, math.nan) / a.thesis for r, a in zip(rows, act)]
+            ef_ina = [free[f"mean_err_{other}"].get(r, math.nan) / i.thesis for r, i in zip(rows, ina)]
+            events = (f"On the {int(free.n.sum())} of {len(g)} looks without an event (INTEGER centres whose "
+                      f"second difference is zero on both axes, the looks the thesis mostly had) the active axis is "
+                      f"{_span(ef_act)} and the inactive {_span(ef_ina)} times the thesis's mean. ")
         parts.append(
             f"Linear {axis}: the active axis is {_span([a.ratio for a in act])} times the thesis's over "
             f"{rows[0].split()[-1]} to {rows[-1].split()[-1]}; on average the laser {word} the disk by "
@@ -85,8 +86,7 @@ def events_table(folder: Path) -> str:
     s = pd.read_csv(Path(folder) / "summary.csv")
     if "events_x" not in s:
         return ""
-    t = pd.read_csv(Path(folder) / "trials.csv").query("status == 'ok'")
-    free = t[(t.d2_x == 0) & (t.d2_y == 0)].groupby("row")
+    free = event_free(pd.read_csv(Path(folder) / "trials.csv"))
     th = thesis_tables().set_index(["row", "quantity"]).value
     lines = ["\nEvents (the look's INTEGER second difference non-zero: the estimator multiplies it by T/dT), "
              "medians beside the means, and the looks without an event (on either axis: their count, their mean "
@@ -95,9 +95,8 @@ def events_table(folder: Path) -> str:
              "event-free mean / thesis x | event-free mean / thesis y | catch-up |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in s.itertuples():
-        n = int(free.size().get(r.row, 0))
-        ef = {a: free[f"err_{a}"].apply(lambda e: e.abs().mean()).get(r.row, math.nan) if n else math.nan
-              for a in ("x", "y")}
+        n = int(free.n.get(r.row, 0))
+        ef = {a: free[f"mean_err_{a}"].get(r.row, math.nan) for a in ("x", "y")}
         lines.append(f"| {r.row} | {fmt(r.events_x)} | {fmt(r.events_y)} | {fmt(r.median_err_x)} / "
                      f"{fmt(r.mean_err_x)} | {fmt(r.median_err_y)} / {fmt(r.mean_err_y)} | {n} | "
                      + " | ".join(f"{fmt(ef[a])} / {fmt(th.get((r.row, f'mean_err_{a}'), math.nan))}"
