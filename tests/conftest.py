@@ -77,7 +77,7 @@ def reference_plant_file():
 
 @pytest.fixture(scope="session")
 def reference_calibration(tmp_path_factory):
-    """(the reference run's plant file or None, a 12-point calibration of that plant)."""
+    """(the reference run's plant by name, a 12-point calibration of that plant)."""
     from p5cli.calibration import CALIBRATION_FILE, run_calibration
 
     plant = reference_plant_file()

@@ -132,7 +132,7 @@ def test_reproduce_resume_keeps_finished_experiments(run, quick_results, tmp_pat
 
     plant = reference_plant_file()  # the quick run's plant
     res = run("reproduce", "--quick", "--out", str(root), "--resume", "--workers", "1",
-              *(["--plant", plant] if plant else []))
+              "--plant", plant)
     assert res.exit_code == 0, res.output
     assert json.loads((root / "repeatability" / "manifest.json").read_text())["experiment"] == "repeatability"
     assert (root / "repeatability" / "trials.csv").read_text() == (quick_results / "repeatability" / "trials.csv").read_text()

@@ -27,7 +27,7 @@ def test_record_films_the_committed_trial(tmp_path):
     res = CliRunner().invoke(cli, ["record", "intercept-linear", "--row", "linear y T=3", "--trial", "1",
                                    "--out", str(out), "--fps", "10",
                                    "--calibration", str(ROOT / "results" / "calibration" / "calibration.json"),
-                                   *(["--plant", plant] if plant else [])])
+                                   "--plant", plant])
     assert res.exit_code == 0, res.output
     row = pd.read_csv(tmp_path / "t3.trial.csv")
     ref = pd.read_csv(ROOT / "results" / "intercept-linear" / "trials.csv")

@@ -151,7 +151,7 @@ def test_the_feedforward_law_cancels_a_moving_target_s_lag_and_its_depth_is_not_
     out = tmp_path / "servo"
     res = CliRunner().invoke(cli, ["servo", "--target", "linear", "--duration", "10", "--speed", "1", "--speed", "2",
                                    "--out", str(out), "--calibration", str(calibration),
-                                   *(["--plant", plant] if plant else [])])
+                                   "--plant", plant])
     assert res.exit_code == 0, res.output
     s = pd.read_csv(out / "summary.csv").set_index("row")
     assert json.loads((out / "manifest.json").read_text())["settings"]["laws"] == ["paper", "feedforward"]
