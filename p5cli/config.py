@@ -57,8 +57,7 @@ def shown_path(path: str | Path) -> str:
     ``experiments/NAME.toml`` (the repository's links to them), anything else as given, so
     a result does not carry the absolute path of the checkout that made it."""
     p = Path(path)
-    package = settings_path("intercept").resolve().parent
-    if p.resolve().parent in (package, package.parent):
+    if p.resolve().parent in (DATA.resolve(), (DATA / "experiments").resolve()):
         return f"experiments/{p.name}"
     return str(path)
 
