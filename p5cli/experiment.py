@@ -82,6 +82,7 @@ class Experiment:
     count_help: ClassVar[str] = ""
     quick: ClassVar[dict] = {}              # settings for `p5 reproduce --quick`
     studied: ClassVar[bool] = False         # run at every point of `p5 sensitivity` and `p5 identify`
+    reproduced: ClassVar[bool] = True       # run by a plain `p5 reproduce` (else only with --with-NAME)
     filmable: ClassVar[bool] = False        # `p5 record` films its trials
     films: ClassVar[tuple[str, ...]] = ()   # the rows `p5 reproduce` films (trial 0 of each)
     quick_films: ClassVar[tuple[str, ...]] = ()  # ... and `p5 reproduce --quick`

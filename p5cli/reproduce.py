@@ -50,19 +50,19 @@ def quick_counts() -> dict:
     return {name: exp.quick for name, exp in EXPERIMENTS.items() if exp.quick}
 
 
-def reproduce_steps(sensitivity: bool = False, grasp_sweep: bool = False, films: bool = True,
+def reproduce_steps(sensitivity: bool = False, also: tuple[str, ...] = (), films: bool = True,
                     speed_curve: bool = False) -> list[str]:
-    """The steps ``reproduce_all`` takes, in its order."""
-    from .protocols import EXPERIMENTS
+    """The steps ``reproduce_all`` takes, in its order (``also``: the optional experiments
+    it adds)."""
+    from .protocols import reproduced
 
-    return ["snapshot", "calibration", *EXPERIMENTS, *(["films"] if films else []),
-            *(["speed-curve"] if speed_curve else []), *(["grasp-sweep"] if grasp_sweep else []),
-            *(["sensitivity"] if sensitivity else [])]
+    return ["snapshot", "calibration", *(e.name for e in reproduced(also)), *(["films"] if films else []),
+            *(["speed-curve"] if speed_curve else []), *(["sensitivity"] if sensitivity else [])]
 
 
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
                   progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False,
-                  plant_file: str | Path | None = None, grasp_sweep: bool = False, films: bool = True,
+                  plant_file: str | Path | None = None, also: tuple[str, ...] = (), films: bool = True,
                   on_start=None, speed_curve: bool = False) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
@@ -73,8 +73,8 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     sensitivity`` (experiments/sensitivity.toml, never reduced: its counts are its own)
     into ``root/sensitivity`` (kept on resume when finished), around the run's plant;
     ``plant_file``: the plant (a name or a file; default the identified plant), with the settings its
-    ``[settings.NAME]`` tables fix; ``grasp_sweep``: also the grasp's speed sweep (``p5 grasp
-    --speed-sweep``, never reduced) into ``root/grasp-sweep`` (kept on resume when finished);
+    ``[settings.NAME]`` tables fix; ``also``: the optional experiments to run too (those a plain
+    reproduction leaves out, e.g. ``grasp-sweep``; never reduced);
     ``films``: one trial of each Table 4.2 motion and one grasp per target filmed into
     ``root/films`` (``p5 record``'s films, binary wrist frames at 10 per sim second; ``quick``:
     one Table 4.2 trial and one grasp); ``speed_curve``: also the linear rows at every speed of
@@ -83,7 +83,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
 
     from .calibration import ensure_calibration
     from .plant import load_spec
-    from .protocols import EXPERIMENTS
+    from .protocols import EXPERIMENTS, reproduced
 
     clean = load_spec(plant_file)
     spec = clean.with_faults(faults or {})  # the experiments run under the faults, the calibration clean
@@ -101,7 +101,8 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     t = time.perf_counter()
     cal = ensure_calibration(root / "calibration", clean, seed, run.resume)
     done("calibration", time.perf_counter() - t, None)
-    for name, exp in EXPERIMENTS.items():
+    for exp in reproduced(also):
+        name = exp.name
         start(name)
         t = time.perf_counter()
         d = root / name
@@ -122,7 +123,10 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
         start("films")
         t = time.perf_counter()
         d = root / "films"
-        if not (run.resume and (d / "films.csv").exists() and made_by(root / "grasp", spec)):
+        chosen = QUICK_FILMS if quick else REFERENCE_FILMS
+        # kept on resume when every filmed experiment's run is the same plant's (so are its films)
+        if not (run.resume and (d / "films.csv").exists()
+                and all(made_by(root / name, spec) for name in {name for name, _ in chosen})):
 
             def settings_of(name):
                 settings = EXPERIMENTS[name].default_settings(spec=clean)
@@ -131,7 +135,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
             def ctx_of(name, settings):
                 return Context(spec, seed, settings, cal if EXPERIMENTS[name].calibration else None, {})
 
-            film_reference(d, settings_of, ctx_of, workers=run.workers, films=QUICK_FILMS if quick else REFERENCE_FILMS)
+            film_reference(d, settings_of, ctx_of, workers=run.workers, films=chosen)
         done("films", time.perf_counter() - t, None)
     if speed_curve:
         from .speed_curve import run_speed_curve
@@ -141,17 +145,6 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
         run_speed_curve(spec, cal, seed, root / "speed-curve", run,
                         progress=(lambda label: progress(f"speed-curve {label}")) if progress else None)
         done("speed-curve", time.perf_counter() - t, None)
-    if grasp_sweep:
-        start("grasp-sweep")
-        t = time.perf_counter()
-        d = root / "grasp-sweep"
-        d.mkdir(parents=True, exist_ok=True)
-        if not (run.resume and is_complete(d) and made_by(d, spec)):
-            exp = EXPERIMENTS["grasp"]
-            settings = replace(exp.default_settings(spec=clean), sweep=True)
-            run_experiment(exp, d, Context(spec, seed, settings, None, {}),
-                           replace(run, progress=progress("grasp-sweep") if progress else None))
-        done("grasp-sweep", time.perf_counter() - t, None)
     if sensitivity:
         from .sensitivity import load_sensitivity, run_sensitivity
 

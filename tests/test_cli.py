@@ -145,18 +145,19 @@ def test_reproduce_says_where_it_is_on_stderr_and_tabulates_the_run(quick_result
     """Each step announced as [k/n] on stderr, in order, with no control characters when
     stderr is not a terminal; stdout ends with the run's table (experiment, trials, sim s,
     wall s) naming every experiment."""
-    from p5cli.protocols import EXPERIMENTS
+    from p5cli.protocols import reproduced
 
+    ran = [e.name for e in reproduced()]
     err = (quick_results.parent / "stderr.txt").read_text()
     out = (quick_results.parent / "stdout.txt").read_text()
-    names = ["snapshot", "calibration", *EXPERIMENTS, "films"]
+    names = ["snapshot", "calibration", *ran, "films"]
     n = len(names)
     positions = [err.find(f"[{k + 1}/{n}] {name}") for k, name in enumerate(names)]
     assert all(p >= 0 for p in positions) and positions == sorted(positions), err[:2000]
     assert "\r" not in err and "\x1b" not in err
     table = out[out.index("experiment  "):].splitlines()
     assert table[0].split() == ["experiment", "trials", "sim", "s", "wall", "s"]
-    assert [line.split()[0] for line in table[1:]] == list(EXPERIMENTS)
+    assert [line.split()[0] for line in table[1:]] == ran
 
 
 def test_reproduce_quiet_keeps_stderr_empty(run, tmp_path, monkeypatch):

@@ -240,7 +240,7 @@ def test_the_reproduction_labels_every_part_of_its_steps():
     from p5cli.cli import step_label
     from p5cli.reproduce import reproduce_steps
 
-    steps = reproduce_steps(True, True, speed_curve=True)
+    steps = reproduce_steps(True, ("grasp-sweep",), speed_curve=True)
     k = steps.index("speed-curve") + 1
     assert step_label(steps, "speed-curve 31.7 px/s") == f"[{k}/{len(steps)}] speed-curve 31.7 px/s"
     assert step_label(steps, "grasp-sweep") == f"[{steps.index('grasp-sweep') + 1}/{len(steps)}] grasp-sweep"

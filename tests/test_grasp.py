@@ -2,6 +2,7 @@
 approach, the gripper closing on contact, and one grasp end to end on the plant."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -227,3 +228,47 @@ def test_find_blob_gives_the_major_axis_angle():
     assert np.degrees(angle) == pytest.approx(30.0, abs=1.0) and ratio == pytest.approx(40 / 12, rel=0.1)
     angle, ratio = find_blob(np.hypot(cols - 100, rows - 90) < 15, 20)[3]
     assert ratio < 1.05
+
+
+def test_the_speed_sweep_is_its_own_experiment_with_the_grasps_attempts(tmp_path):
+    """`p5 grasp-sweep` runs the grasp's own attempts (each seed derives from the grasp's
+    name, so it draws the conditions it always drew) at each speed for both laws, into its
+    own folder's contract files; a plain reproduction leaves it out, --with-grasp-sweep
+    adds it."""
+    import pandas as pd
+    from click.testing import CliRunner
+
+    from p5cli.cli import cli
+    from p5cli.experiment import Context
+    from p5cli.plant import load_spec
+    from p5cli.protocols import reproduced
+    from p5cli.protocols.grasp import SWEEP
+    from p5cli.reproduce import reproduce_steps
+    from p5cli.seeding import derive_seed
+
+    spec = load_spec("documented")
+    tasks = SWEEP.tasks(Context(spec, 7, SWEEP.default_settings(spec=spec)))
+    s = SWEEP.default_settings(spec=spec)
+    assert len(tasks) == 2 * 2 * len(s.sweep_speeds) * s.sweep_trials
+    t = tasks[-1]
+    assert (t.target, t.law, t.speed) == ("circular", "feedforward", s.sweep_speeds[-1])
+    assert t.seed == derive_seed(7, "grasp", "sweep", "circular", s.sweep_trials - 1)
+    assert SWEEP not in reproduced() and SWEEP in reproduced(("grasp-sweep",))
+    assert "grasp-sweep" not in reproduce_steps() and "grasp-sweep" in reproduce_steps(also=("grasp-sweep",))
+
+    settings = tmp_path / "grasp.toml"
+    text = (Path(__file__).parents[1] / "p5cli" / "data" / "experiments" / "grasp.toml").read_text()
+    settings.write_text(text.replace("sweep_speeds = [1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0]",
+                                     "sweep_speeds = [1.0, 8.0]"))
+    out = tmp_path / "sweep"
+    res = CliRunner().invoke(cli, ["grasp-sweep", "--plant", "documented", "--settings", str(settings),
+                                   "--trials", "1", "--target", "linear", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary[["target", "law", "speed"]].itertuples(index=False, name=None)) == [
+        ("linear", "paper", 1.0), ("linear", "paper", 8.0), ("linear", "feedforward", 1.0),
+        ("linear", "feedforward", 8.0)]
+    assert (out / "limits.csv").exists() and (out / "sweep.png").exists()
+    assert len(pd.read_csv(out / "trials.csv")) == 4
+    res = CliRunner().invoke(cli, ["reproduce", "--help"])
+    assert "--with-grasp-sweep" in res.output

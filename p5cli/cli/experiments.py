@@ -112,13 +112,8 @@ def _register() -> None:
     from ..protocols import EXPERIMENTS
     from ..protocols.intercept import CIRCULAR, LINEAR
 
-    def grasp_folder(o):  # `p5 grasp --speed-sweep` writes beside the grasp run, not over it
-        if o.get("speed_sweep") and o["out"] == str(Path("results") / "grasp"):
-            o["out"] = str(Path("results") / "grasp-sweep")
-        return EXPERIMENTS["grasp"]
-
     for exp in EXPERIMENTS.values():
-        cmd = make_command(exp, before=grasp_folder if exp.name == "grasp" else None)
+        cmd = make_command(exp)
         cli.add_command(cmd)
         run_group.add_command(cmd)
 

@@ -10,6 +10,7 @@ import click
 
 from ..experiment import Context
 from ..plant.spec import load_spec
+from ..protocols import optional
 from ..record import FILMABLE
 from ..runner import output_folder, RunOptions, UsageError
 from .experiments import _echo_comparison, _progress
@@ -107,6 +108,20 @@ def identify(settings_file, out, plant_file, write_plant, workers, scheduler, fo
     click.echo(f"wrote {out_dir} [{time.perf_counter() - t0:.0f} s]")
 
 
+def _with_flag(exp) -> str:
+    """The keyword of ``p5 reproduce --with-NAME`` for optional experiment ``exp``."""
+    return "with_" + exp.name.replace("-", "_")
+
+
+def _optional_experiments(cmd):
+    """``--with-NAME`` on ``p5 reproduce`` for each experiment a plain reproduction leaves
+    out (``Experiment.reproduced = False``), its help the experiment's own."""
+    for exp in reversed(optional()):
+        cmd = click.option(f"--with-{exp.name}", _with_flag(exp), is_flag=True,
+                           help=f"Also run `p5 {exp.name}` into OUT/{exp.name} (never reduced): {exp.help}")(cmd)
+    return cmd
+
+
 def _quick_help() -> str:
     from ..reproduce import quick_counts
 
@@ -127,9 +142,7 @@ def _quick_help() -> str:
 @click.option("--with-sensitivity", is_flag=True,
               help="Also run `p5 sensitivity` into OUT/sensitivity before REPORT.md (costly: see "
                    "experiments/sensitivity.toml).")
-@click.option("--with-grasp-sweep", is_flag=True,
-              help="Also run `p5 grasp --speed-sweep` into OUT/grasp-sweep before REPORT.md (both laws at "
-                   "experiments/grasp.toml's sweep_speeds: about 12 minutes on 2 workers).")
+@_optional_experiments
 @click.option("--with-speed-curve", is_flag=True,
               help="Also run the linear rows at every speed of experiments/speed-curve.toml into OUT/speed-curve "
                    "(the event fraction, means and stds against the speed).")
@@ -138,8 +151,8 @@ def _quick_help() -> str:
 @click.option("--quiet", is_flag=True,
               help="No progress on stderr (which step of how many, each one's bar and ETA); the results' lines "
                    "and the closing table still go to stdout.")
-def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, with_grasp_sweep,
-              with_speed_curve, plant_file, quiet):
+def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, with_speed_curve,
+              plant_file, quiet, **with_optional):
     """Run every experiment: snapshot, calibration, then each experiment of the registry
     (Table 4.1, repeatability, timing, Table 4.2 linear and circular, the Kalman figures,
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
@@ -150,7 +163,8 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     load_spec(plant_file)  # a bad plant file stops the run before the folder is touched
     root = output_folder(out, force, resume)
     t0 = time.perf_counter()
-    steps = reproduce_steps(with_sensitivity, with_grasp_sweep, speed_curve=with_speed_curve)
+    also = tuple(e.name for e in optional() if with_optional[_with_flag(e)])
+    steps = reproduce_steps(with_sensitivity, also, speed_curve=with_speed_curve)
 
     def label(name):
         return step_label(steps, name)
@@ -167,7 +181,7 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
                            progress=None if quiet else (lambda name: _progress(label(name))), on_step=step,
                            on_start=announce, faults=faults, sensitivity=with_sensitivity, plant_file=plant_file,
-                           grasp_sweep=with_grasp_sweep, speed_curve=with_speed_curve)
+                           also=also, speed_curve=with_speed_curve)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
     from ..report import run_table
 

@@ -9,7 +9,8 @@ from pathlib import Path
 import pandas as pd
 
 from ..output import read_manifest
-from ..protocols import EXPERIMENTS, of_table
+from ..protocols import EXPERIMENTS, of_table, optional, reproduced
+from ..protocols.intercept import CIRCULAR
 from ..reference import thesis_tables
 from .run import fitted_statistics
 
@@ -43,7 +44,7 @@ def headline(root: Path) -> str:
 
 
 #: The README's first run: a row of Table 4.2 and a reduced count, run from an empty folder.
-FIRST_RUN = {"experiment": "intercept-circular", "row": "circular T=5", "motion": "circular", "horizon": 5, "trials": 10}
+FIRST_RUN = {"experiment": CIRCULAR.name, "row": "circular T=5", "motion": "circular", "horizon": 5, "trials": 10}
 
 
 def first_run_numbers(root: Path) -> dict[str, float]:
@@ -93,10 +94,9 @@ def films_section(root: Path) -> list[str]:
 
 def run_table(root: Path) -> str:
     """A plain-text table of the run in ``root``: experiment, trials, sim s, wall s, from
-    each finished folder's manifest (the registry's, then the grasp sweep's)."""
+    each finished folder's manifest, in the registry's order."""
     root = Path(root)
-    rows = [(n, read_manifest(root / n)) for n in [*EXPERIMENTS, "grasp-sweep"]
-            if (root / n / "manifest.json").exists()]
+    rows = [(n, read_manifest(root / n)) for n in EXPERIMENTS if (root / n / "manifest.json").exists()]
     width = max([len("experiment")] + [len(n) for n, _ in rows])
     lines = [f"{'experiment':<{width}}  {'trials':>7}  {'sim s':>8}  {'wall s':>7}"]
     for n, m in rows:
@@ -106,32 +106,31 @@ def run_table(root: Path) -> str:
     return "\n".join(lines)
 
 
-def _grasp_attempts(root: Path) -> int:
-    f = Path(root) / "grasp" / "trials.csv"
-    return len(pd.read_csv(f)) if f.exists() else 0
-
-
 def run_time(root: Path) -> str:
     """The run's wall time in words, from its manifests: the whole, the thesis's
-    experiments, the grasp."""
+    experiments (those beside a thesis table), the extensions and the costliest of them;
+    the optional experiments, the sensitivity and the identification each on its own."""
     root = Path(root)
-    walls = {n: read_manifest(root / n)["wall_seconds"] for n in ["snapshot", "calibration", *EXPERIMENTS]
+    runs = {e.name: e for e in reproduced() if (root / e.name / "manifest.json").exists()}
+    walls = {n: read_manifest(root / n)["wall_seconds"] for n in ["snapshot", "calibration", *runs]
              if (root / n / "manifest.json").exists()}
     total = sum(walls.values())
-    grasp = walls.get("grasp", 0.0)
+    beyond = {n: walls[n] for n, e in runs.items() if e.table == "none"}
+    costliest = max(beyond, key=beyond.get) if beyond else None
     workers = read_manifest(root / of_table("4.1")[0].name).get("workers", "")
     sens = (root / "sensitivity" / "manifest.json")
     sens_s = read_manifest(root / "sensitivity")["wall_s"] if sens.exists() else None
     extra = (f" `p5 sensitivity` (`--with-sensitivity`, part of `make reproduce`) took {sens_s / 60:.1f} more."
              if sens_s is not None else "")
-    if (root / "grasp-sweep" / "manifest.json").exists():
-        extra += (f" The committed grasp speed sweep (`p5 reproduce --with-grasp-sweep`, made once) took "
-                  f"{read_manifest(root / 'grasp-sweep')['wall_seconds'] / 60:.1f}.")
+    for e in optional():
+        if (root / e.name / "manifest.json").exists():
+            extra += (f" The committed `p5 {e.name}` (`p5 reproduce --with-{e.name}`, made once) took "
+                      f"{read_manifest(root / e.name)['wall_seconds'] / 60:.1f}.")
     if (root / "identify" / "manifest.json").exists():
         extra += (f" The committed `p5 identify` (`make identify`, run on its own) took "
                   f"{read_manifest(root / 'identify')['wall_s'] / 60:.1f}.")
+    split = (f" ({(total - sum(beyond.values())) / 60:.1f} for the snapshot, the calibration and the thesis's "
+             f"experiments, {sum(beyond.values()) / 60:.1f} for the extensions, of which `p5 {costliest}` "
+             f"{beyond[costliest] / 60:.1f}; the sum of its manifests' wall seconds)" if costliest else "")
     return (f"`make reproduce` runs all of them at the thesis's counts: the committed run's experiments took "
-            f"{total / 60:.1f} minutes of wall time on {workers} workers ({(total - grasp) / 60:.1f} for the "
-            f"thesis's experiments and the other extensions, {grasp / 60:.1f} for the "
-            f"{_grasp_attempts(root)} grasps; the sum of "
-            f"its manifests' wall seconds).{extra}\n")
+            f"{total / 60:.1f} minutes of wall time on {workers} workers{split}.{extra}\n")

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from ...protocols.grasp.attempt import failed
-from ...protocols.grasp import Grasp
+from ...protocols.grasp import Grasp, GraspSweep
 from ..format import table
 from .base import Page, page
 
@@ -27,19 +27,6 @@ class GraspPage(Page):
             wide = cell.pivot_table(index=["condition", "bin"], columns="target", values="cell", aggfunc="first",
                                     sort=False).reset_index().fillna("")
             text += "\nBy condition (success rate [95% interval] of attempts):\n\n" + table(wide)
-        sweep = root / "grasp-sweep"
-        if (sweep / "limits.csv").exists() and (sweep / "summary.csv").exists():
-            sw = pd.read_csv(sweep / "summary.csv", keep_default_na=False, na_values=[""])
-            sw = sw.assign(cell=[f"{r.success_rate:.0%} [{r.ci_low:.0%}, {r.ci_high:.0%}]" for r in sw.itertuples()],
-                           speed=[f"{v:g}x" for v in sw.speed])
-            wide = sw.pivot_table(index=["target", "law"], columns="speed", values="cell", aggfunc="first",
-                                  sort=False).reset_index()
-            n = int(sw.trials.max())
-            text += (f"\nSpeed sweep (`p5 grasp --speed-sweep`, {n} attempts per point, the same drawn attempts at "
-                     f"every speed and for both laws; success rate [95% interval]):\n\n" + table(wide)
-                     + "\nWhere it falls below 50%:\n\n" + table(pd.read_csv(sweep / "limits.csv")))
-            if (sweep / "sweep.png").exists():
-                text += f"\n![sweep.png]({sweep.name}/sweep.png)\n"
         return text
 
     def why(self, exp, folder: Path, root: Path) -> str:
@@ -58,4 +45,32 @@ class GraspPage(Page):
                 f"mean times {', '.join(f'{r.mean_time_s:.2f}' for r in s.itertuples())} s (sd "
                 f"{', '.join(f'{r.std_time_s:.2g}' for r in s.itertuples())}); failures seen: {seen}. A moving "
                 f"object is grasped because the law keeps centring it while the fingers close; the look-then-move "
-                f"of Table 4.2 would have to predict its place seconds ahead." + exp._sweep_why(root))
+                f"of Table 4.2 would have to predict its place seconds ahead.")
+
+
+@page(GraspSweep)
+class GraspSweepPage(Page):
+    def body(self, exp, folder: Path, root: Path) -> str:
+        """Per target and law, the success rate [Wilson 95%] at each speed, then where it
+        falls below 50%."""
+        sw = pd.read_csv(folder / "summary.csv", keep_default_na=False, na_values=[""])
+        sw = sw.assign(cell=[f"{r.success_rate:.0%} [{r.ci_low:.0%}, {r.ci_high:.0%}]" for r in sw.itertuples()],
+                       speed=[f"{v:g}x" for v in sw.speed])
+        wide = sw.pivot_table(index=["target", "law"], columns="speed", values="cell", aggfunc="first",
+                              sort=False).reset_index()
+        n = int(sw.trials.max())
+        return (f"{n} attempts per point, the same drawn attempts at every speed and for both laws; success rate "
+                f"[95% interval]:\n\n" + table(wide)
+                + "\nWhere it falls below 50%:\n\n" + table(pd.read_csv(folder / "limits.csv")))
+
+    def why(self, exp, folder: Path, root: Path) -> str:
+        lim = pd.read_csv(folder / "limits.csv", keep_default_na=False, na_values=[""])
+        parts = []
+        for r in lim.itertuples():
+            where = (f"falls below 50% at {r.speed_at_50pct:.2g}x" if r.speed_at_50pct == r.speed_at_50pct
+                     else f"stays above 50% to {r.top_speed:g}x ({r.rate_at_top:.0%} there)")
+            parts.append(f"{r.target} with the {r.law} law {where}"
+                         + (f" (failures there: {r.failures_there})" if isinstance(r.failures_there, str)
+                            and r.failures_there else ""))
+        return ("The grasp's attempts of the moving targets, each at every speed of the ladder: success "
+                + "; ".join(parts) + ".")
