@@ -24,7 +24,6 @@ resumable working files; ``--resume`` keeps finished points).
 from __future__ import annotations
 
 import dataclasses
-import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from .config import SpecError, read_toml
+from .names import Address, Statistic, Table42Row
 from .plant.spec import load_spec, reference_plant
 from .protocols import EXPERIMENTS
 from .settings import settings_path
@@ -46,7 +46,6 @@ POINT_EXPERIMENTS = tuple(name for name, exp in EXPERIMENTS.items() if exp.studi
 #: plant.toml sections of experiment conditions (the targets' motions), not plant unknowns:
 #: no admissible range (a sweep may set any value); a factor's span there is the file's own.
 CONDITIONS = ("targets",)
-_FACTOR = re.compile(r"^(plant)\.(\w+)\.(\w+)(?:\[(\d+)(?::(\d+))?\])?$|^(settings)\.([\w-]+)\.(\w+)$")
 
 
 @dataclass(frozen=True)
@@ -60,6 +59,11 @@ class Factor:
 
     def value(self, x: float):
         return int(round(x)) if self.integer else float(x)
+
+    @property
+    def address(self) -> Address:
+        """Where the parameter lives (plant.toml or a settings file)."""
+        return Address.parse(self.name)
 
 
 @dataclass(frozen=True)
@@ -81,25 +85,26 @@ class SensitivityConfig:
 def _admissible(name: str, source: str) -> tuple[list | None, bool]:
     """(the admissible [lower, upper] of factor ``name`` (None for an experiment condition,
     ``CONDITIONS``), whether its key holds whole numbers)."""
-    m = _FACTOR.match(name)
-    if not m:
-        raise SpecError(f"{source}: factor {name!r} must be plant.SECTION.KEY[, [i] or [i:j]] or settings.FILE.KEY")
-    if m.group(1):
-        sec, key = m.group(2), m.group(3)
+    try:
+        a = Address.parse(name)
+    except ValueError as exc:
+        raise SpecError(f"{source}: factor {exc}") from None
+    if a.in_plant:
+        sec, key = a.section, a.key
         plant = reference_plant()
         if sec not in plant or key not in plant[sec]:
             raise SpecError(f"{source}: factor {name!r}: plant.toml has no [{sec}] {key}")
         rng = plant.get("ranges", {}).get(key)
         value = plant[sec][key]
-        if m.group(4) is not None:
+        if a.start is not None:
             if not isinstance(value, list):
                 raise SpecError(f"{source}: factor {name!r}: [{sec}] {key} is not a list")
-            i, j = int(m.group(4)), int(m.group(5) or int(m.group(4)) + 1)
+            i, j = a.start, a.stop
             if not 0 <= i < j <= len(value):
                 raise SpecError(f"{source}: factor {name!r}: [{sec}] {key} has {len(value)} elements")
         sample = value[0] if isinstance(value, list) else value
     else:
-        fname, key = m.group(7), m.group(8)
+        fname, key = a.section, a.key
         path = settings_path(fname)
         if not path.exists():
             raise SpecError(f"{source}: factor {name!r}: no experiment settings file {fname}.toml")
@@ -108,7 +113,7 @@ def _admissible(name: str, source: str) -> tuple[list | None, bool]:
             raise SpecError(f"{source}: factor {name!r}: {fname}.toml has no key {key}")
         rng = data.get("ranges", {}).get(key)
         sample = data[key]
-    if rng is None and m.group(1) and m.group(2) in CONDITIONS:
+    if rng is None and a.in_plant and a.section in CONDITIONS:
         return None, isinstance(sample, int)
     if rng is None:
         raise SpecError(f"{source}: factor {name!r} has no admissible range in its file's [ranges]: "
@@ -201,20 +206,19 @@ def point_setup(factors, x, base=None) -> tuple:
     overrides: dict = {}
     settings: dict = {}
     for f, v in zip(factors, x):
-        m = _FACTOR.match(f.name)
+        a = f.address
         value = f.value(v)
-        if m.group(1):
-            sec, key = m.group(2), m.group(3)
+        if a.in_plant:
+            sec, key = a.section, a.key
             current = plant[sec][key]
             if isinstance(current, list):
-                i = int(m.group(4)) if m.group(4) is not None else 0
-                j = int(m.group(5) or (i + 1)) if m.group(4) is not None else len(current)
+                i, j = a.span(len(current))
                 current = list(overrides.get(sec, {}).get(key, current))
                 current[i:j] = [value] * (j - i)
                 value = current
             overrides.setdefault(sec, {})[key] = value
         else:
-            settings.setdefault(m.group(7), {})[m.group(8)] = value
+            settings.setdefault(a.section, {})[a.key] = value
     return base.with_overrides(overrides), settings
 
 
@@ -234,7 +238,7 @@ def point_statistics(folder: Path, experiments=POINT_EXPERIMENTS, static_rows: s
     for name in experiments:
         comp = pd.read_csv(Path(folder) / name / "comparison.csv")
         for r in EXPERIMENTS[name].study_statistics(comp, every_row=static_rows == "all").itertuples():
-            out[f"{r.experiment} | {r.row} | {r.quantity}"] = r.simulated
+            out[str(Statistic(r.experiment, r.row, r.quantity))] = r.simulated
     return pd.Series(out, dtype=float)
 
 
@@ -366,9 +370,9 @@ def standard_errors(values: pd.DataFrame, cfg: SensitivityConfig) -> dict:
     out = {}
     n = cfg.counts["intercept_trials"]
     for stat in values.columns[1:]:
-        exp, row, q = stat.split(" | ")
-        if exp.startswith("intercept") and q.startswith("mean_err_"):
-            sd = f"{exp} | {row} | std_{q[-1]}"
+        st = Statistic.parse(stat)
+        if st.table42 is not None and st.quantity.startswith("mean_err_"):
+            sd = str(st.with_quantity(f"std_{st.axis}"))
             if sd in values:
                 out[stat] = float(np.nanmedian(values[sd].to_numpy(dtype=float)) / np.sqrt(n))
     return out
@@ -386,7 +390,8 @@ def plot_effects(effects: pd.DataFrame, path: Path) -> None:
     im = ax.imshow(rel.to_numpy(dtype=float), aspect="auto", cmap="viridis", vmin=0, vmax=1)
     ax.set_xticks(range(rel.shape[1]), [c.replace("plant.", "").replace("settings.", "") for c in rel.columns],
                   rotation=70, ha="right", fontsize=7)
-    ax.set_yticks(range(rel.shape[0]), [s.split(" | ", 1)[1] for s in rel.index], fontsize=6)
+    ax.set_yticks(range(rel.shape[0]), [f"{st.row} | {st.quantity}" for st in map(Statistic.parse, rel.index)],
+                  fontsize=6)
     fig.colorbar(im, ax=ax, label="mu* / the statistic's largest mu*")
     ax.set_title("What moves what: Morris elementary effects")
     save(fig, path)
@@ -403,11 +408,13 @@ def top_effects(effects: pd.DataFrame, statistics, n: int = 5) -> pd.DataFrame:
 def axis_role(row: str, quantity: str) -> str | None:
     """"active" or "inactive" for a linear Table 4.2 row's mean |error| on the axis of its
     motion or the other one (``linear x T=3``, ``mean_err_y``: inactive); None otherwise."""
-    if not (row.startswith("linear ") and quantity in ("mean_err_x", "mean_err_y")):
+    r = Table42Row.maybe(row)
+    if r is None or r.motion != "linear" or quantity not in ("mean_err_x", "mean_err_y"):
         return None
-    return "active" if row.split()[1] == quantity[-1] else "inactive"
+    return r.role(quantity[-1])
 
 
 def inactive_statistics(effects: pd.DataFrame) -> list[str]:
     """The Table 4.2 statistics of the inactive axis: x on the linear-y rows, y on linear-x."""
-    return [s for s in effects.statistic.unique() if axis_role(*s.split(" | ")[1:]) == "inactive"]
+    return [s for s in effects.statistic.unique()
+            if axis_role(Statistic.parse(s).row, Statistic.parse(s).quantity) == "inactive"]

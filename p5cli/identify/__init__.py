@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import time
 from pathlib import Path
 
@@ -47,7 +46,9 @@ from ..calibration import CalibrationError
 from ..config import read_toml, SpecError
 from ..kinematics import UnreachableError
 from ..plant.spec import load_spec
-from ..sensitivity import _FACTOR, point_setup, point_statistics, run_plant_point
+from ..names import Statistic
+from ..protocols import of_table
+from ..sensitivity import point_setup, point_statistics, run_plant_point
 from ..settings import settings_path, shown_path
 from .claims import (_circle_over_diameter, _grows, _inactive_ratio, _ratio, _sigma_y_over_x, CLAIMS, claims_table,
                      THESIS_PX_PER_CM)
@@ -56,6 +57,9 @@ from .loss import (FAILED_LOSS, FLOOR, log_variance, loss_terms, MOVE_TIME, MOVE
                    thesis_statistics, THESIS_TRIALS)
 from .plantfile import _toml_value, identified_plant_text, range_reason
 
+
+#: The interception experiments (Table 4.2's): the costly runs of a candidate, and its moves.
+INTERCEPTION = frozenset(e.name for e in of_table("4.2"))
 
 #: What a candidate's plant may raise in the experiments (a field too small for the look, a
 #: pose out of reach, a calibration that cannot see its points): the candidate gets the
@@ -70,13 +74,13 @@ def training_runs(training) -> dict[str, dict]:
     rows' horizons only)."""
     runs: dict[str, dict] = {}
     for stat in training:
-        exp, row, _ = stat.split(" | ")
         if stat == MOVE_TIME:
             continue  # from the interception rows' moves (training_move_time)
-        runs.setdefault(exp, {})
-        if exp.startswith("intercept"):
-            T = float(re.search(r"T=([\d.]+)", row).group(1))
-            runs[exp]["horizons_s"] = tuple(sorted({*runs[exp].get("horizons_s", ()), T}))
+        st = Statistic.parse(stat)
+        runs.setdefault(st.experiment, {})
+        if st.table42 is not None:
+            horizons = runs[st.experiment].get("horizons_s", ())
+            runs[st.experiment]["horizons_s"] = tuple(sorted({*horizons, st.table42.horizon_s}))
     return runs
 
 
@@ -92,8 +96,8 @@ def run_candidate(factors, x, counts: dict, experiments: dict, seed: int, folder
     ``prune_above`` (the best complete candidate's loss so far: every term is >= 0, so such
     a candidate cannot be the best) the interception runs are skipped and the statistics
     are those of the cheap runs alone.  Which candidate is best is unchanged."""
-    cheap = {k: v for k, v in experiments.items() if not k.startswith("intercept")}
-    rest = {k: v for k, v in experiments.items() if k.startswith("intercept")}
+    cheap = {k: v for k, v in experiments.items() if k not in INTERCEPTION}
+    rest = {k: v for k, v in experiments.items() if k in INTERCEPTION}
     if cheap and rest and math.isfinite(prune_above):
         run_plant_point(factors, x, counts, cheap, seed, folder, run, base)
         part = point_statistics(folder, cheap, static_rows="all")
@@ -111,7 +115,7 @@ def training_move_time(folder: Path, experiments) -> float:
     interception runs of ``folder``, s: the timing experiment's statistic on those rows."""
     moves = []
     for name in experiments:
-        if name.startswith("intercept"):
+        if name in INTERCEPTION:
             t = pd.read_csv(Path(folder) / name / "trials.csv")
             moves.append(t[(t.status == "ok") & ~t.hold.astype(bool)].move_s)
     moves = pd.concat(moves) if moves else pd.Series(dtype=float)
@@ -146,13 +150,13 @@ def documented_values(factors, base) -> list:
     plant = base.as_dict()
     out = []
     for f in factors:
-        m = _FACTOR.match(f.name)
-        if m.group(1):
-            v = plant[m.group(2)][m.group(3)]
+        a = f.address
+        if a.in_plant:
+            v = plant[a.section][a.key]
             if isinstance(v, list):
-                v = v[int(m.group(4) or 0)]
+                v = v[a.start or 0]
         else:
-            v = base.settings_for(m.group(7)).get(m.group(8), read_toml(settings_path(m.group(7)), "settings")[m.group(8)])
+            v = base.settings_for(a.section).get(a.key, read_toml(settings_path(a.section), "settings")[a.key])
         out.append(f.value(v))
     return out
 
@@ -239,9 +243,9 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     def table(names, role):
         rows = []
         for s in names:
-            exp, row, q = s.split(" | ")
+            st = Statistic.parse(s)
             sim, doc, th = float(stats_id.get(s, math.nan)), float(stats_doc.get(s, math.nan)), thesis[s]
-            rows.append({"experiment": exp, "row": row, "quantity": q, "role": role, "simulated": sim,
+            rows.append({"experiment": st.experiment, "row": st.row, "quantity": st.quantity, "role": role, "simulated": sim,
                          "thesis": th, "ratio": sim / th if th else math.nan, "documented": doc,
                          "documented_ratio": doc / th if th else math.nan})
         return pd.DataFrame(rows)

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pandas as pd
 
+from ..names import Statistic
+from ..protocols import of_table
 from .loss import thesis_statistics
 
 
@@ -29,26 +31,38 @@ def _ratio(a, b) -> float:
     return float(a) / float(b) if float(b) != 0 else math.inf
 
 
+def _table42_means(s: pd.Series) -> dict:
+    """{(experiment, Table42Row): {axis: mean |error|}} of the Table 4.2 rows among the
+    statistics ``s``."""
+    out: dict = {}
+    for name, v in s.items():
+        st = Statistic.parse(name)
+        if st.table42 is not None and st.quantity.startswith("mean_err_"):
+            out.setdefault((st.experiment, st.table42), {})[st.axis] = float(v)
+    return out
+
+
 def _inactive_ratio(s: pd.Series, spec=None) -> float:
     """The largest inactive / active mean |error| over the linear rows and horizons."""
     worst = 0.0
-    for motion in ("x", "y"):
-        other = "y" if motion == "x" else "x"
-        for T in (3, 5, 7, 9):
-            k = f"intercept-linear | linear {motion} T={T} | mean_err_"
-            worst = max(worst, _ratio(s[k + other], s[k + motion]))
+    for (_, row), m in _table42_means(s).items():
+        if row.motion == "linear":
+            other = "y" if row.axis == "x" else "x"
+            worst = max(worst, _ratio(m[other], m[row.axis]))
     return worst
 
 
 def _grows(s: pd.Series, spec=None) -> float:
     """The fraction of consecutive horizons (active axes of the linear rows, both axes of the
     circle's) over which the mean |error| grows."""
+    series: dict = {}
+    for (exp, row), m in _table42_means(s).items():
+        for a in row.moving_axes:
+            series.setdefault((exp, row.motion, row.axis, a), []).append((row.horizon_s, m[a]))
     ups = []
-    for exp, row, axes in (("intercept-linear", "linear x", "x"), ("intercept-linear", "linear y", "y"),
-                           ("intercept-circular", "circular", "xy")):
-        for a in axes:
-            v = [float(s[f"{exp} | {row} T={T} | mean_err_{a}"]) for T in (3, 5, 7, 9)]
-            ups += [b > a_ for a_, b in zip(v, v[1:])]
+    for points in series.values():
+        v = [value for _, value in sorted(points)]
+        ups += [b > a_ for a_, b in zip(v, v[1:])]
     return float(np.mean(ups))
 
 
@@ -57,15 +71,18 @@ THESIS_PX_PER_CM = 20.0
 
 
 def _circle_over_diameter(s: pd.Series, spec=None) -> float:
-    """The circle's smaller mean |error| at T = 3 s over an object diameter (full-frame px,
-    the plant's own scale; the 1-inch disk at THESIS_PX_PER_CM for the thesis)."""
+    """The circle's smaller mean |error| at its shortest horizon (the thesis's T = 3 s) over
+    an object diameter (full-frame px, the plant's own scale; the 1-inch disk at
+    THESIS_PX_PER_CM for the thesis)."""
     diameter_px = 2.54 * THESIS_PX_PER_CM if spec is None else 2 * spec.object.radius_cm * spec.camera.px_per_cm_full
-    return min(float(s["intercept-circular | circular T=3 | mean_err_x"]),
-               float(s["intercept-circular | circular T=3 | mean_err_y"])) / diameter_px
+    circle = {row.horizon_s: m for (_, row), m in _table42_means(s).items() if row.motion == "circular"}
+    return min(circle[min(circle)].values()) / diameter_px
 
 
 def _sigma_y_over_x(s: pd.Series, spec=None) -> float:
-    return _ratio(s["static-imaging | average | std_y"], s["static-imaging | average | std_x"])
+    (static,) = of_table("4.1")
+    return _ratio(s[str(Statistic(static.name, "average", "std_y"))],
+                  s[str(Statistic(static.name, "average", "std_x"))])
 
 
 #: claim -> (its figure, the limit, whether the claim holds "below" or "above" the limit).

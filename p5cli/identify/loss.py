@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import SpecError
+from ..names import Statistic
 
 
 #: The thesis's trial counts behind its statistics (Table 4.2 rows, the repeatability).
@@ -54,7 +55,7 @@ def thesis_statistics() -> dict[str, float]:
     out = {}
     for exp in POINT_EXPERIMENTS:
         for r in EXPERIMENTS[exp].thesis_rows(t[t.table == EXPERIMENTS[exp].table]).itertuples():
-            out[f"{exp} | {r.row} | {r.quantity}"] = float(r.value)
+            out[str(Statistic(exp, r.row, r.quantity))] = float(r.value)
     return out
 
 
@@ -67,11 +68,13 @@ def log_variance(stat: str, counts: dict) -> float:
     from ..protocols import EXPERIMENTS
 
     thesis = thesis_statistics()
-    exp, row, q = stat.split(" | ")
-    table = EXPERIMENTS[exp].table
+    st = Statistic.parse(stat)
+    q = st.quantity
+    table = EXPERIMENTS[st.experiment].table
     if table == "4.1":
-        per_run = [math.log(v) for k, v in thesis.items()
-                   if k.startswith(f"{exp} | ") and k.endswith(f" | {q}") and " | average | " not in k]
+        runs = [Statistic.parse(k) for k in thesis]
+        per_run = [math.log(thesis[str(o)]) for o in runs
+                   if o.experiment == st.experiment and o.quantity == q and o.row != "average"]
         v = float(np.var(per_run, ddof=1))
         return v / (5 * len(counts["static_runs"])) + v / len(per_run)
     n = counts["repeatability_trials"] if table == "repeatability" else counts["intercept_trials"]
@@ -80,7 +83,7 @@ def log_variance(stat: str, counts: dict) -> float:
     if q.startswith("std"):
         return 1 / (2 * (n - 1)) + 1 / (2 * (THESIS_TRIALS - 1))
     if q.startswith("mean_err_"):
-        cv = thesis[f"{exp} | {row} | std_{q[-1]}"] / thesis[stat]
+        cv = thesis[str(st.with_quantity(f"std_{st.axis}"))] / thesis[stat]
         return cv ** 2 * (1 / n + 1 / THESIS_TRIALS)
     raise SpecError(f"no sampling variance known for training statistic {stat!r}")
 
@@ -100,7 +103,7 @@ def loss_terms(stats: pd.Series, training, counts: dict) -> pd.DataFrame:
             # a statistic below a tenth of the thesis's (a zero scatter: an integer centre that never flipped)
             # counts as a tenth: far off, yet finite and not outweighing every other term
             term = math.log(max(sim, FLOOR * th) / th) ** 2 / var
-        exp, row, q = stat.split(" | ")
-        rows.append({"experiment": exp, "row": row, "quantity": q, "simulated": sim, "thesis": th,
+        st = Statistic.parse(stat)
+        rows.append({"experiment": st.experiment, "row": st.row, "quantity": st.quantity, "simulated": sim, "thesis": th,
                      "ratio": sim / th if math.isfinite(sim) else math.nan, "log_variance": var, "term": term})
     return pd.DataFrame(rows)

@@ -10,7 +10,8 @@ import pandas as pd
 
 from ..config import read_toml
 from ..plant.spec import DOCUMENTED_PLANT_TOML
-from ..sensitivity import _FACTOR, point_setup
+from ..names import Address
+from ..sensitivity import point_setup
 from ..settings import settings_path, shown_path
 from .config import IdentifyConfig
 
@@ -18,8 +19,8 @@ from .config import IdentifyConfig
 def range_reason(name: str) -> str:
     """The reason its file gives for parameter ``name``'s admissible range (the comment on
     its line in the [ranges] table of plant.toml or of its settings file)."""
-    m = _FACTOR.match(name)
-    path, key = (DOCUMENTED_PLANT_TOML, m.group(3)) if m.group(1) else (settings_path(m.group(7)), m.group(8))
+    a = Address.parse(name)
+    path, key = (DOCUMENTED_PLANT_TOML, a.key) if a.in_plant else (settings_path(a.section), a.key)
     in_ranges = False
     lines = Path(path).read_text().splitlines()
     for i, line in enumerate(lines):
@@ -55,9 +56,8 @@ def identified_plant_text(cfg: IdentifyConfig, params: pd.DataFrame, base) -> st
     doc = base.as_dict()
     names = {}
     for f in cfg.parameters:
-        m = _FACTOR.match(f.name)
-        if m.group(1):
-            names.setdefault((m.group(2), m.group(3)), []).append(f.name)
+        if f.address.in_plant:
+            names.setdefault((f.address.section, f.address.key), []).append(f.name)
     source = Path(base.source) if Path(base.source).exists() else DOCUMENTED_PLANT_TOML
     lines = source.read_text().splitlines()
     out = [f"# The plant identified by `p5 identify` ({shown_path(cfg.source)}): the documented plant.toml with the fitted",

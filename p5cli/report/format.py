@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..names import Statistic
 from ..output import read_manifest
 
 
@@ -24,8 +25,8 @@ FIT_LEGEND = (f"{FIT_MARK}: a training statistic of the identification (the plan
 
 
 def pivot(comp: pd.DataFrame, fitted: frozenset = frozenset()) -> str:
-    """Rows x quantities, each cell 'simulated / thesis (ratio)'; a cell whose (experiment,
-    row, quantity) is in ``fitted`` (``fitted_statistics``) carries ``FIT_MARK``, and the
+    """Rows x quantities, each cell 'simulated / thesis (ratio)'; a cell whose statistic
+    is in ``fitted`` (``fitted_statistics``) carries ``FIT_MARK``, and the
     table a legend saying what it means."""
     if comp.empty:
         return "_No thesis numbers to compare._\n"
@@ -39,7 +40,7 @@ def pivot(comp: pd.DataFrame, fitted: frozenset = frozenset()) -> str:
             if q not in g.index:
                 cells.append("")
                 continue
-            fit = (g.at[q, "experiment"], row, q) in fitted if "experiment" in g.columns else False
+            fit = "experiment" in g.columns and Statistic(g.at[q, "experiment"], row, q) in fitted
             marked |= fit
             cells.append(f"{fmt(g.at[q, 'simulated'])} / {fmt(g.at[q, 'thesis'])} ({fmt(g.at[q, 'ratio'])})"
                          + (f" {FIT_MARK}" if fit else ""))

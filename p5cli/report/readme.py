@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..names import Statistic
 from ..output import read_manifest
 from ..protocols import EXPERIMENTS, of_table, optional, reproduced
 from ..protocols.intercept import CIRCULAR
@@ -30,7 +31,7 @@ def headline(root: Path) -> str:
     c41 = pd.read_csv(root / t41.name / "comparison.csv")
     for r in c41[c41.row == "average"].itertuples():
         lines.append(f"| 4.1 | average {r.quantity} (zoomed px) | {r.simulated:.3f} | {r.thesis:.3f} | "
-                     f"{role((t41.name, 'average', r.quantity))} |")
+                     f"{role(Statistic(t41.name, 'average', r.quantity))} |")
     for name in (e.name for e in of_table("4.2")):
         c = pd.read_csv(root / name / "comparison.csv")
         c = c[c.quantity.str.startswith("mean_err")]
@@ -39,7 +40,7 @@ def headline(root: Path) -> str:
             sim = f"{g.at['mean_err_x', 'simulated']:.1f}, {g.at['mean_err_y', 'simulated']:.1f}"
             th = f"{g.at['mean_err_x', 'thesis']:.2f}, {g.at['mean_err_y', 'thesis']:.2f}"
             lines.append(f"| 4.2 | {row}: mean \\|error\\| x, y (full-frame px) | {sim} | {th} | "
-                         f"{role((name, row, 'mean_err_x'), (name, row, 'mean_err_y'))} |")
+                         f"{role(Statistic(name, row, 'mean_err_x'), Statistic(name, row, 'mean_err_y'))} |")
     return "\n".join(lines) + "\n"
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ..config import read_toml, settings_path
 from ..identify import load_identify
+from ..names import Statistic
 from ..output import read_manifest
 from ..plant.spec import plant_name
 from ..protocols import EXPERIMENTS
@@ -23,13 +24,13 @@ def run_spec(root: Path) -> dict | None:
 
 
 def fitted_statistics(root: Path) -> frozenset:
-    """The (experiment, row, quantity) statistics the run's plant was fitted to: the
+    """The statistics (``Statistic``) the run's plant was fitted to: the
     identification's training set (experiments/identify.toml) when the run in ``root``
     ran on the packaged identified plant; none for the documented plant or another file
     (whose fit, if any, this project cannot know)."""
     if plant_name(run_spec(root)) != "identified":
         return frozenset()
-    return frozenset(tuple(part.strip() for part in stat.split("|")) for stat in load_identify().training)
+    return frozenset(Statistic.parse(stat) for stat in load_identify().training)
 
 
 def plant_words(root: Path) -> str:

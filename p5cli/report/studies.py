@@ -9,12 +9,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..names import Statistic, Table42Row
 from ..output import read_manifest
 from ..plant.spec import same_plant
 from ..protocols import of_table
 from ..sensitivity import axis_role, top_effects
 from .format import fmt
 from .run import run_spec
+
+
+def _motion(row: str) -> str | None:
+    """A Table 4.2 row's motion (``linear``, ``circular``), None for another table's row."""
+    r = Table42Row.maybe(row)
+    return r.motion if r else None
 
 
 #: REPORT.md's groups of thesis statistics for the sensitivity summary: label, the thesis's
@@ -25,8 +32,8 @@ SENSITIVITY_GROUPS = (
     ("robot move time", "timing", lambda row, q: q == "robot_move_time"),
     ("Table 4.2 linear, active axis mean |error|", "4.2", lambda row, q: axis_role(row, q) == "active"),
     ("Table 4.2 linear, inactive axis mean |error|", "4.2", lambda row, q: axis_role(row, q) == "inactive"),
-    ("Table 4.2 linear, standard deviations", "4.2", lambda row, q: row.startswith("linear") and q.startswith("std")),
-    ("Table 4.2 circular, mean |error|", "4.2", lambda row, q: row.startswith("circular") and q.startswith("mean_err")),
+    ("Table 4.2 linear, standard deviations", "4.2", lambda row, q: _motion(row) == "linear" and q.startswith("std")),
+    ("Table 4.2 circular, mean |error|", "4.2", lambda row, q: _motion(row) == "circular" and q.startswith("mean_err")),
 )
 
 
@@ -49,8 +56,8 @@ def sensitivity_section(root: Path) -> list[str]:
              "| statistics | largest | second | third |", "|---|---|---|---|"]
     for label, table_id, select in SENSITIVITY_GROUPS:
         names = {e.name for e in of_table(table_id)}
-        stats = [st for st in effects.statistic.unique()
-                 if st.split(" | ")[0] in names and select(*st.split(" | ")[1:])]
+        stats = [str(st) for st in map(Statistic.parse, effects.statistic.unique())
+                 if st.experiment in names and select(st.row, st.quantity)]
         if not stats:
             continue
         top = top_effects(effects, stats, 3)
@@ -145,7 +152,7 @@ def unreached_sentence(root: Path, held: pd.DataFrame) -> str:
     """Which held-out Table 4.2 means the identified plant leaves outside the goal ratio, and
     for each whether any of the sensitivity's points (spread over every admissible range)
     reached the thesis's value at all."""
-    t42 = held[held.experiment.str.startswith("intercept") & held.quantity.str.startswith("mean_err")]
+    t42 = held[held.row.map(lambda r: Table42Row.maybe(r) is not None) & held.quantity.str.startswith("mean_err")]
     lo, hi = GOAL_RATIO
     off = t42[(t42.ratio < lo) | (t42.ratio > hi)]
     if t42.empty:
@@ -158,7 +165,7 @@ def unreached_sentence(root: Path, held: pd.DataFrame) -> str:
     values = pd.read_csv(f) if f.exists() else None
     parts = []
     for r in off.itertuples():
-        stat = f"{r.experiment} | {r.row} | {r.quantity}"
+        stat = str(Statistic(r.experiment, r.row, r.quantity))
         text = f"{r.row} {r.quantity} {fmt(r.simulated)} against {fmt(r.thesis)}"
         if values is not None and stat in values:
             v = values[stat].dropna()
@@ -185,8 +192,8 @@ def effects_sentence(root: Path, folder: Path, experiment: str, select, what: st
     if not same_plant(run_spec, man.get("spec")):
         return "The sensitivity in this folder was measured around another plant than this run's; it is not quoted."
     effects = pd.read_csv(d / "effects.csv")
-    stats = [st for st in effects.statistic.unique()
-             if st.split(" | ")[0] == experiment and select(*st.split(" | ")[1:])]
+    stats = [str(st) for st in map(Statistic.parse, effects.statistic.unique())
+             if st.experiment == experiment and select(st.row, st.quantity)]
     if not stats:
         return ""
     top = top_effects(effects, stats, n)

@@ -23,6 +23,7 @@ import click
 import pandas as pd
 
 from ...experiment import Context, Experiment, Outcome
+from ...names import Table42Row
 from ...settings import SettingsError
 from .look import (check_change_threshold, check_in_view, circular_displacement_px, field_room_cm,
                    in_view_start_box_cm, linear_displacement_px, look_duration_s, row_name, snap_spacing_s)
@@ -131,8 +132,8 @@ class Intercept(Experiment):
 
     def thesis_rows(self, rows):
         """Table 4.2's rows of this experiment's motions (linear or circular)."""
-        kinds = {m.split("-")[0] for m in self.motions}
-        return rows[rows.row.str.split().str[0].isin(kinds)]
+        kinds = {Table42Row.kind(m) for m in self.motions}
+        return rows[[Table42Row.parse(r).motion in kinds for r in rows.row]]
 
     def study_settings(self, settings, counts):
         return replace(settings, trials=counts["intercept_trials"])

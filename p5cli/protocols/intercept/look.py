@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import math
 
+from ...names import Table42Row
 from ...plant import PlantSpec
 from ...plant.spec import SpecError
 from .settings import LookSettings
 
 
 def row_name(motion: str, horizon: float) -> str:
-    """Table 4.2's row names: ``linear y T=5``, ``circular T=9``."""
-    t = f"{horizon:g}"
-    return f"circular T={t}" if motion == "circular" else f"linear {motion[-1]} T={t}"
+    """Table 4.2's row name of a trial's motion (``linear-y``) at ``horizon`` s: ``linear y
+    T=5``, ``circular T=9`` (``p5cli.names.Table42Row``'s text)."""
+    return str(Table42Row.of(motion, horizon))
 
 
 def look_duration_s(spec: PlantSpec, look: LookSettings) -> float:

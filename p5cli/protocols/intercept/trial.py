@@ -13,6 +13,7 @@ from ...calibration import Calibration
 from ...estimation import catch_up_hold
 from ...estimation.predictors import make_predictor
 from ...estimation.thesis import catch_up, listing_estimate, listing_p
+from ...names import Table42Row
 from ...kinematics import fk, home_joints, UnreachableError, working_joints
 from ...plant import Plant, PlantSpec
 from ...plant.targets import thesis_circular, thesis_linear
@@ -305,9 +306,9 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None, prev_xy
         rec["t_final_s"] = frame.t_s
     ox, oy = plant.object_xy()
     sim_s = plant.now - t0
-    motion = task.motion
-    return {"row": task.row, "trial": task.trial, "seed": task.seed, "motion": motion.split("-")[0],
-            "axis": motion.split("-")[1] if "-" in motion else "", "horizon": task.horizon_s,
+    row = Table42Row.of(task.motion, task.horizon_s)
+    return {"row": task.row, "trial": task.trial, "seed": task.seed, "motion": row.motion,
+            "axis": row.axis or "", "horizon": task.horizon_s,
             "status": rec["status"], "err_x": err[0], "err_y": err[1], "estimator": task.estimator,
             "images": task.images, "interval_s": task.interval_s,
             **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},

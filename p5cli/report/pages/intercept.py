@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ...names import Table42Row
 from ...protocols.intercept import Intercept
 from ...protocols.intercept.table import event_free
 from ...reference import thesis_tables
@@ -26,6 +27,17 @@ def _span(values) -> str:
     return f"{lo:.2g}" if f"{lo:.2g}" == f"{hi:.2g}" else f"{lo:.2g}-{hi:.2g}"
 
 
+def _T(row: str) -> str:
+    """A Table 4.2 row's horizon as the table writes it: ``T=5``."""
+    return f"T={Table42Row.parse(row).horizon_s:g}"
+
+
+def _is(row: str, motion: str, axis: str | None = None) -> bool:
+    """Whether ``row`` is a Table 4.2 row of ``motion`` (and, for a linear one, ``axis``)."""
+    r = Table42Row.maybe(row)
+    return r is not None and r.motion == motion and (axis is None or r.axis == axis)
+
+
 def intercept_why(folder: Path, root: Path | None = None) -> str:
     """Table 4.2's differences in words, from the run's comparison and trials: the ratio
     to the thesis on each axis, the inactive axis against the active one (the thesis's
@@ -39,7 +51,8 @@ def intercept_why(folder: Path, root: Path | None = None) -> str:
     ok = trials[trials.status == "ok"]
     parts = []
     for axis, other in (("y", "x"), ("x", "y")):
-        rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if r.startswith(f"linear {axis} ")]
+        rows = [r for r in dict.fromkeys(comp.index.get_level_values(0))
+                if Table42Row.parse(r).motion == "linear" and Table42Row.parse(r).axis == axis]
         if not rows:
             continue
         act = [comp.loc[(r, f"mean_err_{axis}")] for r in rows]
@@ -58,22 +71,22 @@ def intercept_why(folder: Path, root: Path | None = None) -> str:
                       f"{_span(ef_act)} and the inactive {_span(ef_ina)} times the thesis's mean. ")
         parts.append(
             f"Linear {axis}: the active axis is {_span([a.ratio for a in act])} times the thesis's over "
-            f"{rows[0].split()[-1]} to {rows[-1].split()[-1]}; on average the laser {word} the disk by "
+            f"{_T(rows[0])} to {_T(rows[-1])}; on average the laser {word} the disk by "
             f"{_span(abs(lead))} px along the motion (the signed error). The inactive axis is "
             f"{_span([i.simulated / a.simulated for i, a in zip(ina, act)])} of the active one (thesis: "
             f"{_span([i.thesis / a.thesis for i, a in zip(ina, act)])}), {_span([i.ratio for i in ina])} times the "
             f"thesis's; the standard deviations are {_span(std)} times the thesis's. " + events + effects_sentence(
-                root, folder, name, lambda row, q, a=axis, o=other: row.startswith(f"linear {a} ")
+                root, folder, name, lambda row, q, a=axis, o=other: _is(row, "linear", a)
                 and q == f"mean_err_{o}", f"the inactive {other} error of the linear {axis} rows"))
-    rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if r.startswith("circular")]
+    rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if Table42Row.parse(r).motion == "circular"]
     if rows:
         mag = [math.hypot(comp.loc[(r, "mean_err_x")].simulated, comp.loc[(r, "mean_err_y")].simulated) for r in rows]
         th = [math.hypot(comp.loc[(r, "mean_err_x")].thesis, comp.loc[(r, "mean_err_y")].thesis) for r in rows]
         parts.append(f"Circular: the mean error's magnitude is {_span([m / t for m, t in zip(mag, th)])} times the "
-                     f"thesis's over {rows[0].split()[-1]} to {rows[-1].split()[-1]} ({mag[0]:.0f} px against "
+                     f"thesis's over {_T(rows[0])} to {_T(rows[-1])} ({mag[0]:.0f} px against "
                      f"{th[0]:.0f} at the shortest T); a linear predictor on the circle misses by the circle's "
                      f"curvature over the look and the horizon. " + effects_sentence(
-                         root, folder, name, lambda row, q: row.startswith("circular") and q.startswith("mean_err"),
+                         root, folder, name, lambda row, q: _is(row, "circular") and q.startswith("mean_err"),
                          "the circular rows' mean |error|"))
     return " ".join(parts)
 
