@@ -21,7 +21,7 @@ from typing import Any, Callable, ClassVar, Sequence
 import pandas as pd
 
 from .plant import PlantSpec
-from .settings import SettingsError, load_settings
+from .settings import SettingsError, flag_changes, load_settings
 
 
 @dataclass(frozen=True)
@@ -90,6 +90,7 @@ class Experiment:
     inputs: ClassVar[tuple[Input, ...]] = ()
     units: ClassVar[str] = ""
     why_label: ClassVar[str] = "Why it differs"
+    flags_off: ClassVar[tuple[str, ...]] = ()  # settings fields whose Flag this command does not offer
 
     # ------------------------------------------------------------- settings
     def default_settings(self, path: str | Path | None = None, spec=None):
@@ -103,9 +104,14 @@ class Experiment:
         return []
 
     def configure(self, settings, opts: dict):
-        """The settings with the command's options applied (``--trials`` and ``options()``)."""
+        """The settings with the command's options applied: ``--trials`` and the settings
+        fields' flags (``p5cli.settings.Flag``), all at once and checked by the settings
+        themselves; an error names the option that set the value it is about."""
         if self.count and opts.get("trials") is not None:
             settings = replace(settings, {self.count: opts["trials"]}, "--trials")
+        changes = flag_changes(self.settings_class, opts, self.flags_off)
+        if changes:
+            settings = replace(settings, {k: v for k, (v, _) in changes.items()}, next(iter(changes.values()))[1])
         return settings
 
     def quick_settings(self, settings):
@@ -157,6 +163,17 @@ class Experiment:
     def echo(self, summary: pd.DataFrame) -> list[str]:
         """Further lines the command prints after the comparison."""
         return []
+
+
+def record_rows(result):
+    """A trial's result as the runner journals it and ``summarise`` reads it: a record
+    dataclass (whose fields are its trials.csv columns, in order) as a dict of those
+    fields in that order; a list of results item by item; anything else as it is."""
+    if isinstance(result, list):
+        return [record_rows(r) for r in result]
+    if dataclasses.is_dataclass(result) and not isinstance(result, type):
+        return {f.name: getattr(result, f.name) for f in dataclasses.fields(result)}
+    return result
 
 
 def replace(settings, changes: dict, option: str):

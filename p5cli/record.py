@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .experiment import record_rows
 from .plant._quiet import quiet_fds
 from .protocols import EXPERIMENTS
 
@@ -263,16 +264,16 @@ def choose_task(name: str, tasks: list, row: str | None, trial: int):
 
 
 def film_trial(exp, task, fps: float, binary: bool = True):
-    """Run ``exp``'s trial ``task`` with every plant it makes filmed; (record, frames)."""
-    from .plant import world
+    """Run ``exp``'s trial ``task`` with its plant filmed (the task's ``recorder``); (record,
+    frames)."""
+    from dataclasses import replace
 
     from .vision import centred_to_zoomed
 
     cal = getattr(task, "calibration", None)
     aim = tuple(float(v) for v in centred_to_zoomed(np.asarray(cal.laser_px))) if cal is not None else None
     rec = Recorder(float(fps), binary, aim)
-    with world.filming(rec):
-        record = exp.trial(task)
+    record = record_rows(exp.trial(replace(task, recorder=rec)))
     if isinstance(record, list) and record and "t_start_s" in record[-1]:  # a chain: its last loop is the film
         record = record[-1]
         start = float(record["t_start_s"])

@@ -27,6 +27,8 @@ from contextlib import nullcontext
 from dataclasses import dataclass
 from typing import Any, Callable, ContextManager, Iterator, Sequence
 
+from .experiment import record_rows
+
 #: The trial journal an unfinished run leaves in its folder.
 JOURNAL = "trials.partial.jsonl"
 #: Journal lines are fsynced at least this often (lines, seconds).
@@ -123,7 +125,7 @@ class _Trial:
         faults.take_log()
         if self.die and faults.kill_decided(task):
             os._exit(137)  # the worker is killed mid-trial: nothing comes back
-        result = self.fn(task)
+        result = record_rows(self.fn(task))
         kinds = faults.take_log()
         if faults.kill_decided(task):
             kinds.append("kill")

@@ -145,3 +145,64 @@ def plain(obj: Any) -> Any:
     if isinstance(obj, float) and math.isnan(obj):
         return None
     return obj
+
+
+# --------------------------------------------------------------- command-line flags
+@dataclasses.dataclass(frozen=True)
+class Flag:
+    """The command-line option that sets a settings field (the field's ``flag`` metadata):
+    its name, help and units, and how its text becomes the field's value.  The settings'
+    own checks judge the value, once, whoever set it (the option only parses), and their
+    error names this option.
+
+    ``choices``: the allowed words (``values`` maps a word to the field's value when they
+    differ, e.g. ``--axis both`` to two motions); ``multiple``: repeatable and
+    comma-separated, into a tuple (of distinct values when ``unique``); ``parse``: the text to the value (ValueError with the
+    message to show; None: leave the settings file's value), instead of the field's type;
+    ``shown_range``: the admissible range, for the help (the check's own constants)."""
+
+    name: str
+    help: str
+    units: str = ""
+    choices: tuple[str, ...] = ()
+    values: dict | None = None
+    multiple: bool = False
+    unique: bool = True         # a multiple flag's repeated values count once
+    parse: Any = None
+    metavar: str | None = None
+    shown_range: tuple | None = None
+    shown_default: str | None = None  # the word shown as the default when it is not the settings value
+
+    def help_text(self) -> str:
+        """The help, then the admissible range with its units and the default word."""
+        unit = f" {self.units}" if self.units else ""
+        extras = [f"{self.shown_range[0]:g} to {self.shown_range[1]:g}{unit}"] if self.shown_range else []
+        extras += [f"default: {self.shown_default}"] if self.shown_default else []
+        return self.help + (f" [{'; '.join(extras)}]" if extras else "") + "."
+
+
+def flag(default: Any = dataclasses.MISSING, **kw) -> Any:
+    """A settings field set by a command-line option (``Flag(**kw)``)."""
+    return dataclasses.field(default=default, metadata={"flag": Flag(**kw)})
+
+
+def flags(cls, leave_out=()) -> list[tuple[str, Flag, Any]]:
+    """(field name, its Flag, its type) of each field of settings class ``cls`` that a
+    command-line option sets, in the class's order; ``leave_out``: field names not offered."""
+    hints = typing.get_type_hints(cls)
+    return [(f.name, f.metadata["flag"], hints[f.name]) for f in dataclasses.fields(cls)
+            if "flag" in f.metadata and f.name not in leave_out]
+
+
+def flag_changes(cls, opts: dict, leave_out=()) -> dict[str, tuple[Any, str]]:
+    """{field: (value, option name)} of the flags ``opts`` (click's keyword values, by field
+    name) give; a flag not given (None or empty) changes nothing."""
+    out = {}
+    for name, fl, _ in flags(cls, leave_out):
+        v = opts.get(name)
+        if v is None or v == ():
+            continue
+        if fl.values is not None:
+            v = fl.values[v] if not fl.multiple else tuple(x for w in v for x in fl.values[w])
+        out[name] = (v, fl.name)
+    return out

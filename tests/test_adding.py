@@ -48,12 +48,15 @@ def test_the_recipe_makes_a_working_experiment(tmp_path, monkeypatch):
     monkeypatch.setattr("p5cli.report.pages.base.PAGES", dict(PAGES))
     exec(compile(page_code, "docs/adding-an-experiment.md", "exec"), {"__name__": "p5cli.report.pages.drift"})
     out = tmp_path / "out"
-    res = CliRunner().invoke(make_command(exp), ["--settings", str(tmp_path / "drift.toml"), "--trials", "2",
-                                                 "--out", str(out)])
+    cmd = make_command(exp)
+    bad = CliRunner().invoke(cmd, ["--settings", str(tmp_path / "drift.toml"), "--trials", "0", "--out", str(out)])
+    assert bad.exit_code == 2 and "--trials" in bad.output  # a usage error names its option
+    res = CliRunner().invoke(cmd, ["--settings", str(tmp_path / "drift.toml"), "--trials", "2", "--duration", "30",
+                                   "--out", str(out)])
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert set(trials.status) == {"ok"} and trials.seed.nunique() == 2
-    assert len(trials) == 2 * 120  # 60 s at a frame every 0.5 s, per run
+    assert len(trials) == 2 * 60  # --duration 30 s at a frame every 0.5 s, per run
     summary = pd.read_csv(out / "summary.csv")
     assert (summary.std_x > 0).all() and (summary.std_x < 5).all()  # the held camera drifts, by pixels at most
     man = json.loads((out / "manifest.json").read_text())

@@ -242,6 +242,7 @@ def test_report_marks_what_the_run_s_plant_was_fitted_to(tmp_path):
     the documented plant (nothing fitted) marks none."""
     import json
 
+    from p5cli.names import Statistic
     from p5cli.plant import load_spec
     from p5cli.report import fitted_statistics
 
@@ -252,7 +253,7 @@ def test_report_marks_what_the_run_s_plant_was_fitted_to(tmp_path):
         fitted = fitted_statistics(tmp_path)
         assert len(fitted) == n, plant
     (d / "manifest.json").write_text(json.dumps({"spec": load_spec("identified").as_dict()}))
-    assert ("intercept-circular", "circular T=3", "mean_err_x") in fitted_statistics(tmp_path)
+    assert Statistic("intercept-circular", "circular T=3", "mean_err_x") in fitted_statistics(tmp_path)
 
 
 def test_p5_run_name_is_p5_name_for_every_command():

@@ -144,7 +144,7 @@ def test_a_row_s_loops_run_as_a_chain_that_carries_prev(tmp_path, calibration_fi
     look = replace(LINEAR.default_settings(), horizons_s=(3.0,), trials=1, motions=("linear-y",))
     alone = intercept_trial(look_tasks(spec, load_calibration(calibration_file), look, 0)[0])
     first = t[(t.row == "linear y T=3") & (t.trial == 0)].iloc[0]
-    assert alone["err_x"] == first.err_x and alone["err_y"] == first.err_y and alone["seed"] == first.seed
+    assert alone.err_x == first.err_x and alone.err_y == first.err_y and alone.seed == first.seed
 
 
 def test_the_static_run_measures_its_within_burst_second_difference(tmp_path):

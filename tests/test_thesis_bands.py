@@ -73,14 +73,14 @@ def _late(monkeypatch, frames: int, look: bool) -> None:
     """Make every snap of the look (``look``) or every snap after it (the final one) ``frames``
     video frames late: the plant runs on before the camera reads out."""
     fps = load_spec().camera.fps
-    snap = Plant.snap
+    name = "snap_clean" if look else "snap"  # the look's images are taken by snap_clean, the final one by snap
+    snap = getattr(Plant, name)
 
     def late_snap(self, *args, **kwargs):
-        if (self.frames_seen is not None) == look:
-            self.step(frames / fps)
+        self.step(frames / fps)
         return snap(self, *args, **kwargs)
 
-    monkeypatch.setattr(Plant, "snap", late_snap)
+    monkeypatch.setattr(Plant, name, late_snap)
 
 
 @pytest.mark.slow

@@ -5,13 +5,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import click
 import sys
+import typing
+
+import click
 
 from ..experiment import Context
 from ..plant.spec import load_spec
 from ..runner import is_complete, output_folder, RunOptions, UsageError
-from ..settings import SettingsError
+from ..settings import SettingsError, flags
 from .group import _FAULTS_HELP, _faults_option, _PLANT_HELP, _scheduler_option, cli
 
 
@@ -49,7 +51,46 @@ def _common_options(exp, out_default: str) -> list:
         opts.append(click.option(need.option, _input_dest(need),
                                  default=str(Path("results") / need.experiment), show_default=True,
                                  type=click.Path(file_okay=False), help=need.help))
-    return opts + exp.options()
+    return opts + flag_options(exp) + exp.options()
+
+
+def flag_options(exp) -> list:
+    """The click options of the settings fields ``exp``'s command sets (``Flag``): each
+    parses its text into the field's kind (a word of its choices, a number, or the flag's
+    own parse) and nothing more; the settings' checks judge the value."""
+    out = []
+    for name, fl, hint in flags(exp.settings_class, exp.flags_off):
+        kind = typing.get_args(hint)[0] if fl.multiple else hint
+
+        def convert(text, fl=fl, kind=kind):
+            text = text.strip()
+            if fl.choices:
+                if text not in fl.choices:
+                    raise click.BadParameter(f"{text!r} is not one of {', '.join(map(repr, fl.choices))}")
+                return text
+            if fl.parse is not None:
+                try:
+                    return fl.parse(text)
+                except ValueError as exc:
+                    raise click.BadParameter(str(exc)) from None
+            try:
+                return int(text) if kind is int else float(text)
+            except ValueError:
+                raise click.BadParameter(f"{text!r} is not a {'whole ' if kind is int else ''}number") from None
+
+        def callback(ctx, param, value, fl=fl, convert=convert):
+            if value is None or value == ():
+                return None
+            if not fl.multiple:
+                return convert(value)
+            parts = [convert(part) for text in value for part in text.split(",")]
+            return tuple(dict.fromkeys(parts) if fl.unique else parts)
+
+        metavar = fl.metavar or ("[" + "|".join(fl.choices) + "]" if fl.choices
+                                 else ("INTEGER" if kind is int else "FLOAT"))
+        out.append(click.option(fl.name, name, multiple=fl.multiple, callback=callback, metavar=metavar,
+                                help=fl.help_text()))
+    return out
 
 
 def _progress(label: str):

@@ -12,7 +12,6 @@ class's API.  The table top is the plane z = 0 (the thesis places objects at z =
 
 from __future__ import annotations
 
-import contextlib
 import math
 from dataclasses import dataclass
 
@@ -36,7 +35,7 @@ from .robot import load_p5, rotor_inertias
 from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, ROTOR_JOINTS
 
 #: ``p5 --gui``'s switch and its error, as the CLI and the runner reach them (p5cli.plant.clients).
-__all__ = ["Plant", "Frame", "filming", "GuiError", "gui_on", "use_gui", "rotor_inertias"]
+__all__ = ["Plant", "Frame", "GuiError", "gui_on", "use_gui", "rotor_inertias"]
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0
@@ -77,21 +76,6 @@ def _quat_z_to(normal) -> list[float]:
     return [*(axis * math.sin(ang / 2)), math.cos(ang / 2)]
 
 
-#: The recorders filming plants made now (``filming``; the last one films).
-_FILMING: list = []
-
-
-@contextlib.contextmanager
-def filming(recorder):
-    """Every plant made inside this block calls ``recorder.tick(plant)`` after each
-    physics step (``p5 record``)."""
-    _FILMING.append(recorder)
-    try:
-        yield recorder
-    finally:
-        _FILMING.remove(recorder)
-
-
 class Plant:
     """The simulated P-5 system.  ``Plant(seed)``; use as a context manager.
 
@@ -99,10 +83,12 @@ class Plant:
     same seed and the same calls give the same frames, byte for byte.  ``scene``
     describes what stands on the table (``scene.TableScene``, the default, or
     ``scene.GraspScene``, which also puts the two-finger hand on link 5: ``self.gripper``).
+    ``recorder``: ``p5 record``'s, whose ``tick(plant)`` looks after each physics step
+    (it never steps or draws noise, so a filmed trial is the trial).
     The plant keeps the clock, the drive, the camera and the laser.
     """
 
-    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, scene=None):
+    def __init__(self, seed: int = 0, spec: PlantSpec | None = None, scene=None, recorder=None):
         self.spec = spec if spec is not None else load_spec()
         self.seed = int(seed)
         # the camera's, the drive's and the held pose's wander's streams (a SeedSequence's first children
@@ -112,7 +98,7 @@ class Plant:
         self.vidicon = Vidicon(self.spec, np.random.default_rng(cam_ss))
         self._bc = take_client()
         self._closed = False
-        self.recorder = _FILMING[-1] if _FILMING else None  # p5 record's, while one films (``filming``)
+        self.recorder = recorder
         self.last_frame = None  # the last frame snapped
         phys = self.spec.physics
         self.dt = float(phys.dt_s)
@@ -128,13 +114,6 @@ class Plant:
         #: frames drawn without the floor and table ("short"), without the floor ("table"), with
         #: everything ("full"); "back": short frames drawn again by the table path
         self.render_counts = {"short": 0, "table": 0, "full": 0, "back": 0}
-        #: A list collects every snap's clean image (``frames_seen``); clean images in
-        #: ``frames_given`` are used by the next snaps instead of rendering.  A run of the same
-        #: seed and the same calls renders the same images (rendering changes no physics, and
-        #: the camera's noise is still drawn for each), so a second run can be given the
-        #: first's: an experiment that branches after a common look renders it once.
-        self.frames_seen: list | None = None
-        self.frames_given: list = []
         with quiet_fds():
             self._build_world()
         self.faults = FaultInjector(self.spec.fault_rates(), self.seed)
@@ -396,14 +375,25 @@ class Plant:
     def snap(self) -> Frame:
         """Acquire a zoomed frame: wait for the next vertical sync (RS-170: 60 fields/s),
         expose there, then spend the readout frame(s) digitising it (1/30 s per frame)."""
+        return self._snap(None)[0]
+
+    def snap_clean(self, given: np.ndarray | None = None) -> tuple[Frame, np.ndarray]:
+        """``snap``, and the renderer's clean image it exposed (before the vidicon's noise).
+        ``given``: that clean image from a run of the same seed and the same calls, used
+        instead of rendering.  Such a run renders the same images (rendering changes no
+        physics, and the camera's noise is still drawn for each), so an experiment that
+        branches after a common look renders the look once."""
+        return self._snap(given)
+
+    def _snap(self, given: np.ndarray | None) -> tuple[Frame, np.ndarray]:
         fs = self._frame_steps
         self._advance((-self._steps) % self._sync_steps)
         t_exp = self.now
         T05 = self.link5_pose()
         drop, burst, hide = self.faults.frame_faults() if self.faults.active else (False, False, False)
         self._sync_scene()
-        if self.frames_given:  # the same frame as a run of the same seed rendered before (see __init__)
-            clean = self.frames_given.pop(0)
+        if given is not None:  # the same image as a run of the same seed rendered before (snap_clean)
+            clean = given
         elif hide:  # something passes over the target: it is not in this image (no physics step in between)
             obj = self.scene.object
             pos, orn = self._bc.getBasePositionAndOrientation(obj)
@@ -414,8 +404,6 @@ class Plant:
             self._bc.resetBaseVelocity(obj, *vel)
         else:
             clean = self.render_clean()
-        if self.frames_seen is not None:
-            self.frames_seen.append(clean)
         grey = self.vidicon.expose(clean)
         if burst:
             grey = self.faults.burst(grey)
@@ -426,7 +414,7 @@ class Plant:
         self.last_frame = frame
         self._frames += 1
         self._advance(fs * int(self.spec.camera.readout_frames))
-        return frame
+        return frame, clean
 
     # -------------------------------------------------------------- lifetime
     def close(self) -> None:

@@ -16,19 +16,20 @@ velocity and takes its depth from the outline's growth during a planned dip of t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 from pathlib import Path
 
-import click
 import numpy as np
 import pandas as pd
 
 from ..calibration import Calibration
-from ..experiment import Context, Experiment, Outcome, replace
+from ..experiment import Context, Experiment, Outcome
 from ..kinematics import UnreachableError, fk, working_joints
 from ..plant import Plant, PlantSpec, Static
 from ..plant.targets import thesis_circular, thesis_linear
 from ..seeding import derive_seed
+from ..settings import SettingsError, flag
 from ..servo.control import ControlLaw, FrameGap, TargetMotion, stability_measure, stream_twist
 from ..servo.depth import InverseDepthEstimator, ScaleDepth
 from ..servo.interaction import point_interaction
@@ -44,7 +45,8 @@ LAWS = ("paper", "feedforward")
 class ServoSettings:
     """experiments/servo.toml, and the targets to run."""
 
-    duration_s: float
+    duration_s: float = flag(name="--duration", units="s", shown_range=(1.0, 600.0),
+                             help="Sim seconds per run (default: experiments/servo.toml's)")
     command_weight: float
     delay: int
     depth0_cm: float
@@ -54,18 +56,23 @@ class ServoSettings:
     steady_after_s: float
     max_speed_cm_s: float
     max_missing_frames: int
-    laws: tuple[str, ...] = LAWS
-    speeds: tuple[float, ...] = (1.0,)
+    laws: tuple[str, ...] = flag(LAWS, name="--law", multiple=True, choices=LAWS,
+                                 help="Law(s), repeatable: paper (eq 4.13 alone, the paper's depth estimator) or "
+                                      "feedforward (the target's estimated image motion fed forward, depth from the "
+                                      "outline during a planned dip); default: experiments/servo.toml's (both)")
+    speeds: tuple[float, ...] = flag((1.0,), name="--speed", multiple=True, shown_range=(0.1, 8.0),
+                                     help="Target speed(s) as factors of the thesis's, repeatable (default: "
+                                          "experiments/servo.toml's 1, 2, 4)")
     target_q: float = 10.0
     target_r: float = 0.01
     excursion_cm: float = 3.0
     excursion_s: float = 1.0
     outline_noise: float = 1.0e-7
-    targets: tuple[str, ...] = TARGETS
+    targets: tuple[str, ...] = flag(TARGETS, name="--target", multiple=True, choices=TARGETS,
+                                    help="Target motion(s), repeatable (default: all four; linear moves along x, "
+                                         "linear-y along y)")
 
     def __post_init__(self):
-        from ..settings import SettingsError
-
         if not self.laws or any(law not in LAWS for law in self.laws):
             raise SettingsError(f"laws must be some of {', '.join(LAWS)}, not {', '.join(map(str, self.laws))}",
                                 "--law")
@@ -90,6 +97,7 @@ class ServoTask:
     settings: ServoSettings
     law: str = "paper"
     speed: float = 1.0
+    recorder: Any = field(default=None, compare=False, repr=False)  # p5 record's, filming the run's plant
 
 
 def _target(spec: PlantSpec, kind: str, t0: float, speed: float = 1.0):
@@ -140,7 +148,7 @@ def servo_run(task: ServoTask) -> dict:
     ff = task.law == "feedforward"
     duration, _ = run_window(s, task.target, task.speed)
     rows = []
-    with Plant(seed=task.seed, spec=spec.streaming()) as plant:  # the servo streams targets to the CAMAC
+    with Plant(seed=task.seed, spec=spec.streaming(), recorder=task.recorder) as plant:  # the servo streams targets to the CAMAC
         K = plant.intrinsics.K_full
         f = K[0, 0]  # full-frame px; image coordinates are already centred
         plant.laser_on = False
@@ -290,32 +298,6 @@ class Servo(Experiment):
         return run_label(task.target, task.law, task.speed), 0
     units = "full-frame px (error = disk centre minus the laser's calibrated pixel); cm/s; cm"
     why_label = "Why it matters"
-
-    def options(self):
-        return [click.option("--target", "targets", type=click.Choice(list(TARGETS)), multiple=True,
-                             help="Target motion(s), repeatable (default: all four; linear moves along x, "
-                                  "linear-y along y)."),
-                click.option("--duration", "duration_s", type=click.FloatRange(1.0, 600.0), default=None,
-                             help="Sim seconds per run (default: experiments/servo.toml's)."),
-                click.option("--law", "laws", type=click.Choice(list(LAWS)), multiple=True,
-                             help="Law(s), repeatable: paper (eq 4.13 alone, the paper's depth estimator) or "
-                                  "feedforward (the target's estimated image motion fed forward, depth from the "
-                                  "outline during a planned dip); default: experiments/servo.toml's (both)."),
-                click.option("--speed", "speeds", type=click.FloatRange(0.1, 8.0), multiple=True,
-                             help="Target speed(s) as factors of the thesis's, repeatable (default: "
-                                  "experiments/servo.toml's 1, 2, 4).")]
-
-    def configure(self, settings, opts):
-        changes = {}
-        if opts.get("targets"):
-            changes["targets"] = tuple(opts["targets"])
-        if opts.get("duration_s") is not None:
-            changes["duration_s"] = float(opts["duration_s"])
-        if opts.get("laws"):
-            changes["laws"] = tuple(opts["laws"])
-        if opts.get("speeds"):
-            changes["speeds"] = tuple(float(v) for v in opts["speeds"])
-        return replace(settings, changes, "--target") if changes else settings
 
     def tasks(self, ctx: Context):
         """A run per target, law and speed (the still disk at one speed)."""

@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import click
 import numpy as np
 import pandas as pd
 
@@ -28,12 +27,20 @@ from ..experiment import Context, Experiment, Outcome, replace
 from ..plant import Plant, PlantSpec, Static
 from ..reference import thesis_tables
 from ..seeding import derive_seed
-from ..settings import SettingsError
+from ..settings import SettingsError, flag
 from ..vision import METHODS, UnusableFrame, centres, crosshairs_centre
 
 NAME = "static-imaging"
 TABLE = "4.1"
 QUANTITIES = ["mean_x", "mean_y", "mean_R", "std_x", "std_y", "std_R"]
+
+
+def _seconds(text: str) -> float:
+    """--held-series's lengths: seconds (the settings check they are two and >= 0)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{text!r} is not a length in seconds; give two, FAST,SLOW") from None
 
 
 @dataclass(frozen=True)
@@ -48,7 +55,10 @@ class StaticSettings:
     laser_on: bool
     methods: tuple[str, ...]
     acf_max_lag: int
-    held_series_s: tuple[float, float]
+    held_series_s: tuple[float, float] = flag(
+        name="--held-series", multiple=True, unique=False, parse=_seconds, metavar="FAST,SLOW", units="s",
+        help="Seconds of the two held-pose series for the Allan deviation: back-to-back snaps, one snap a second "
+             "(default 30,1200; 0,0 leaves them out)")
     bursts: int = 0
     burst_interval_s: float = 0.25
 
@@ -64,8 +74,8 @@ class StaticSettings:
         if not 0 < self.burst_interval_s <= 5.0:
             raise SettingsError(f"burst_interval_s must be seconds in (0, 5], not {self.burst_interval_s}")
         if len(self.held_series_s) != 2 or not all(0 <= v < math.inf for v in self.held_series_s):
-            raise SettingsError(f"held_series_s must be two lengths >= 0 s (back to back, one snap a second), "
-                                f"not {list(self.held_series_s)}")
+            raise SettingsError(f"held_series_s must be two lengths FAST,SLOW >= 0 s (back to back, one snap a "
+                                f"second), not {list(self.held_series_s)}", "--held-series")
 
 
 @dataclass(frozen=True)
@@ -363,19 +373,6 @@ def rows_of(results: list) -> pd.DataFrame:
     return pd.DataFrame([r for res in results for r in res["rows"]])
 
 
-def _held_option(ctx, param, value):
-    """--held-series 30,1200 -> (30.0, 1200.0); None: the TOML's."""
-    if value is None:
-        return None
-    try:
-        fast, slow = (float(v) for v in value.split(","))
-    except ValueError:
-        raise click.BadParameter(f"{value!r} is not two numbers FAST,SLOW (seconds)") from None
-    if not (math.isfinite(fast) and math.isfinite(slow) and 0 <= fast and 0 <= slow):
-        raise click.BadParameter(f"{value!r}: both lengths must be seconds >= 0")
-    return (fast, slow)
-
-
 class StaticImaging(Experiment):
     name = NAME
     title = "Table 4.1: static image-processing error (zoomed px)"
@@ -402,16 +399,6 @@ class StaticImaging(Experiment):
         keep = comparison.quantity.str.startswith("std") & (every_row | (comparison.row == "average"))
         return comparison[keep]
 
-    def options(self):
-        return [click.option("--held-series", "held_series", callback=_held_option, metavar="FAST,SLOW",
-                             help="Seconds of the two held-pose series for the Allan deviation: back-to-back "
-                                  "snaps, one snap a second (default 30,1200; 0,0 leaves them out).")]
-
-    def configure(self, settings, opts):
-        settings = super().configure(settings, opts)
-        if opts.get("held_series") is not None:
-            settings = replace(settings, {"held_series_s": opts["held_series"]}, "--held-series")
-        return settings
     plots = ("acf.png", "allan.png")
     units = "zoomed px from the top-left pixel's centre (Table 4.1); std with ddof=1"
 

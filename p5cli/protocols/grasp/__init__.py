@@ -11,13 +11,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import click
 import numpy as np
 import pandas as pd
 
-from ...experiment import Context, Experiment, Outcome, replace
+from ...experiment import Context, Experiment, Outcome
 from ...seeding import derive_seed
-from ..servo import LAWS
 from .attempt import PHASES, GraspAttempt, failed, grasp_attempt
 from .conditions import CONDITIONS, TARGETS, draw_conditions, draw_target
 from .settings import GraspSettings, GraspTask
@@ -49,23 +47,6 @@ class Grasp(Experiment):
         return task.target, int(task.trial)
     units = "s (sim time from the attempt's start to both fingers on the object)"
     why_label = "Why it matters"
-
-    def options(self):
-        return [click.option("--target", "targets", type=click.Choice(list(TARGETS)), multiple=True,
-                             help="Target(s), repeatable (default: all four; bar: a still 4 x 2 cm bar the hand "
-                                  "must roll onto)."),
-                click.option("--law", type=click.Choice(list(LAWS)), default=None,
-                             help="paper: eq 4.13 alone; feedforward: with the target's estimated motion "
-                                  "fed forward (default: experiments/grasp.toml's).")]
-
-    def configure(self, settings, opts):
-        settings = super().configure(settings, opts)
-        changes = {}
-        if opts.get("targets"):
-            changes["targets"] = tuple(opts["targets"])
-        if opts.get("law"):
-            changes["law"] = opts["law"]
-        return replace(settings, changes, "--target") if changes else settings
 
     def tasks(self, ctx: Context):
         s = ctx.settings

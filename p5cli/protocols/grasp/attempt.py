@@ -391,7 +391,7 @@ def grasp_attempt(task) -> dict:
         task = replace(task, settings=replace(task.settings, law=task.law))
     spec = condition_spec(task.spec, c)
     shape = Shape("bar", "rectangle", sides_cm=tuple(task.settings.bar_sides_cm)) if task.target == "bar" else None
-    with Plant(seed=task.seed, spec=spec, scene=GraspScene(shape=shape)) as plant:
+    with Plant(seed=task.seed, spec=spec, scene=GraspScene(shape=shape), recorder=task.recorder) as plant:
         plant.laser_on = False
         plant.step(0.5)
         plant.place_object(draw_target(spec, task.target, c, plant.now))

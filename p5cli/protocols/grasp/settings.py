@@ -3,10 +3,11 @@ task: what ``Grasp`` and ``GraspSweep`` share."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 from ...plant import PlantSpec
-from ...settings import SettingsError
+from ...settings import SettingsError, flag
 from ..servo import LAWS
 from .conditions import TARGETS
 
@@ -62,7 +63,9 @@ class GraspSettings:
     fine_fill: float
     max_missing_frames: int
     speed_bins: tuple[float, ...] = (0.5, 1.5, 2.5, 4.0)
-    law: str = "paper"
+    law: str = flag("paper", name="--law", choices=LAWS,
+                    help="paper: eq 4.13 alone; feedforward: with the target's estimated motion fed forward "
+                         "(default: experiments/grasp.toml's)")
     target_q: float = 10.0
     target_r: float = 0.01
     bar_sides_cm: tuple[float, float] = (4.0, 2.0)
@@ -73,7 +76,9 @@ class GraspSettings:
     askew_cm: float = 0.5
     sweep_speeds: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0)
     sweep_trials: int = 20
-    targets: tuple[str, ...] = TARGETS
+    targets: tuple[str, ...] = flag(TARGETS, name="--target", multiple=True, choices=TARGETS,
+                                    help="Target(s), repeatable (default: all four; bar: a still 4 x 2 cm bar the "
+                                         "hand must roll onto; the speed sweep runs the moving ones)")
 
     def __post_init__(self):
         if not self.targets or any(t not in TARGETS for t in self.targets):
@@ -106,3 +111,4 @@ class GraspTask:
     settings: GraspSettings
     speed: float | None = None  # the speed sweep's: this speed factor instead of a drawn one ...
     law: str | None = None      # ... and this law instead of the settings'
+    recorder: Any = field(default=None, compare=False, repr=False)  # p5 record's, filming the attempt's plant

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import click
 import pandas as pd
 
-from ...experiment import Context, Experiment, Outcome, replace
+from ...experiment import Context, Experiment, Outcome
+from ...runner import UsageError
 from ...seeding import derive_seed
 from ..servo import LAWS
 from .attempt import failed, grasp_attempt
@@ -44,13 +44,14 @@ class GraspSweep(Experiment):
     #: sweep attempt draws the conditions the grasp's own attempt of that seed would.
     draws_as = "grasp"
 
-    def options(self):
-        return [click.option("--target", "targets", type=click.Choice(list(SWEEP_TARGETS)), multiple=True,
-                             help="Moving target(s), repeatable (default: both).")]
+    flags_off = ("law",)  # it runs both laws
 
-    def configure(self, settings, opts):
-        settings = super().configure(settings, opts)
-        return replace(settings, {"targets": tuple(opts["targets"])}, "--target") if opts.get("targets") else settings
+    def check(self, ctx: Context) -> None:
+        """The sweep runs the moving targets: a still one has no speed."""
+        still = [t for t in ctx.settings.targets if t not in SWEEP_TARGETS]
+        if still and len(still) == len(ctx.settings.targets):
+            raise UsageError(f"the speed sweep runs the moving targets ({', '.join(SWEEP_TARGETS)}), not "
+                             f"{', '.join(still)}", "--target")
 
     def tasks(self, ctx: Context):
         """The same attempts (seeds, so conditions) at every speed and for both laws."""

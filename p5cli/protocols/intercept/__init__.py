@@ -15,19 +15,16 @@ module holds the CLI options and the two experiments, and re-exports the rest.""
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 from pathlib import Path
 
-import click
 import pandas as pd
 
 from ...experiment import Context, Experiment, Outcome
 from ...names import Table42Row
-from ...settings import SettingsError
 from .look import (check_change_threshold, check_in_view, circular_displacement_px, field_room_cm,
                    in_view_start_box_cm, linear_displacement_px, look_duration_s, row_name, snap_spacing_s)
-from .settings import (check_estimator, check_horizons, check_images, check_interval, check_latency, ESTIMATORS,
+from .settings import (AXES, check_estimator, check_horizons, check_images, check_interval, check_latency, ESTIMATORS,
                        horizon_error, IMAGES_RANGE, LookSettings, LOOPS, MAX_HORIZON_S, MAX_INTERVAL_S,
                        MAX_LATENCY_S, MOTIONS)
 from .table import plot_table_42, summarise_table, SUMMARY_COLUMNS
@@ -36,77 +33,7 @@ from .trial import (_intercept, _loop, branch_trial, BranchTask, calculate, cent
                     LookTask, row_chain, row_or_trial, row_tasks, RowTask)
 
 
-# ----------------------------------------------------------------- CLI options
-def _horizons_option(ctx, param, value):
-    """--horizon 5, --horizon 3,5,7,9 or --horizon 3 --horizon 5 -> [floats] (None: the TOML's)."""
-    if not value:
-        return None
-    out = []
-    for text in value:
-        for part in text.split(","):
-            try:
-                h = float(part)
-            except ValueError:
-                h = math.nan
-            if not 0 < h <= MAX_HORIZON_S:
-                raise click.BadParameter(horizon_error(repr(part.strip())))
-            out.append(h)
-    return tuple(dict.fromkeys(out))
-
-
-def _latency_option(ctx, param, value):
-    if value in ("thesis", "measured"):
-        return value
-    try:
-        v = float(value)
-    except ValueError:
-        v = math.nan
-    try:
-        check_latency(v)
-    except SettingsError:
-        raise click.BadParameter(f"{value!r}: use 'thesis' (experiments/intercept.toml's), 'measured' (this "
-                                 f"machine's wall time) or seconds in [0, {MAX_LATENCY_S:g}]") from None
-    return v
-
-
-def look_options() -> list:
-    """The options every look-then-move command takes (Table 4.2's and the sweep's knobs)."""
-    return [
-        click.option("--horizon", "horizons", multiple=True, callback=_horizons_option, metavar="T[,T...]",
-                     help="Estimation time(s) T in s, repeatable or comma-separated (default 3,5,7,9)."),
-        click.option("--estimator", type=click.Choice(list(ESTIMATORS)), default=None,
-                     help="thesis (default): the listing's arithmetic (which made Table 4.2); thesis-text: its "
-                          "equations; cv, ca: Kalman filters; circle: a circle fit; select: the better of cv and "
-                          "circle."),
-        click.option("--images", type=click.IntRange(*IMAGES_RANGE), default=None,
-                     help="Images before the prediction (default 3; the thesis's estimator takes exactly 3)."),
-        click.option("--interval", "interval_s", type=click.FloatRange(0.0, MAX_INTERVAL_S, min_open=True),
-                     default=None, help="Wait between snaps, s (default 0.25, the thesis's)."),
-        click.option("--latency", default="thesis", show_default=True, callback=_latency_option,
-                     help="Sim time the calculation takes: 'thesis' (experiments/intercept.toml), "
-                          "'measured' (this machine's wall time) or seconds."),
-    ]
-
-
-def configure_look(look: LookSettings, opts: dict) -> LookSettings:
-    """``look`` with the look options applied (each checked by LookSettings itself)."""
-    changes = {}
-    if opts.get("horizons"):
-        changes["horizons_s"] = tuple(opts["horizons"])
-    for key, field in (("estimator", "estimator"), ("images", "images"), ("interval_s", "interval_s")):
-        if opts.get(key) is not None:
-            changes[field] = opts[key]
-    if opts.get("latency") not in (None, "thesis"):
-        changes["latency_s"] = opts["latency"]
-    if opts.get("trials") is not None:
-        changes["trials"] = opts["trials"]
-    return replace(look, **changes)
-
-
 # ----------------------------------------------------------------- the experiments
-AXES = {"x": ("linear-x",), "y": ("linear-y",), "both": ("linear-y", "linear-x")}
-
-
 class Intercept(Experiment):
     """Table 4.2 for some motions: trials.csv, summary.csv, comparison.csv, table-4.2.png."""
 
@@ -124,7 +51,8 @@ class Intercept(Experiment):
 
     def __init__(self, name: str, motions: tuple[str, ...], title: str, help: str, axis_option: bool,
                  films: tuple[str, ...] = (), quick_films: tuple[str, ...] = ()):
-        self.name, self.motions, self.title, self.help, self.axis_option = name, motions, title, help, axis_option
+        self.name, self.motions, self.title, self.help = name, motions, title, help
+        self.flags_off = () if axis_option else ("motions",)  # --axis only where there are linear blocks
         self.films, self.quick_films = films, quick_films
 
     def default_settings(self, path=None, spec=None):
@@ -141,16 +69,6 @@ class Intercept(Experiment):
     def rows(self, settings) -> int:
         """How many Table 4.2 rows ``settings`` run (motion x horizon)."""
         return len(settings.motions) * len(settings.horizons_s)
-
-    def options(self):
-        axis = [click.option("--axis", type=click.Choice(list(AXES)), default="both", show_default=True,
-                             help="Pure x motion, pure y motion, or both (Table 4.2's two linear blocks).")]
-        return (axis if self.axis_option else []) + look_options()
-
-    def configure(self, settings, opts):
-        if self.axis_option and opts.get("axis"):
-            settings = replace(settings, motions=AXES[opts["axis"]])
-        return configure_look(settings, opts)
 
     def tasks(self, ctx: Context):
         return row_tasks(look_tasks(ctx.spec, ctx.calibration, ctx.settings, ctx.seed), ctx.settings.loops)
@@ -189,6 +107,5 @@ __all__ = [
     "LookSettings", "LOOPS", "MAX_HORIZON_S", "MAX_INTERVAL_S", "MAX_LATENCY_S", "MOTIONS", "plot_table_42",
     "summarise_table", "SUMMARY_COLUMNS", "_intercept", "_loop", "branch_trial", "BranchTask", "calculate",
     "centre_px", "draw_motion", "intercept_trial", "listing_path", "look_and_move", "look_differences",
-    "look_task", "look_tasks", "LookTask", "row_chain", "row_or_trial", "row_tasks", "RowTask", "_horizons_option",
-    "_latency_option", "look_options", "configure_look", "AXES", "Intercept", "LINEAR", "CIRCULAR"
+    "look_task", "look_tasks", "LookTask", "row_chain", "row_or_trial", "row_tasks", "RowTask", "AXES", "Intercept", "LINEAR", "CIRCULAR"
 ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...estimation.predictors import PREDICTORS
-from ...settings import SettingsError
+from ...settings import SettingsError, flag
 
 
 #: Table 4.2's target motions (linear along base x or y, the circle): the one definition.
@@ -28,26 +28,64 @@ IMAGES_RANGE = (2, 100)
 MAX_LATENCY_S = 10.0
 
 
+def _horizon_value(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(horizon_error(repr(text.strip()))) from None
+
+
+def _latency_value(text: str):
+    """--latency's word: 'thesis' (None: the settings file's), 'measured' or seconds."""
+    if text in ("thesis", "measured"):
+        return None if text == "thesis" else text
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(latency_error(repr(text))) from None
+
+
+#: --axis: Table 4.2's linear blocks by the axis of the motion.
+AXES = {"x": ("linear-x",), "y": ("linear-y",), "both": ("linear-y", "linear-x")}
+
+
 @dataclass(frozen=True)
 class LookSettings:
     """The look-then-move trial's settings (experiments/intercept.toml), checked here for
-    every caller: the CLI, ``p5 sweep``, timing and compare-estimators."""
+    every caller: the CLI, ``p5 sweep``, timing and compare-estimators.  The fields a
+    command-line option sets carry its ``Flag``."""
 
-    images: int
-    interval_s: float
-    latency_s: float | str          # sim s of the calculation, or "measured" (this machine's wall time)
-    estimator: str
+    images: int = flag(name="--images", shown_range=IMAGES_RANGE,
+                       help="Images before the prediction (default 3; the thesis's estimator takes exactly 3)")
+    interval_s: float = flag(name="--interval", units="s", shown_range=(0, MAX_INTERVAL_S),
+                             help="Wait between snaps (default 0.25 s, the thesis's)")
+    latency_s: float | str = flag(  # sim s of the calculation, or "measured" (this machine's wall time)
+        name="--latency", parse=_latency_value, metavar="thesis|measured|S", shown_default="thesis",
+        help="Sim time the calculation takes: 'thesis' (experiments/intercept.toml's), 'measured' (this machine's "
+             "wall time) or seconds", shown_range=(0, MAX_LATENCY_S), units="s")
+    estimator: str = flag(name="--estimator", choices=tuple(ESTIMATORS),
+                          help="thesis (default): the listing's arithmetic (which made Table 4.2); thesis-text: its "
+                               "equations; cv, ca: Kalman filters; circle: a circle fit; select: the better of cv "
+                               "and circle")
     sigma_px: float
     settle_s: float
     start_box_cm: float
-    horizons_s: tuple[float, ...]
+    horizons_s: tuple[float, ...] = flag(name="--horizon", multiple=True, parse=_horizon_value, metavar="T[,T...]",
+                                         units="s", shown_range=(0, MAX_HORIZON_S),
+                                         help="Estimation time(s) T, repeatable or comma-separated (default 3,5,7,9)")
     trials: int
     change_px: int                  # the listing's change test, INTEGER zoomed px (illegible in the scan; see the TOML)
-    motions: tuple[str, ...] = ("linear-y", "linear-x")
+    motions: tuple[str, ...] = flag(("linear-y", "linear-x"), name="--axis", choices=tuple(AXES), values=AXES,
+                                    shown_default="both", help="Pure x motion, pure y motion, or both (Table 4.2's two "
+                                                         "linear blocks)")
     loops: str = "chain"            # "chain": a row's loops in order on one plant, PREV carried (the thesis's run);
                                     # "independent": every trial on a plant of its own from home, PREV = home
 
     def __post_init__(self):
+        # times and lengths as floats, once (a TOML or a sweep grid may give 1 for 1.0)
+        for name in ("interval_s", "sigma_px", "settle_s", "start_box_cm"):
+            if isinstance(getattr(self, name), (int, float)) and not isinstance(getattr(self, name), bool):
+                object.__setattr__(self, name, float(getattr(self, name)))
         check_estimator(self.estimator, self.images)
         if self.change_px < 0:
             raise SettingsError(f"change_px must be a whole number of pixels >= 0, not {self.change_px}")
@@ -87,12 +125,16 @@ def check_interval(interval_s) -> None:
         raise SettingsError(f"the interval must be seconds in (0, {MAX_INTERVAL_S:g}], not {interval_s!r}", "--interval")
 
 
+def latency_error(shown: str) -> str:
+    return (f"{shown}: use 'thesis' (experiments/intercept.toml's), 'measured' (this machine's wall time) or "
+            f"seconds in [0, {MAX_LATENCY_S:g}]")
+
+
 def check_latency(latency_s) -> None:
     if latency_s == "measured":
         return
     if isinstance(latency_s, bool) or not isinstance(latency_s, (int, float)) or not 0 <= latency_s <= MAX_LATENCY_S:
-        raise SettingsError(f"{latency_s!r}: use 'thesis' (experiments/intercept.toml's), 'measured' (this machine's "
-                            f"wall time) or seconds in [0, {MAX_LATENCY_S:g}]", "--latency")
+        raise SettingsError(latency_error(repr(latency_s)), "--latency")
 
 
 def horizon_error(shown: str) -> str:

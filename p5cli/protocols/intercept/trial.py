@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -20,12 +21,15 @@ from ...plant.targets import thesis_circular, thesis_linear
 from ...seeding import derive_seed
 from ...vision import crosshairs_centre, zoomed_to_centred
 from .look import check_change_threshold, check_in_view, row_name
+from .records import Calculation, ChainRecord, InterceptRecord, LookOutcome
 from .settings import LookSettings, MOTIONS
 
 
 @dataclass(frozen=True)
 class LookTask:
-    """One look-then-move trial: the plant, calibration, seed and the settings it runs."""
+    """One look-then-move trial: the plant, calibration, its index and seed, its motion and
+    horizon (its Table 4.2 row), and the look's settings it runs (``settings``: the images,
+    their spacing, the estimator, ...; its rows and trial count are the experiment's)."""
 
     spec: PlantSpec
     calibration: Calibration
@@ -33,23 +37,15 @@ class LookTask:
     seed: int
     motion: str
     horizon_s: float
-    images: int
-    interval_s: float
-    latency_s: float | str
-    estimator: str
-    sigma_px: float
-    settle_s: float
-    start_box_cm: float
-    change_px: int
+    settings: LookSettings
     row: str = ""
+    recorder: Any = field(default=None, compare=False, repr=False)  # p5 record's, filming the trial's plant
 
 
 def look_task(spec: PlantSpec, cal: Calibration, look: LookSettings, trial: int, seed: int, motion: str,
               horizon_s: float, row: str = "") -> LookTask:
     """The task of one trial with ``look``'s settings."""
-    return LookTask(spec, cal, trial, seed, motion, float(horizon_s), int(look.images), float(look.interval_s),
-                    look.latency_s, look.estimator, float(look.sigma_px), float(look.settle_s),
-                    float(look.start_box_cm), int(look.change_px), row)
+    return LookTask(spec, cal, trial, seed, motion, float(horizon_s), look, row)
 
 
 def draw_motion(spec: PlantSpec, motion: str, rng: np.random.Generator, start_box_cm: float, t0_s: float):
@@ -74,7 +70,7 @@ def centre_px(frame, integer: bool = False):
 def listing_path(task: LookTask) -> bool:
     """Whether the trial runs the listing as it ran (estimator "thesis"): INTEGER zoomed
     centres end to end, the change test and the catch-up mode."""
-    return task.estimator == "thesis"
+    return task.settings.estimator == "thesis"
 
 
 def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm=None):
@@ -91,13 +87,14 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
     branch, pbuf): branch "estimate", "catch-up" (the arm sent to PREV, or where the object
     was last seen when that is outside PREV's box) or "catch-up hold" (that point is where
     the arm already is: it stays); pbuf the listing's INTEGER centres (None off the
-    listing's path)."""
+    listing's path): a ``Calculation``."""
+    look = task.settings
     pbuf = None
     if listing_path(task):
         pbuf = [crosshairs_centre(f.binary, integer=True) for f in frames]
         if any(c is None for c in pbuf):
-            return None, None, None, "lost", "", pbuf
-        branch, eav = listing_estimate(pbuf, task.interval_s, task.horizon_s, task.change_px)
+            return Calculation(None, None, None, "lost", "", pbuf)
+        branch, eav = listing_estimate(pbuf, look.interval_s, task.horizon_s, look.change_px)
         pred = listing_p(eav)
         target = cal.pointer_target(pred, T_base_link5)
         if branch == "still":
@@ -110,47 +107,55 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
         for f in frames:
             c = centre_px(f)
             if c is None:
-                return None, None, None, "lost", "", pbuf
+                return Calculation(None, None, None, "lost", "", pbuf)
             obs.append(c)
         t = np.array([f.t_s for f in frames]) - frames[-1].t_s
-        predictor = make_predictor(task.estimator, sigma_px=task.sigma_px, dt_s=task.interval_s)
+        predictor = make_predictor(look.estimator, sigma_px=look.sigma_px, dt_s=look.interval_s)
         pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
         target = cal.pointer_target(pred, T_base_link5)
     try:
         q = working_joints(*target)
     except UnreachableError:
-        return None, pred, target, "unreachable", branch, pbuf
-    return q, pred, target, "ok", branch, pbuf
+        return Calculation(None, pred, target, "unreachable", branch, pbuf)
+    return Calculation(q, pred, target, "ok", branch, pbuf)
+
+
+def look_images(plant: Plant, look: LookSettings, given: list | None = None) -> tuple[list, list]:
+    """The look: ``look.images`` snaps ``look.interval_s`` apart; (the frames, the clean
+    images they exposed).  ``given``: the clean images of a run with the same seed
+    (``Plant.snap_clean``), used instead of rendering."""
+    frames, clean = [], []
+    for k in range(int(look.images)):
+        if k:
+            plant.step(look.interval_s)
+        frame, image = plant.snap_clean(given[k] if given else None)
+        frames.append(frame)
+        clean.append(image)
+    return frames, clean
 
 
 def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None,
-                  prev_xy_cm=None) -> dict:
+                  prev_xy_cm=None) -> tuple[LookOutcome, list]:
     """Setup, images, calculation, latency, guard and move; leaves the plant after the move.
-    The look's clean images are left in ``plant.frames_seen``; given ``look_frames`` (those
-    of a run with the same seed), the look uses them instead of rendering again.
-    ``prev_xy_cm``: the listing's PREV (None: home).  The record's ``prev_x_cm``,
+    (the loop's ``LookOutcome``, the look's clean images); given ``look_frames`` (those of
+    a run with the same seed), the look uses them instead of rendering again.
+    ``prev_xy_cm``: the listing's PREV (None: home).  The outcome's ``prev_x_cm``,
     ``prev_y_cm`` are the PREV the loop leaves: where the arm was sent (unchanged when it
     was not sent anywhere)."""
-    spec, cal = plant.spec, task.calibration
-    plant.frames_seen, plant.frames_given = [], list(look_frames or [])
+    spec, cal, look = plant.spec, task.calibration, task.settings
     plant.laser_on = False  # the pointer's pixel is known from the calibration
     q_home = home_joints(spec.geometry.home_xyz_cm)
-    plant.step(task.settle_s)
-    target_motion = draw_motion(spec, task.motion, rng, task.start_box_cm, plant.now)
+    plant.step(look.settle_s)
+    target_motion = draw_motion(spec, task.motion, rng, look.start_box_cm, plant.now)
     plant.place_object(target_motion)
-    frames = []
-    for k in range(int(task.images)):
-        if k:
-            plant.step(task.interval_s)
-        frames.append(plant.snap())
-    plant.frames_given = []
+    frames, seen = look_images(plant, look, look_frames)
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
-    q, pred, target, status, branch, pbuf = calculate(frames, cal, T05, task, prev_xy_cm)
+    calc = calculate(frames, cal, T05, task, prev_xy_cm)
     calc_wall_s = time.perf_counter() - t_wall
-    look = look_differences(frames if pbuf is None else None, pbuf)
-    latency = calc_wall_s if task.latency_s == "measured" else float(task.latency_s)
+    d = look_differences(frames if calc.pbuf is None else None, calc.pbuf)
+    latency = calc_wall_s if look.latency_s == "measured" else float(look.latency_s)
     plant.step(latency)
     # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
     if task.motion == "linear-x":
@@ -159,23 +164,25 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
         direction = -math.copysign(1.0, target_motion.vy_cm_s)
     else:
         direction = math.nan
-    rec = {"status": status, "direction_px": direction, "t_images_s": [round(f.t_s, 6) for f in frames], "t3_s": t3,
-           "calc_wall_s": calc_wall_s, "latency_s": latency,
-           "pred_x": pred[0] if pred is not None else math.nan, "pred_y": pred[1] if pred is not None else math.nan,
-           "target_x_cm": target[0] if target is not None else math.nan,
-           "target_y_cm": target[1] if target is not None else math.nan,
-           "hold": False, "move_s": math.nan, "settled": False, "branch": branch, **look}
+    pred, target = calc.pred_px, calc.target_cm
     prev = T05[:2, 3] if prev_xy_cm is None else np.asarray(prev_xy_cm, dtype=float)
-    rec.update(prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]))
-    if status != "ok":
-        return rec
-    rec.update(prev_x_cm=float(target[0]), prev_y_cm=float(target[1]))  # UPDATE PREV VALUES: where the arm is sent
-    if branch == "catch-up hold" or (not listing_path(task) and catch_up_hold(target, T05[:2, 3])):
-        rec.update(hold=True, move_s=0.0, settled=True)
-        return rec
-    res = plant.move_to(q)
-    rec.update(move_s=res.duration_s, settled=res.settled)
-    return rec
+    out = LookOutcome(
+        status=calc.status, direction_px=direction, t_images_s=[round(f.t_s, 6) for f in frames], t3_s=t3,
+        calc_wall_s=calc_wall_s, latency_s=latency,
+        pred_x=pred[0] if pred is not None else math.nan, pred_y=pred[1] if pred is not None else math.nan,
+        target_x_cm=target[0] if target is not None else math.nan,
+        target_y_cm=target[1] if target is not None else math.nan,
+        hold=False, move_s=math.nan, settled=False, branch=calc.branch, **d,
+        prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]))
+    if calc.status != "ok":
+        return out, seen
+    out.prev_x_cm, out.prev_y_cm = float(target[0]), float(target[1])  # UPDATE PREV VALUES: where the arm is sent
+    if calc.branch == "catch-up hold" or (not listing_path(task) and catch_up_hold(target, T05[:2, 3])):
+        out.hold, out.move_s, out.settled = True, 0.0, True
+        return out, seen
+    res = plant.move_to(calc.q)
+    out.move_s, out.settled = res.duration_s, res.settled
+    return out, seen
 
 
 def look_differences(frames, centres=None) -> dict:
@@ -194,7 +201,7 @@ def look_differences(frames, centres=None) -> dict:
     return {"d2_x": x3 - 2 * x2 + x1, "d2_y": y3 - 2 * y2 + y1, "d13_x": x3 - x1, "d13_y": y3 - y1}
 
 
-def intercept_trial(task: LookTask) -> dict:
+def intercept_trial(task: LookTask) -> InterceptRecord:
     """One Table 4.2 trial: look, move, wait until ``horizon_s`` after the last image, snap;
     err = object centre minus the laser's calibrated pixel (full-frame px)."""
     return _intercept(task)[0]
@@ -208,6 +215,7 @@ class RowTask:
     seed, so the chain's first loop is that trial run alone."""
 
     loops: tuple[LookTask, ...]
+    recorder: Any = field(default=None, compare=False, repr=False)  # p5 record's, filming the row's plant
 
     @property
     def spec(self) -> PlantSpec:
@@ -229,25 +237,25 @@ def row_tasks(tasks: list[LookTask], loops: str) -> list:
     return [RowTask(tuple(v)) for v in rows.values()]
 
 
-def row_or_trial(task) -> list[dict] | dict:
+def row_or_trial(task) -> list[ChainRecord] | InterceptRecord:
     """A runner task of the Table 4.2 commands: a row's chain (its records) or one trial."""
     return row_chain(task) if isinstance(task, RowTask) else intercept_trial(task)
 
 
-def row_chain(task: RowTask) -> list[dict]:
+def row_chain(task: RowTask) -> list[ChainRecord]:
     """The row's records in loop order.  Between loops the arm moves home (a real move;
     ``home_s``) and the next loop's setup waits its ``settle_s`` there as the first did; each
     loop draws its own target motion from its own seed (the object set going again), so a
     loop differs from its trial run alone only by where the plant was left and by PREV."""
     q_home = home_joints(task.spec.geometry.home_xyz_cm)
     records, prev = [], None
-    with Plant(seed=task.seed, spec=task.spec) as plant:
+    with Plant(seed=task.seed, spec=task.spec, recorder=task.recorder) as plant:
         for k, loop in enumerate(task.loops):
             home_s = plant.move_to(q_home).duration_s if k else 0.0
             t_start = plant.now
             rec, _seen = _loop(loop, plant, None, prev)
-            prev = (rec["prev_x_cm"], rec["prev_y_cm"])
-            records.append({**rec, "home_s": home_s, "t_start_s": t_start})
+            prev = (rec.prev_x_cm, rec.prev_y_cm)
+            records.append(ChainRecord(**vars(rec), home_s=home_s, t_start_s=t_start))
     return records
 
 
@@ -268,51 +276,51 @@ class BranchTask:
         return self.look.seed
 
 
-def branch_trial(task: BranchTask) -> list[dict]:
+def branch_trial(task: BranchTask) -> list[InterceptRecord]:
     """``intercept_trial`` for each estimator, the look rendered once: each later run of the
-    same seed is given the first run's look images (``Plant.frames_given``), so every
+    same seed is given the first run's look images (``Plant.snap_clean``), so every
     record is the one its own trial gives."""
     records, frames = [], None
     for est in task.estimators:
-        rec, seen = _intercept(replace(task.look, estimator=est), frames)
+        look = replace(task.look, settings=replace(task.look.settings, estimator=est))
+        rec, seen = _intercept(look, frames)
         frames = seen if frames is None else frames
         records.append(rec)
     return records
 
 
-def _intercept(task: LookTask, look_frames: list | None = None) -> tuple[dict, list]:
+def _intercept(task: LookTask, look_frames: list | None = None) -> tuple[InterceptRecord, list]:
     """The trial's record, and the look's clean images: one loop on a plant of its own."""
-    with Plant(seed=task.seed, spec=task.spec) as plant:
+    with Plant(seed=task.seed, spec=task.spec, recorder=task.recorder) as plant:
         return _loop(task, plant, look_frames)
 
 
-def _loop(task: LookTask, plant: Plant, look_frames: list | None = None, prev_xy_cm=None) -> tuple[dict, list]:
+def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
+          prev_xy_cm=None) -> tuple[InterceptRecord, list]:
     """One loop of the program on ``plant`` with the arm at home: look, move, wait until
     ``horizon_s`` after the last image, snap, the error; the record and the look's images."""
-    cal = task.calibration
+    cal, look = task.calibration, task.settings
     rng = np.random.default_rng([task.seed, 1])
     t0 = plant.now
-    rec = look_and_move(task, plant, rng, look_frames, prev_xy_cm)
-    seen, plant.frames_seen = plant.frames_seen, None
-    err = (math.nan, math.nan)
-    if rec["status"] == "ok":
-        plant.step(max(0.0, rec["t3_s"] + task.horizon_s - plant.now))
+    out, seen = look_and_move(task, plant, rng, look_frames, prev_xy_cm)
+    status, err, t_final = out.status, (math.nan, math.nan), math.nan
+    if status == "ok":
+        plant.step(max(0.0, out.t3_s + task.horizon_s - plant.now))
         frame = plant.snap()
         c = centre_px(frame, integer=listing_path(task))
         if c is None:
-            rec["status"] = "lost"
+            status = "lost"
         else:
             err = tuple(c - cal.laser_px)
-        rec["t_final_s"] = frame.t_s
+        t_final = frame.t_s
     ox, oy = plant.object_xy()
-    sim_s = plant.now - t0
     row = Table42Row.of(task.motion, task.horizon_s)
-    return {"row": task.row, "trial": task.trial, "seed": task.seed, "motion": row.motion,
-            "axis": row.axis or "", "horizon": task.horizon_s,
-            "status": rec["status"], "err_x": err[0], "err_y": err[1], "estimator": task.estimator,
-            "images": task.images, "interval_s": task.interval_s,
-            **{k: v for k, v in rec.items() if k not in ("status", "t_images_s")},
-            "t1_s": rec["t_images_s"][0], "object_x_cm": ox, "object_y_cm": oy, "sim_s": sim_s}, seen
+    moved = {k: v for k, v in vars(out).items() if k not in ("status", "t_images_s")}
+    return InterceptRecord(
+        row=task.row, trial=task.trial, seed=task.seed, motion=row.motion, axis=row.axis or "",
+        horizon=task.horizon_s, status=status, err_x=err[0], err_y=err[1], estimator=look.estimator,
+        images=int(look.images), interval_s=float(look.interval_s), **moved, t_final_s=t_final,
+        t1_s=out.t_images_s[0], object_x_cm=ox, object_y_cm=oy, sim_s=plant.now - t0), seen
 
 
 def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,
