@@ -6,37 +6,12 @@ statement of every module, wherever in the module it stands)."""
 import grimp
 import pytest
 
-#: The layers, bottom first: a module belongs to the first entry that is it or a package
-#: above it (docs/design.md draws the same).
-LAYERS = (
-    ("foundation", ("p5cli", "p5cli.config", "p5cli.data", "p5cli.reference", "p5cli.seeding", "p5cli.faults",
-                    "p5cli.kinematics", "p5cli.names")),
-    ("science", ("p5cli.plant", "p5cli.vision", "p5cli.estimation", "p5cli.servo")),
-    ("infrastructure", ("p5cli.settings", "p5cli.output", "p5cli.plots", "p5cli.distributed", "p5cli.runner",
-                        "p5cli.calibration", "p5cli.experiment")),
-    ("experiments", ("p5cli.protocols",)),
-    ("studies", ("p5cli.sensitivity", "p5cli.identify", "p5cli.speed_curve", "p5cli.sweep")),
-    ("presentation", ("p5cli.report", "p5cli.record")),
-    ("orchestration", ("p5cli.reproduce",)),
-    ("interface", ("p5cli.cli",)),
-)
+from p5cli.layers import LAYERS, layer_of
 
 
 @pytest.fixture(scope="module")
 def graph():
     return grimp.build_graph("p5cli", include_external_packages=False)
-
-
-def layer_of(module: str) -> int:
-    """The index in LAYERS of the most specific entry that holds ``module``."""
-    best = None
-    for i, (_, names) in enumerate(LAYERS):
-        for name in names:
-            if module == name or module.startswith(name + "."):
-                if best is None or len(name) > len(best[1]):
-                    best = (i, name)
-    assert best is not None, f"{module} is in no layer: add it to LAYERS and docs/design.md"
-    return best[0]
 
 
 def upward_imports(graph) -> list[str]:
@@ -112,3 +87,18 @@ def test_no_module_is_over_450_lines():
     root = Path(__file__).resolve().parents[1] / "p5cli"
     long = {str(p.relative_to(root)): n for p in root.rglob("*.py") if (n := len(p.read_text().splitlines())) > 450}
     assert long == {}
+
+
+def test_the_design_page_draws_every_module_under_its_layer():
+    """docs/design.md's layer table is the one scripts/layers.py makes from the code: a new
+    module, a moved one or a changed layer order shows there."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("layers_script", root / "scripts" / "layers.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    block = script.table()
+    assert "protocols.intercept.records" in block and "    foundation" in block
+    assert block in (root / "docs" / "design.md").read_text(), "run python scripts/layers.py"
