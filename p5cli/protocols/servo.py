@@ -33,6 +33,7 @@ from ..settings import SettingsError, flag
 from ..servo.control import ControlLaw, FrameGap, TargetMotion, stability_measure, stream_twist
 from ..servo.depth import InverseDepthEstimator, ScaleDepth
 from ..servo.interaction import point_interaction
+from ..servo.loop import run_loop
 from ..vision import find_blob, zoomed_to_centred
 
 #: "linear" moves along base x (Table 4.2's pure-x row), "linear-y" along y.
@@ -144,104 +145,147 @@ def servo_run(task: ServoTask) -> dict:
     the outline's scale against the camera's measured approach (``ScaleDepth``) during a
     planned dip along the ray to the disk (``excursion_cm``).  The disk is the largest
     blob (``find_blob``), so the vidicon's impulse pixels elsewhere do not pull it."""
-    spec, cal, s = task.spec, task.calibration, task.settings
-    ff = task.law == "feedforward"
-    duration, _ = run_window(s, task.target, task.speed)
-    rows = []
+    spec = task.spec
+    duration, _ = run_window(task.settings, task.target, task.speed)
     with Plant(seed=task.seed, spec=spec.streaming(), recorder=task.recorder) as plant:  # the servo streams targets to the CAMAC
-        K = plant.intrinsics.K_full
-        f = K[0, 0]  # full-frame px; image coordinates are already centred
         plant.laser_on = False
         plant.step(1.0)
         plant.place_object(_target(spec, task.target, plant.now, task.speed))
+        loop = ServoLoop(task, plant)
+        status = run_loop(plant, loop, until_s=plant.now + duration) or "ok"
+        sim_s = plant.now
+    return {"rows": loop.rows, "status": status, "sim_s": sim_s, "target": task.target, "law": task.law,
+            "speed": float(task.speed), "seed": task.seed}
+
+
+@dataclass
+class _Seen:
+    """What one frame gives the servo's law (``ServoLoop.look``)."""
+
+    frame: Any
+    X: float        # the disk's centroid, full-frame centred px
+    Y: float
+    y: np.ndarray   # ... normalised
+    T: float        # the frame's period, s
+    t_rel: float    # since the loop's start, s
+    p_now: np.ndarray  # link 5's position from the encoders, cm
+    Z: float        # the depth the law uses, cm
+
+
+class ServoLoop:
+    """The servo's strategy for ``p5cli.servo.loop.run_loop``: its law, depth estimator,
+    target filter and the joint target it streams; ``rows`` holds a row per frame."""
+
+    def __init__(self, task: ServoTask, plant: Plant):
+        spec, s = task.spec, task.settings
+        self.task, self.s, self.plant, self.cal = task, s, plant, task.calibration
+        self.ff = task.law == "feedforward"
+        K = plant.intrinsics.K_full
+        self.f = K[0, 0]  # full-frame px; image coordinates are already centred
         # desired feature: the laser pixel (full-frame centred px) in normalised coordinates
-        X_l, Y_l = cal.laser_px
-        y_des = np.array([X_l / f, Y_l / f])
+        X_l, Y_l = self.cal.laser_px
+        self.y_des = np.array([X_l / self.f, Y_l / self.f])
         # G_l relative to J^T J at the working depth and the frame rate: a weight of 1 takes
         # half the remaining error per frame
         z0 = spec.geometry.home_xyz_cm[2] - spec.mount.drop_cm
         gl = s.command_weight * (1.0 / (float(spec.camera.fps) * z0)) ** 2
-        law = ControlLaw(np.eye(2), np.eye(2) * gl, int(s.delay))
-        if ff:
-            depth = ScaleDepth(s.depth0_cm, s.outline_noise)
-            z_start = None  # link 5's height at the first frame: the approach is measured from there
+        self.law = ControlLaw(np.eye(2), np.eye(2) * gl, int(s.delay))
+        if self.ff:
+            self.depth = ScaleDepth(s.depth0_cm, s.outline_noise)
+            self.z_start = None  # link 5's height at the first frame: the approach is measured from there
         else:
-            depth = InverseDepthEstimator(1.0 / s.depth0_cm, s.depth_p0, s.depth_s, s.depth_noise)
-        motion = TargetMotion(s.target_q, s.target_r)
+            self.depth = InverseDepthEstimator(1.0 / s.depth0_cm, s.depth_p0, s.depth_s, s.depth_noise)
+        self.motion = TargetMotion(s.target_q, s.target_r)
+        self.q_cmd = working_joints(*spec.geometry.home_xyz_cm)  # the joint target streamed to the drive
+        self.dip = 0.0  # the excursion commanded so far (cm, + down)
+        self.t_prev, self.y_prev, self.p_prev = None, None, None
+        self.t_start = plant.now
+        self.status = None
+        self.gap = FrameGap(s.max_missing_frames)
+        self.rows: list[dict] = []
 
-        def usable(z: float) -> float:  # an estimate the law can use, else the estimator's start
-            return z if math.isfinite(z) and z > 1.0 else s.depth0_cm
-        q_cmd = working_joints(*spec.geometry.home_xyz_cm)  # the joint target streamed to the drive
-        dip = 0.0  # the excursion commanded so far (cm, + down)
-        t_prev, y_prev, p_prev = None, None, None
-        t_end = plant.now + duration
-        t_start = plant.now
-        status = "ok"
-        gap = FrameGap(s.max_missing_frames)
-        while plant.now < t_end:
-            frame = plant.snap()
-            blob = find_blob(frame.binary, 1)
-            if blob is None:
-                if gap.missed():
-                    status = "lost"
-                    break
-                continue
-            gap.seen()
-            X, Y = zoomed_to_centred(np.asarray(blob[0]))
-            y = np.array([X / f, Y / f])
-            T = frame.t_s - t_prev if t_prev is not None else 1.0 / 30
-            t_rel = frame.t_s - t_start
-            p_now = frame.T_base_link5[:3, 3]
-            # the camera's actual motion from the encoders (the drive lags the commands):
-            # camera axes x = base x, y = -base y, z = -base z (down the optical axis)
-            v_base = (p_now - p_prev) / T if p_prev is not None else np.zeros(3)
-            t_cam = np.array([v_base[0], -v_base[1], -v_base[2]])
-            if ff:
-                # zoomed px -> full-frame px -> normalised: the outline's equivalent radius
-                z_start = p_now[2] if z_start is None else z_start
-                depth.observe(math.sqrt(blob[1] / math.pi) * 2.0 / f, z_start - p_now[2], float(np.hypot(*y)))
-            Z = usable(depth.depth)
-            if ff:
-                motion.update(p_now[:2], y, Z, T)
-            elif y_prev is not None:
-                depth.update(y_prev[0], y_prev[1], y - y_prev, t_cam, np.zeros(3), T)
-                Z = usable(depth.depth)
-            L_t = point_interaction(y[0], y[1], Z)[:, :2]
-            J = T * L_t
-            u = law.command(y, y_des, J)
-            if ff:
-                # move with the target, at its velocity when this command takes effect (the loop's delay on),
-                # once the dip has measured the depth that places the target on the table
-                if t_rel >= (s.excursion_s if s.excursion_cm > 0 else 0.0):
-                    u = u + motion.camera_command(s.delay * T)
-            speed = float(np.hypot(*u))
-            if speed > s.max_speed_cm_s:
-                u = u * s.max_speed_cm_s / speed
-            vz = 0.0
-            if ff:  # the planned dip, as a rate that lands the command on the profile at the next frame ...
-                vz = (excursion_cm(s, t_rel + T) - dip) / T
-                dip += vz * T
-                # ... along the ray through the disk (t_xy = y tz cancels the approach's flow x tz / Z there),
-                # so the dip neither moves the disk in the image nor shows the servo an error
-                u = u + y * vz
-            # the camera twist (camera x = base x, y = -base y, z = -base z) to joint rates
-            # through the arm's Jacobian, integrated over the frame into the next joint target
-            try:
-                q_cmd = stream_twist(plant, q_cmd, [u[0], -u[1], -vz], T)
-            except UnreachableError:
-                status = "unreachable"
-                break
-            xy_cmd = fk(q_cmd)[:2, 3]
-            err = (np.array([X, Y]) - cal.laser_px)
-            z_true = float(plant.camera_pose()[2, 3]) - spec.object.thickness_cm  # to the disk's top on the table
-            rows.append({"t_s": round(t_rel, 6), "err_x_px": err[0], "err_y_px": err[1],
-                         "err_px": float(np.hypot(*err)), "u_x_cm_s": u[0], "u_y_cm_s": u[1], "depth_est_cm": Z,
-                         "depth_true_cm": z_true, "stability": stability_measure(J, law.Gw, law.Gl),
-                         "cmd_x_cm": xy_cmd[0], "cmd_y_cm": xy_cmd[1]})
-            t_prev, y_prev, p_prev = frame.t_s, y, p_now
-        sim_s = plant.now
-    return {"rows": rows, "status": status, "sim_s": sim_s, "target": task.target, "law": task.law,
-            "speed": float(task.speed), "seed": task.seed}
+    def usable(self, z: float) -> float:
+        """An estimate the law can use, else the estimator's start."""
+        return z if math.isfinite(z) and z > 1.0 else self.s.depth0_cm
+
+    def look(self, frame) -> _Seen | None:
+        """The disk's centroid (the largest blob) and the depth from this frame; None for a
+        frame without it (the gap counts it, and may end the run as lost)."""
+        f = self.f
+        blob = find_blob(frame.binary, 1)
+        if blob is None:
+            if self.gap.missed():
+                self.status = "lost"
+            return None
+        self.gap.seen()
+        X, Y = zoomed_to_centred(np.asarray(blob[0]))
+        y = np.array([X / f, Y / f])
+        T = frame.t_s - self.t_prev if self.t_prev is not None else 1.0 / 30
+        t_rel = frame.t_s - self.t_start
+        p_now = frame.T_base_link5[:3, 3]
+        # the camera's actual motion from the encoders (the drive lags the commands):
+        # camera axes x = base x, y = -base y, z = -base z (down the optical axis)
+        v_base = (p_now - self.p_prev) / T if self.p_prev is not None else np.zeros(3)
+        t_cam = np.array([v_base[0], -v_base[1], -v_base[2]])
+        if self.ff:
+            # zoomed px -> full-frame px -> normalised: the outline's equivalent radius
+            self.z_start = p_now[2] if self.z_start is None else self.z_start
+            self.depth.observe(math.sqrt(blob[1] / math.pi) * 2.0 / f, self.z_start - p_now[2], float(np.hypot(*y)))
+        Z = self.usable(self.depth.depth)
+        if self.ff:
+            self.motion.update(p_now[:2], y, Z, T)
+        elif self.y_prev is not None:
+            self.depth.update(self.y_prev[0], self.y_prev[1], y - self.y_prev, t_cam, np.zeros(3), T)
+            Z = self.usable(self.depth.depth)
+        return _Seen(frame, X, Y, y, T, t_rel, p_now, Z)
+
+    def command(self, seen: _Seen):
+        """Eq 4.13 on the centroid (with the target's motion fed forward and the planned
+        dip, for the feed-forward law), speed-limited: (u, vz, J)."""
+        s, y, T = self.s, seen.y, seen.T
+        L_t = point_interaction(y[0], y[1], seen.Z)[:, :2]
+        J = T * L_t
+        u = self.law.command(y, self.y_des, J)
+        if self.ff:
+            # move with the target, at its velocity when this command takes effect (the loop's delay on),
+            # once the dip has measured the depth that places the target on the table
+            if seen.t_rel >= (s.excursion_s if s.excursion_cm > 0 else 0.0):
+                u = u + self.motion.camera_command(s.delay * T)
+        speed = float(np.hypot(*u))
+        if speed > s.max_speed_cm_s:
+            u = u * s.max_speed_cm_s / speed
+        vz = 0.0
+        if self.ff:  # the planned dip, as a rate that lands the command on the profile at the next frame ...
+            vz = (excursion_cm(s, seen.t_rel + T) - self.dip) / T
+            self.dip += vz * T
+            # ... along the ray through the disk (t_xy = y tz cancels the approach's flow x tz / Z there),
+            # so the dip neither moves the disk in the image nor shows the servo an error
+            u = u + y * vz
+        return u, vz, J
+
+    def stream(self, seen: _Seen, command) -> bool:
+        """The camera twist (camera x = base x, y = -base y, z = -base z) to joint rates
+        through the arm's Jacobian, integrated over the frame into the next joint target."""
+        u, vz, _ = command
+        try:
+            self.q_cmd = stream_twist(self.plant, self.q_cmd, [u[0], -u[1], -vz], seen.T)
+        except UnreachableError:
+            self.status = "unreachable"
+            return False
+        return True
+
+    def record(self, seen: _Seen, command) -> None:
+        u, _, J = command
+        spec, plant, law = self.task.spec, self.plant, self.law
+        xy_cmd = fk(self.q_cmd)[:2, 3]
+        err = (np.array([seen.X, seen.Y]) - self.cal.laser_px)
+        z_true = float(plant.camera_pose()[2, 3]) - spec.object.thickness_cm  # to the disk's top on the table
+        self.rows.append({"t_s": round(seen.t_rel, 6), "err_x_px": err[0], "err_y_px": err[1],
+                          "err_px": float(np.hypot(*err)), "u_x_cm_s": u[0], "u_y_cm_s": u[1],
+                          "depth_est_cm": seen.Z, "depth_true_cm": z_true,
+                          "stability": stability_measure(J, law.Gw, law.Gl),
+                          "cmd_x_cm": xy_cmd[0], "cmd_y_cm": xy_cmd[1]})
+        self.t_prev, self.y_prev, self.p_prev = seen.frame.t_s, seen.y, seen.p_now
 
 
 def run_label(target: str, law: str, speed: float) -> str:

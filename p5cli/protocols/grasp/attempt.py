@@ -46,6 +46,7 @@ import numpy as np
 from ...kinematics import UnreachableError, fk, joint_rates, working_joints
 from ...plant import GraspScene, Plant
 from ...plant.scene import Shape
+from ...servo.loop import run_loop
 from ...servo.control import DOWN, ControlLaw, FrameGap, TargetMotion, stability_measure, stream_twist
 from ...servo.depth import InverseDepthEstimator, OutlineDepth
 from ...servo.interaction import point_interaction
@@ -146,12 +147,11 @@ class GraspAttempt:
         return self.motion.camera_command(int(self.s.delay) * T, self.R)
 
     # --------------------------------------------------------------- frames
-    def look(self) -> Seen | None:
-        """Snap, find the object, clean the SSD's window of impulses, update the depth from
-        the outline; None for a frame without the object (the gap counts it, and may end
-        the attempt as lost)."""
-        s, plant = self.s, self.plant
-        frame = plant.snap()
+    def look(self, frame) -> Seen | None:
+        """Find the object in the frame, clean the SSD's window of impulses, update the depth
+        from the outline; None for a frame without the object (the gap counts it, and may
+        end the attempt as lost)."""
+        s = self.s
         now = frame.t_s - self.t0
         T = frame.t_s - self.t_prev if self.t_prev is not None else self.dt_frame
         p_now = frame.T_base_link5[:3, 3]
@@ -283,7 +283,7 @@ class GraspAttempt:
             return self.end("timeout:grasp"), u, stab, z_est
         return True, u, stab, z_est
 
-    def stream(self, u: np.ndarray, T: float) -> bool:
+    def send(self, u: np.ndarray, T: float) -> bool:
         """The speed limits (lateral and approach apart: one norm would let the approach
         starve the centring), then the camera twist (in its own axes, turned into the base's
         by the camera's orientation; with the roll about its axis) to joint rates through
@@ -313,28 +313,34 @@ class GraspAttempt:
         self.p_cmd = fk(self.q_cmd)[:3, 3]
         return True
 
+    # ------------------------------------------- the strategy of p5cli.servo.loop
+    def command(self, seen: Seen):
+        """The phase's law on this frame (``reach`` or ``centre``), then the hand's collision
+        check: (twist, stability, depth used), or None when the phase ended the loop."""
+        step = self.reach if self.phase in ("coarse reach", "fine reach") else self.centre
+        go_on, u, stab, z_est = step(seen)
+        if not go_on:
+            return None
+        if self.phase != "grasp":
+            left, right = self.plant.gripper.contacts()
+            if (left | right) & {"carrier", "table"}:
+                self.status = "collision"
+                return None
+        return u, stab, z_est
+
+    def stream(self, seen: Seen, command) -> bool:
+        return self.send(command[0], seen.T)
+
+    def record(self, seen: Seen, command) -> None:
+        _, stab, z_est = command
+        self.trace.append(self.row(seen.now, self.phase, seen.c_px, z_est,
+                                   1 if self.phase in ("align", "grasp") else len(self.tracker.points), stab,
+                                   self.sent))
+
     def run(self) -> str:
-        """Frames until a phase ends the attempt, then the withdraw; the attempt's status."""
-        while self.status is None:
-            seen = self.look()
-            if seen is None:
-                if self.status is not None:
-                    break
-                continue
-            step = self.reach if self.phase in ("coarse reach", "fine reach") else self.centre
-            go_on, u, stab, z_est = step(seen)
-            if not go_on:
-                break
-            if self.phase != "grasp":
-                left, right = self.plant.gripper.contacts()
-                if (left | right) & {"carrier", "table"}:
-                    self.status = "collision"
-                    break
-            if not self.stream(u, seen.T):
-                break
-            self.trace.append(self.row(seen.now, self.phase, seen.c_px, z_est,
-                                       1 if self.phase in ("align", "grasp") else len(self.tracker.points), stab,
-                                       self.sent))
+        """Frames until a phase ends the attempt (``run_loop``), then the withdraw; the
+        attempt's status."""
+        run_loop(self.plant, self)
         if self.status is None:  # withdraw: lift, then hold for hold_s; no vision needed
             self.status = self.withdraw()
             if self.status == "ok" and self.task.target == "bar" and \
