@@ -102,3 +102,31 @@ def test_the_design_page_draws_every_module_under_its_layer():
     block = script.table()
     assert "protocols.intercept.records" in block and "    foundation" in block
     assert block in (root / "docs" / "design.md").read_text(), "run python scripts/layers.py"
+
+
+#: The strings outside protocols/ that equal an experiment's name, and why: each is the
+#: thesis's table id "repeatability" or "timing" (thesis_tables.csv's table column), which
+#: those experiments share as their names.
+TABLE_IDS = {("p5cli/reference.py", "repeatability"), ("p5cli/identify/loss.py", "repeatability"),
+             ("p5cli/report/studies.py", "repeatability"), ("p5cli/report/studies.py", "timing")}
+
+
+def test_no_feature_names_an_experiment_outside_the_experiments():
+    """A study, the report, the recorder or the CLI asks an experiment through the
+    interface, never by its name: no string constant outside p5cli/protocols/ equals a
+    registered experiment's name, but the thesis's table ids."""
+    import ast
+    from pathlib import Path
+
+    from p5cli.protocols import EXPERIMENTS
+
+    root = Path(__file__).resolve().parents[1]
+    hits = set()
+    for path in (root / "p5cli").rglob("*.py"):
+        rel = path.relative_to(root).as_posix()
+        if rel.startswith("p5cli/protocols/"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in EXPERIMENTS:
+                hits.add((rel, node.value))
+    assert hits <= TABLE_IDS, sorted(hits - TABLE_IDS)
