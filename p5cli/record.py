@@ -124,7 +124,7 @@ def wrist_pane(plant, binary: bool = True) -> np.ndarray:
     img = np.repeat(pixels.astype(np.uint8)[..., None], 3, axis=2)
     blob = find_blob(frame.binary, 20)
     if blob is not None:
-        c, r = (int(round(v)) for v in blob[0])
+        c, r = (int(round(v)) for v in blob.centroid)
         img[max(r - 6, 0):r + 7, min(max(c, 0), w - 1)] = (255, 40, 40)
         img[min(max(r, 0), h - 1), max(c - 6, 0):c + 7] = (255, 40, 40)
     return img

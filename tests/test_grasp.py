@@ -224,9 +224,9 @@ def test_find_blob_gives_the_major_axis_angle():
     a = np.radians(30.0)
     u = (cols - 128) * np.cos(a) + (rows - 120) * np.sin(a)
     v = -(cols - 128) * np.sin(a) + (rows - 120) * np.cos(a)
-    angle, ratio = find_blob((np.abs(u) <= 20) & (np.abs(v) <= 6), 20)[3]
+    angle, ratio = find_blob((np.abs(u) <= 20) & (np.abs(v) <= 6), 20).orientation
     assert np.degrees(angle) == pytest.approx(30.0, abs=1.0) and ratio == pytest.approx(40 / 12, rel=0.1)
-    angle, ratio = find_blob(np.hypot(cols - 100, rows - 90) < 15, 20)[3]
+    angle, ratio = find_blob(np.hypot(cols - 100, rows - 90) < 15, 20).orientation
     assert ratio < 1.05
 
 

@@ -161,9 +161,7 @@ def _register() -> None:
     def by_motion(o):
         if o["out"] == str(Path("results") / "intercept-MOTION"):
             o["out"] = str(Path("results") / f"intercept-{o['motion']}")
-        if o["motion"] == "circular":
-            o["axis"] = None
-        return CIRCULAR if o["motion"] == "circular" else LINEAR
+        return CIRCULAR if o["motion"] == "circular" else LINEAR  # --axis: linear only (CIRCULAR.flags_off)
 
     run_group.add_command(make_command(
         LINEAR, "intercept", str(Path("results") / "intercept-MOTION"),

@@ -218,7 +218,7 @@ class ServoLoop:
                 self.status = "lost"
             return None
         self.gap.seen()
-        X, Y = zoomed_to_centred(np.asarray(blob[0]))
+        X, Y = zoomed_to_centred(np.asarray(blob.centroid))
         y = np.array([X / f, Y / f])
         T = frame.t_s - self.t_prev if self.t_prev is not None else 1.0 / 30
         t_rel = frame.t_s - self.t_start
@@ -230,7 +230,7 @@ class ServoLoop:
         if self.ff:
             # zoomed px -> full-frame px -> normalised: the outline's equivalent radius
             self.z_start = p_now[2] if self.z_start is None else self.z_start
-            self.depth.observe(math.sqrt(blob[1] / math.pi) * 2.0 / f, self.z_start - p_now[2], float(np.hypot(*y)))
+            self.depth.observe(math.sqrt(blob.area / math.pi) * 2.0 / f, self.z_start - p_now[2], float(np.hypot(*y)))
         Z = self.usable(self.depth.depth)
         if self.ff:
             self.motion.update(p_now[:2], y, Z, T)

@@ -28,6 +28,7 @@ worst frame's cost against a clean frame's.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage
@@ -335,11 +336,19 @@ def centred_to_zoomed(XY) -> np.ndarray:
     return np.stack([(XY[..., 0] + 256.0) / 2.0, (XY[..., 1] + 240.0) / 2.0], axis=-1)
 
 
-def find_blob(binary: np.ndarray, min_area: int):
-    """The largest white component with its holes (the texture dots) filled: centroid
-    (col, row) zoomed px, area px, bounding box (r0, r1, c0, c1), and its orientation
-    (angle of the major axis from the image x axis towards y (rows), rad in (-pi/2, pi/2],
-    and the ratio of the second moments' axes, 1 for a round blob); None if none."""
+class Blob(NamedTuple):
+    """The largest white component of a binary frame, its holes filled (``find_blob``)."""
+
+    centroid: np.ndarray                   # (col, row), zoomed px
+    area: int                              # px
+    box: tuple[int, int, int, int]         # (r0, r1, c0, c1), rows and columns [r0, r1) x [c0, c1)
+    orientation: tuple[float, float]       # (the major axis's angle from the image x axis towards y (rows),
+                                           #  rad in (-pi/2, pi/2]; the ratio of the second moments' axes, 1 round)
+
+
+def find_blob(binary: np.ndarray, min_area: int) -> Blob | None:
+    """The largest white component with its holes (the texture dots) filled, as a ``Blob``:
+    centroid, area, bounding box and orientation; None if none of ``min_area`` px."""
     lab, n = ndimage.label(binary)
     if n == 0:
         return None
@@ -361,5 +370,5 @@ def find_blob(binary: np.ndarray, min_area: int):
     root = math.hypot(0.5 * (mxx - myy), mxy)
     major, minor = 0.5 * (mxx + myy) + root, 0.5 * (mxx + myy) - root
     ratio = math.sqrt(major / minor) if minor > 0 else math.inf
-    return (np.array([cols.mean(), rows.mean()]), int(len(rows)),
-            (int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1), (angle, ratio))
+    return Blob(np.array([cols.mean(), rows.mean()]), int(len(rows)),
+                (int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1), (angle, ratio))

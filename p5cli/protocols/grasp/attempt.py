@@ -118,9 +118,9 @@ class GraspAttempt:
         """New SSD features on the object (``fine``: in a central window of it); False when
         too few are found."""
         s = self.s
-        r0, r1, c0, c1 = blob[2]
+        r0, r1, c0, c1 = blob.box
         if fine:  # a central window of the object
-            cc, cr = blob[0]
+            cc, cr = blob.centroid
             half = s.fine_window * 0.5 * min(r1 - r0, c1 - c0)
             r0, r1, c0, c1 = cr - half, cr + half, cc - half, cc + half
         pts = self.tracker.select(grey, (r0, r1, c0, c1), int(s.features), float(s.min_confidence),
@@ -166,7 +166,7 @@ class GraspAttempt:
         self.gap.seen()
         self.t_prev, self.p_prev = frame.t_s, p_now
         # the SSD works on a copy cleaned of impulse pixels around the object (the rest is unused)
-        r0, r1, c0, c1 = blob[2]
+        r0, r1, c0, c1 = blob.box
         m = int(s.ssd_search) + int(s.ssd_half) + 4
         grey = frame.grey.copy()
         if self.phase in ("coarse reach", "fine reach") or (self.phase == "align"
@@ -174,9 +174,9 @@ class GraspAttempt:
             win = (slice(max(r0 - m, 0), r1 + m), slice(max(c0 - m, 0), c1 + m))
             grey[win] = remove_impulses(frame.grey[win])
         f = self.f
-        a = math.sqrt(blob[1] / math.pi) * 2.0 / f  # zoomed px -> full-frame px -> normalised
+        a = math.sqrt(blob.area / math.pi) * 2.0 / f  # zoomed px -> full-frame px -> normalised
         self.depth.observe(a, v_cam[2], T)  # with the camera's measured approach since the last frame
-        c = zoomed_to_centred(blob[0]) / f
+        c = zoomed_to_centred(blob.centroid) / f
         if self.motion is not None:
             # a blob cut by the image's edge (close in) has its centroid pulled inwards: coast
             if r0 <= 0 or c0 <= 0 or r1 >= self.h or c1 >= self.w:
@@ -186,7 +186,7 @@ class GraspAttempt:
         # the wrist's roll: an elongated object's major axis turned onto the image x axis, so
         # the fingers (closing along link-5 y) come across its short side; its image angle
         # turns at -rz as the camera rolls at rz about its axis
-        angle, ratio = blob[3]
+        angle, ratio = blob.orientation
         self.elongated = ratio > s.elongated_ratio
         self.roll_err = angle if self.elongated else 0.0
         c_px = float(np.hypot(*(c * f)))
@@ -205,7 +205,7 @@ class GraspAttempt:
         b = float(s.border_px)
         near_edge = len(pts) > 0 and bool(np.any(pts[:, 0] < b) or np.any(pts[:, 1] < b)
                                           or np.any(pts[:, 0] > self.h - b) or np.any(pts[:, 1] > self.w - b))
-        big = (seen.blob[2][1] - seen.blob[2][0]) > s.fine_fill * self.h
+        big = (seen.blob.box[1] - seen.blob.box[0]) > s.fine_fill * self.h
         if self.phase == "coarse reach" and (near_edge or big):
             self.trace.append(self.row(seen.now, "fine features", seen.c_px, self.z_estimate(), len(pts), math.nan, u))
             self.phase = "fine reach"
