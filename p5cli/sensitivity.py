@@ -416,5 +416,5 @@ def axis_role(row: str, quantity: str) -> str | None:
 
 def inactive_statistics(effects: pd.DataFrame) -> list[str]:
     """The Table 4.2 statistics of the inactive axis: x on the linear-y rows, y on linear-x."""
-    return [s for s in effects.statistic.unique()
-            if axis_role(Statistic.parse(s).row, Statistic.parse(s).quantity) == "inactive"]
+    return [str(st) for st in map(Statistic.parse, effects.statistic.unique())
+            if axis_role(st.row, st.quantity) == "inactive"]

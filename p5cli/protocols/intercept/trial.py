@@ -125,7 +125,7 @@ def look_images(plant: Plant, look: LookSettings, given: list | None = None) -> 
     images they exposed).  ``given``: the clean images of a run with the same seed
     (``Plant.snap_clean``), used instead of rendering."""
     frames, clean = [], []
-    for k in range(int(look.images)):
+    for k in range(look.images):
         if k:
             plant.step(look.interval_s)
         frame, image = plant.snap_clean(given[k] if given else None)
@@ -319,7 +319,7 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
     return InterceptRecord(
         row=task.row, trial=task.trial, seed=task.seed, motion=row.motion, axis=row.axis or "",
         horizon=task.horizon_s, status=status, err_x=err[0], err_y=err[1], estimator=look.estimator,
-        images=int(look.images), interval_s=float(look.interval_s), **moved, t_final_s=t_final,
+        images=look.images, interval_s=look.interval_s, **moved, t_final_s=t_final,
         t1_s=out.t_images_s[0], object_x_cm=ox, object_y_cm=oy, sim_s=plant.now - t0), seen
 
 

@@ -51,8 +51,7 @@ def intercept_why(folder: Path, root: Path | None = None) -> str:
     ok = trials[trials.status == "ok"]
     parts = []
     for axis, other in (("y", "x"), ("x", "y")):
-        rows = [r for r in dict.fromkeys(comp.index.get_level_values(0))
-                if Table42Row.parse(r).motion == "linear" and Table42Row.parse(r).axis == axis]
+        rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if _is(r, "linear", axis)]
         if not rows:
             continue
         act = [comp.loc[(r, f"mean_err_{axis}")] for r in rows]
@@ -78,7 +77,7 @@ def intercept_why(folder: Path, root: Path | None = None) -> str:
             f"thesis's; the standard deviations are {_span(std)} times the thesis's. " + events + effects_sentence(
                 root, folder, name, lambda row, q, a=axis, o=other: _is(row, "linear", a)
                 and q == f"mean_err_{o}", f"the inactive {other} error of the linear {axis} rows"))
-    rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if Table42Row.parse(r).motion == "circular"]
+    rows = [r for r in dict.fromkeys(comp.index.get_level_values(0)) if _is(r, "circular")]
     if rows:
         mag = [math.hypot(comp.loc[(r, "mean_err_x")].simulated, comp.loc[(r, "mean_err_y")].simulated) for r in rows]
         th = [math.hypot(comp.loc[(r, "mean_err_x")].thesis, comp.loc[(r, "mean_err_y")].thesis) for r in rows]
