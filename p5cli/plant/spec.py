@@ -6,8 +6,8 @@ thesis leaves open, with its reason and admissible range) and ``identified`` (th
 ``plant-identified.toml``, the same file with its open parameters fitted by ``p5
 identify`` to the thesis's training rows; the plant the committed reference ran on).
 ``--plant FILE`` passes another with the same sections and keys.  This module only reads
-them.  Sections and keys are reached as attributes (``spec.camera.fps``); a
-missing key is an error that names the file and the key.
+them.  Each section is a typed, frozen value (``p5cli.plant.sections``): ``spec.camera.fps``;
+asking for a section the file does not have is an error that names the file and the section.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import DATA, SpecError, check_range, read_toml, settings_path
+from . import sections
 
 #: The documented plant file, package data (a wheel carries it): the reference every plant
 #: file is checked against (its sections, keys and [ranges]).
@@ -37,25 +38,6 @@ _REQUIRED_SECTIONS = (
 )
 
 
-class Section:
-    """Read-only attribute view of one TOML table."""
-
-    def __init__(self, name: str, data: dict[str, Any], source: str):
-        self._name, self._data, self._source = name, data, source
-
-    def __getattr__(self, key: str) -> Any:
-        if key.startswith("_"):
-            raise AttributeError(key)
-        try:
-            value = self._data[key]
-        except KeyError:
-            raise SpecError(f"{self._source}: [{self._name}] has no key {key!r}") from None
-        return Section(f"{self._name}.{key}", value, self._source) if isinstance(value, dict) else value
-
-    def get(self, key: str, default: Any = None) -> Any:
-        return self._data.get(key, default)
-
-
 class PlantSpec:
     """All plant parameters (see ``plant.toml`` for each value's reason).
 
@@ -68,6 +50,7 @@ class PlantSpec:
             raise SpecError(f"{source}: missing section(s) {', '.join('[' + m + ']' for m in missing)}")
         self._data = data
         self.source = source
+        self._sections = {name: sections.build(name, data[name]) for name in sections.SECTIONS if name in data}
 
     def _key(self) -> str:
         return json.dumps(self._data, sort_keys=True)
@@ -88,11 +71,12 @@ class PlantSpec:
         data = {k: v for k, v in self._data.items() if k != "faults"}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
-    def __getattr__(self, key: str) -> Section:
+    def __getattr__(self, key: str):
+        """The typed section ``key`` (``p5cli.plant.sections``), e.g. ``spec.camera``."""
         if key.startswith("_"):
             raise AttributeError(key)
         try:
-            return Section(key, self._data[key], self.source)
+            return self._sections[key]
         except KeyError:
             raise SpecError(f"{self.source}: no section [{key}]") from None
 
