@@ -114,7 +114,7 @@ def cli(ctx, debug, gui):
                                        "command without --gui, or under a desktop or xvfb-run")
         from ..plant import world
 
-        world.use_gui(True)
+        ctx.with_resource(world.gui_window())  # the window lives as long as the command
 
 
 def has_display() -> bool:

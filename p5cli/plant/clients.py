@@ -5,6 +5,8 @@ numbers are DIRECT mode's)."""
 
 from __future__ import annotations
 
+import contextlib
+
 from ._quiet import quiet_fds
 
 with quiet_fds():
@@ -16,7 +18,9 @@ _FREE_CLIENTS: list = []
 _MAX_FREE = 4
 
 
-#: ``p5 --gui``: whether the next client opens PyBullet's window, and the one open.
+#: ``p5 --gui``'s window while a command runs inside ``gui_window()``: asked for, and the one open.
+#: PyBullet opens one GUI connection per process, so the window is this process's
+#: resource; only ``gui_window`` opens and closes the scope.
 _GUI = {"wanted": False, "client": None}
 
 
@@ -24,13 +28,24 @@ class GuiError(RuntimeError):
     """The simulator's window cannot be opened here (one line: why)."""
 
 
-def use_gui(on: bool = True) -> None:
-    """Make the next plant's PyBullet client the GUI window (``p5 --gui``): the same
-    physics and the camera's same TinyRenderer, so the numbers are DIRECT mode's."""
-    _GUI["wanted"] = bool(on)
+@contextlib.contextmanager
+def gui_window():
+    """``p5 --gui``: inside this block the first new plant's PyBullet client is the GUI
+    window (the same physics and the camera's same TinyRenderer, so the numbers are DIRECT
+    mode's) and every trial runs in this process; the window closes when the block ends."""
+    _GUI["wanted"] = True
+    try:
+        yield
+    finally:
+        bc, _GUI["client"], _GUI["wanted"] = _GUI["client"], None, False
+        if bc is not None and bc in _FREE_CLIENTS:
+            _FREE_CLIENTS.remove(bc)
+        if bc is not None and bc.isConnected():
+            bc.disconnect()
 
 
 def gui_on() -> bool:
+    """Whether this process runs inside ``gui_window()``."""
     return _GUI["wanted"]
 
 

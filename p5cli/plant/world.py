@@ -30,12 +30,12 @@ from .spec import PlantSpec, SpecError, load_spec
 from .gripper import Gripper
 from .scene import TableScene, pose_matrix
 from .targets import Static
-from .clients import GuiError, give_client, gui_on, take_client, use_gui
+from .clients import GuiError, give_client, gui_on, gui_window, take_client
 from .robot import load_p5, rotor_inertias
 from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, ROTOR_JOINTS
 
 #: ``p5 --gui``'s switch and its error, as the CLI and the runner reach them (p5cli.plant.clients).
-__all__ = ["Plant", "Frame", "GuiError", "gui_on", "use_gui", "rotor_inertias"]
+__all__ = ["Plant", "Frame", "GuiError", "gui_on", "gui_window", "rotor_inertias"]
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0
