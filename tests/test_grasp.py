@@ -123,17 +123,17 @@ def test_one_grasp_end_to_end(spec, target):
 
     proto = EXPERIMENT.default_settings()
     r = grasp_attempt(GraspTask(spec, 7, 0, target, True, proto))
-    assert r["status"] == "ok", r["status"]
-    phases = [row["phase"] for row in r["trace"]]
+    assert r.status == "ok", r.status
+    phases = [row["phase"] for row in r.trace]
     assert list(dict.fromkeys(phases)) == ["align", "coarse reach", "fine features", "fine reach", "grasp"]
-    assert r["phase_reached"] == "withdraw" and 2.0 < r["time_s"] < 8.0
+    assert r.phase_reached == "withdraw" and 2.0 < r.time_s < 8.0
     # the on-line depth ends within 1 cm of the truth, the approach ends near Z_goal
-    last = [row for row in r["trace"] if row["phase"] == "fine reach"][-1]
+    last = [row for row in r.trace if row["phase"] == "fine reach"][-1]
     assert abs(last["z_est_cm"] - last["z_true_cm"]) < 1.0
     z_goal = spec.gripper.finger_length_cm - spec.mount.drop_cm - proto.grip_depth_cm
     assert abs(last["z_true_cm"] - z_goal) < 1.5
     # ||I - J M||_2 logged every frame that ran the law (the fine-features row marks a selection)
-    stab = [row["stability"] for row in r["trace"] if row["phase"] != "fine features"]
+    stab = [row["stability"] for row in r.trace if row["phase"] != "fine features"]
     assert all(math.isfinite(v) and v <= 1.0 + 1e-9 for v in stab)
 
 
@@ -186,11 +186,11 @@ def test_the_bar_is_rolled_onto_its_short_side(spec):
     seed = next(i for i in range(100, 200)
                 if 60.0 < draw_conditions("bar", np.random.default_rng(i), s)["yaw_deg"] % 180.0 < 120.0)
     r = grasp_attempt(GraspTask(spec, seed, 0, "bar", True, s))
-    assert r["status"] == "ok", r["status"]
-    assert r["grip_cm"] == pytest.approx(2.0, abs=0.3)
+    assert r.status == "ok", r.status
+    assert r.grip_cm == pytest.approx(2.0, abs=0.3)
     off = dataclasses.replace(s, roll_gain=0.0, roll_tol_rad=10.0)
     r = grasp_attempt(GraspTask(spec, seed, 0, "bar", False, off))
-    assert r["status"] == "askew" and r["grip_cm"] > 3.0
+    assert r.status == "askew" and r.grip_cm > 3.0
 
 
 def test_the_speed_sweep_summary_finds_the_50_percent_speed():

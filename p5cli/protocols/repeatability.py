@@ -29,6 +29,7 @@ from ..seeding import derive_seed
 from ..settings import SettingsError
 from .intercept import centre_px
 
+NAN = math.nan
 ROW = "100 trials"  # the thesis's row name, whatever the trial count (n is a column)
 
 
@@ -62,7 +63,31 @@ class RepeatTask:
     settings: RepeatabilitySettings
 
 
-def repeat_chain(task: RepeatTask) -> list[dict]:
+@dataclass
+class RepeatRecord:
+    """One loop's line of trials.csv (the fields are the columns, in order): where it ran,
+    its first snap's INTEGER centre (x0, y0), the second's (x, y) and the error
+    err = centre minus the laser's calibrated pixel (full-frame centred px), the move home
+    and the move over (sim s), and the plant's sim clock when the loop ended."""
+
+    trial: int
+    chain: int
+    seed: int
+    status: str = "ok"              # "ok", "lost" (a snap without the disk) or "unreachable"
+    x0: float = NAN
+    y0: float = NAN
+    x: float = NAN
+    y: float = NAN
+    err_x: float = NAN
+    err_y: float = NAN
+    err_r: float = NAN
+    home_s: float = NAN             # the move back home before the loop (0 for a chain's first)
+    move_s: float = NAN
+    settled: bool = False           # the move over ended inside the completion tolerance
+    sim_s: float = NAN
+
+
+def repeat_chain(task: RepeatTask) -> list[RepeatRecord]:
     """The chain's loops in order, one record each (``trial``: the loop's number in the run)."""
     cal, s = task.calibration, task.settings
     q_home = home_joints(task.spec.geometry.home_xyz_cm)
@@ -73,39 +98,40 @@ def repeat_chain(task: RepeatTask) -> list[dict]:
         plant.step(s.settle_s)
         plant.place_object(Static(*s.object_xy_cm))
         for k in range(task.loops):
-            rec = {"trial": task.first + k, "chain": task.chain, "seed": task.seed, "status": "ok",
-                   "x0": math.nan, "y0": math.nan, "x": math.nan, "y": math.nan, "err_x": math.nan,
-                   "err_y": math.nan, "err_r": math.nan, "home_s": math.nan, "move_s": math.nan, "settled": False}
+            rec = RepeatRecord(trial=task.first + k, chain=task.chain, seed=task.seed)
             if k:  # the loop starts at home: the last loop's arm is moved back, then waits as the first did
-                rec["home_s"] = plant.move_to(q_home).duration_s
+                rec.home_s = plant.move_to(q_home).duration_s
                 plant.step(s.settle_s)
             else:
-                rec["home_s"] = 0.0
-            rec.update(_loop(plant, cal, s, T_base_link5))
-            rec["sim_s"] = plant.now
+                rec.home_s = 0.0
+            _loop(plant, cal, s, T_base_link5, rec)
+            rec.sim_s = plant.now
             records.append(rec)
     return records
 
 
-def _loop(plant: Plant, cal: Calibration, s: RepeatabilitySettings, T_base_link5) -> dict:
-    """One loop from home: snap, target, move, snap when complete; the record's fields."""
+def _loop(plant: Plant, cal: Calibration, s: RepeatabilitySettings, T_base_link5, rec: RepeatRecord) -> None:
+    """One loop from home: snap, target, move, snap when complete; fills ``rec``."""
     c0 = centre_px(plant.snap(), integer=True)
     if c0 is None:
-        return {"status": "lost"}
-    out = {"x0": c0[0], "y0": c0[1]}
+        rec.status = "lost"
+        return
+    rec.x0, rec.y0 = c0[0], c0[1]
     target = cal.pointer_target(c0, T_base_link5)
     try:
         q = working_joints(*target)
     except UnreachableError:
-        return {**out, "status": "unreachable"}
+        rec.status = "unreachable"
+        return
     res = plant.move_to(q)
-    out.update(move_s=res.duration_s, settled=res.settled)
+    rec.move_s, rec.settled = res.duration_s, res.settled
     plant.step(s.post_move_s)
     c1 = centre_px(plant.snap(), integer=True)
     if c1 is None:
-        return {**out, "status": "lost"}
+        rec.status = "lost"
+        return
     ex, ey = c1 - cal.laser_px
-    return {**out, "x": c1[0], "y": c1[1], "err_x": ex, "err_y": ey, "err_r": math.hypot(ex, ey)}
+    rec.x, rec.y, rec.err_x, rec.err_y, rec.err_r = c1[0], c1[1], ex, ey, math.hypot(ex, ey)
 
 
 def summarise_trials(trials: pd.DataFrame) -> pd.DataFrame:

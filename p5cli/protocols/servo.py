@@ -135,7 +135,22 @@ def excursion_cm(s: ServoSettings, t_s: float) -> float:
     return 0.5 * s.excursion_cm * (1.0 - math.cos(2.0 * math.pi * t_s / s.excursion_s))
 
 
-def servo_run(task: ServoTask) -> dict:
+@dataclass(frozen=True)
+class ServoRecord:
+    """One run: its rows (one per frame: trials.csv's lines once the runs' own fields are
+    put before each), how it ended, the plant's sim clock, and what ran (target, law,
+    the target's speed as a multiple of the thesis's, seed)."""
+
+    rows: list
+    status: str                     # "ok", or why the loop stopped early
+    sim_s: float
+    target: str
+    law: str
+    speed: float
+    seed: int
+
+
+def servo_run(task: ServoTask) -> ServoRecord:
     """One servo run on one target motion with one law: a row per frame.
 
     ``paper``: eq 4.13 on the disk's centroid with the paper's depth estimator (eqs
@@ -154,8 +169,8 @@ def servo_run(task: ServoTask) -> dict:
         loop = ServoLoop(task, plant)
         status = run_loop(plant, loop, until_s=plant.now + duration) or "ok"
         sim_s = plant.now
-    return {"rows": loop.rows, "status": status, "sim_s": sim_s, "target": task.target, "law": task.law,
-            "speed": float(task.speed), "seed": task.seed}
+    return ServoRecord(rows=loop.rows, status=status, sim_s=sim_s, target=task.target, law=task.law,
+                       speed=float(task.speed), seed=task.seed)
 
 
 @dataclass

@@ -53,6 +53,7 @@ from ...servo.interaction import point_interaction
 from ...servo.tracker import FeatureTracker, remove_impulses
 from ...vision import find_blob, zoomed_to_centred
 from .conditions import condition_spec, draw_conditions, draw_target
+from .records import GraspRecord
 
 PHASES = ("align", "coarse reach", "fine features", "fine reach", "grasp", "withdraw")
 
@@ -384,7 +385,7 @@ def failed(status: str) -> bool:
     return status != "ok" and not status.startswith("fault:")
 
 
-def grasp_attempt(task) -> dict:
+def grasp_attempt(task) -> GraspRecord:
     """One grasp attempt (``GraspTask``): its conditions drawn, the object placed on its
     path, the phases, the withdraw; the attempt's record with its conditions, and every
     frame's row when ``keep_trace`` (the first attempt of a target) or when it failed (the
@@ -406,7 +407,7 @@ def grasp_attempt(task) -> dict:
         status = attempt.run()
         sim_s = plant.now
     keep = task.keep_trace or failed(status)
-    return {"trial": task.trial, "seed": task.seed, "target": task.target, "law": task.settings.law, "status": status,
-            "time_s": float(attempt.t_grasp) if status == "ok" else math.nan, "phase_reached": attempt.phase,
-            "frames": len(attempt.trace), "sim_s": sim_s, "grip_cm": attempt.grip_cm, **c,
-            "trace": attempt.trace if keep else []}
+    return GraspRecord(trial=task.trial, seed=task.seed, target=task.target, status=status,
+                       time_s=float(attempt.t_grasp) if status == "ok" else math.nan, phase_reached=attempt.phase,
+                       frames=len(attempt.trace), sim_s=sim_s, grip_cm=attempt.grip_cm, **c, law=task.settings.law,
+                       trace=attempt.trace if keep else [])

@@ -9,13 +9,11 @@ import math
 import numpy as np
 import pandas as pd
 
-from .conditions import CONDITIONS
+from .records import TRIAL_COLUMNS
 
 __all__ = ["TRIAL_COLUMNS", "BINNED", "wilson", "wilson_bars", "summarise_attempts", "summarise_sweep"]
 
 
-TRIAL_COLUMNS = ["trial", "seed", "target", "status", "time_s", "phase_reached", "frames", "sim_s", "grip_cm",
-                 *CONDITIONS]
 #: The conditions summary.csv bins the success rate by (three equal bins over each's range).
 BINNED = {"speed": "speed_range", "diameter_cm": "diameter_range_cm", "mass_kg": "mass_range_kg",
           "friction": "friction_range", "light": "light_range", "circle_radius_cm": "circle_radius_cm",
