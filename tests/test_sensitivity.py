@@ -78,7 +78,7 @@ def test_factors_set_the_elements_they_name(tmp_path):
                  '"settings.intercept.change_px" = [1, 7]\n')
     cfg = load_sensitivity(p)
     spec, settings = point_setup(cfg.factors, [36.0, 1.5, 0.001, 0.003, 4.6])
-    assert spec.play.backlash_rad == [0.001, 0.003, 0.003, 0.003, 0.003]
+    assert spec.play.backlash_rad == (0.001, 0.003, 0.003, 0.003, 0.003)
     assert spec.targets.linear_speed_px_s == 36.0 and spec.targets.circle_rpm == 1.5
     assert settings == {"intercept": {"change_px": 5}}  # a whole-number setting is rounded
     assert settings_path("sensitivity").exists()
