@@ -192,6 +192,10 @@ class CamacDrive:
         self._zero = Q_ENCODER_ZERO_RAD.tolist()
         self._kp, self._ki, self._tau_max = self.kp.tolist(), self.ki.tolist(), self.tau_max.tolist()
         self._k_m, self._c_m, self._i_m = self.k_mount.tolist(), self.c_mount.tolist(), self.mount_inertia.tolist()
+        # per joint: the drive's gains and torque limit, the gear's half dead band, stiffness and damping
+        gears = zip(self._gear_h, self._gear_k, self._gear_c) if self.geared else [(0.0, 0.0, 0.0)] * 5
+        self._joint_consts = [(kp, ki, lim, h, k, cg) for kp, ki, lim, (h, k, cg)
+                              in zip(self._kp, self._ki, self._tau_max, gears)]
         cid = bc._client
         self._get_states = functools.partial(pb.getJointStates, physicsClientId=cid)
         self._set_torques = functools.partial(pb.setJointMotorControlArray, physicsClientId=cid)
@@ -372,10 +376,8 @@ class CamacDrive:
         The mount: tau_m = -k (q_m - q_rest) - c qdot_m + I_m a_vib.  With gears the loops read
         the rotors; each link gets its gear's torque, each rotor the drive's torque minus it."""
         states = self._get_states(self.robot, self.all_idx)
-        drives = states[7:] if self.geared else states[:5]  # the encoders and tachometers: rotors or links
-        if self.geared:  # each gear's torque on its link
-            gear = self.gear_torque
-            tau_gear = [gear(link[0] - rot[0], link[1] - rot[1], i) for i, (link, rot) in enumerate(zip(states, drives))]
+        geared = self.geared
+        drives = states[7:] if geared else states[:5]  # the encoders and tachometers: rotors or links
         if step_index % self.tick_steps == 0:
             self._camac_tick([s[0] for s in drives])
             if self.faults is not None:
@@ -383,18 +385,35 @@ class CamacDrive:
                 if j is not None:
                     self._v[j] = 0.0  # the stalled joint's drive ignores the CAMAC
         dt, integral = self.dt, self._integral
-        forces = []
-        for i, st, v, tb, kp, ki, lim in zip(range(5), drives, self._v, self.tach_bias.x, self._kp, self._ki,
-                                             self._tau_max):
-            ev = v - (st[1] + tb)
+        tach, v_cmd = self.tach_bias.x, self._v
+        drive_f, gear_f = [], []
+        # one pass over the joints: the drive's PI loop on its tachometer and, with gears, the
+        # gear's torque on the link (``gear_torque``'s arithmetic, inlined)
+        for i, (kp, ki, lim, h, gk, gc) in enumerate(self._joint_consts):
+            st = drives[i]
+            ev = v_cmd[i] - (st[1] + tach[i])
             integ = integral[i] + ev * dt
             tau = kp * ev + ki * integ
             if not abs(tau) > lim:  # integrate only when not saturated
                 integral[i] = integ
-            forces.append(min(max(tau, -lim), lim))
-        for st, rest, k, c, im, a in zip(states[5:7], self.mount_rest.x, self._k_m, self._c_m, self._i_m, self._vibl):
-            forces.append(-k * (st[0] - rest) - c * st[1] + im * a)  # the compliant mount
-        if self.geared:  # each gear turns its link and holds its rotor back: the motor drives the rotor
-            forces = tau_gear + forces[5:] + [f - t for f, t in zip(forces[:5], tau_gear)]
+            tau = min(max(tau, -lim), lim)
+            if geared:
+                link = states[i]
+                delta = link[0] - st[0]
+                if delta > h:
+                    t = -gk * (delta - h) - gc * (link[1] - st[1])
+                elif delta < -h:
+                    t = -gk * (delta + h) - gc * (link[1] - st[1])
+                else:
+                    t = 0.0
+                gear_f.append(t)
+                drive_f.append(tau - t)
+            else:
+                drive_f.append(tau)
+        mount_f = [-k * (st[0] - rest) - c * st[1] + im * a
+                   for st, rest, k, c, im, a in zip(states[5:7], self.mount_rest.x, self._k_m, self._c_m, self._i_m,
+                                                    self._vibl)]  # the compliant mount
+        # each gear turns its link and holds its rotor back: the motor drives the rotor
+        forces = gear_f + mount_f + drive_f if geared else drive_f + mount_f
         self._set_torques(self.robot, self.all_idx, pb.TORQUE_CONTROL, forces=forces)
         self._step_simulation()
