@@ -204,3 +204,17 @@ def test_laser_depth_holds_the_height_over_a_step_and_a_ramp(run, tmp_path, cali
     high = trials[trials.surface_under_camera_cm >= 5.0]
     assert (high.z_cmd_cm > 64.0).all()
     assert (out / "laser-depth.png").exists()
+
+
+def test_static_imaging_trials_scale_its_held_series_and_bursts():
+    """A shorter run asks for shorter held-pose series and fewer bursts; --held-series wins."""
+    from p5cli.protocols.static_imaging import EXPERIMENT as static
+
+    s = static.default_settings()
+    short = static.configure(s, {"trials": s.measurements // 20})
+    assert short.held_series_s == pytest.approx(tuple(v / 20 for v in s.held_series_s))
+    assert short.bursts == max(1, round(s.bursts / 20))
+    given = static.configure(s, {"trials": 50, "held_series_s": (5.0, 6.0)})
+    assert given.held_series_s == (5.0, 6.0) and given.bursts == s.bursts
+    assert static.configure(s, {"trials": 2 * s.measurements}).held_series_s == s.held_series_s
+    assert static.configure(s, {}) == s

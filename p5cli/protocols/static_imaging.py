@@ -384,9 +384,24 @@ class StaticImaging(Experiment):
     settings_name = NAME
     table = TABLE
     count = "measurements"
-    count_help = "Measurements per run (default 1000, the thesis's)."
+    count_help = ("Measurements per run (default 1000, the thesis's); the held-pose series and the bursts "
+                  "scale with it unless --held-series gives their lengths (--trials 50: 1.5 s, 60 s, 1 burst).")
     quick = {"measurements": 50, "held_series_s": (10.0, 120.0), "bursts": 5}
     studied = True
+
+    def configure(self, settings, opts: dict):
+        """``--trials N`` scales the held-pose series and the bursts by N over the settings'
+        measurements (a shorter run asks for shorter series: the Allan deviation then reaches
+        a quarter of the shorter slow series), unless ``--held-series`` gives their lengths."""
+        configured = super().configure(settings, opts)
+        if opts.get("trials") is None or opts.get("held_series_s"):
+            return configured
+        scale = configured.measurements / settings.measurements
+        if scale >= 1.0:
+            return configured
+        bursts = max(1, round(settings.bursts * scale)) if settings.bursts else 0
+        return replace(configured, {"held_series_s": tuple(round(v * scale, 3) for v in settings.held_series_s),
+                                    "bursts": bursts}, "--trials")
 
     def study_settings(self, settings, counts):
         """The studies' Table 4.1: their measurements and runs, the cross-hairs alone, no
