@@ -5,7 +5,7 @@
   thesis's row names and one column per quantity with the thesis's quantity names;
 - ``comparison.csv``: ``experiment,row,quantity,simulated,thesis,ratio``, each simulated
   number beside the thesis's (``p5cli/data/thesis_tables.csv``);
-- ``manifest.json``: version, git commit, seed, settings, the full plant, counts by
+- ``manifest.json``: version, git commit, code digest and time made (``p5cli.provenance``), seed, settings, the full plant, counts by
   status, sim and wall seconds;
 - PNG plots, with the numbers behind each in a CSV.
 """
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from . import __version__
+from .provenance import provenance
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -55,23 +54,12 @@ def write_json_atomic(path: str | Path, data: Any) -> None:
     write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
 
 
-def git_commit() -> str | None:
-    """The project's git commit, or None outside a checkout."""
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
-                             text=True, timeout=5)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
-
-
 def manifest(experiment: str, seed: int, spec: dict, counts: dict, sim_s: float, wall_s: float,
              **extra) -> dict:
     """The manifest.json every experiment writes."""
     return {
         "experiment": experiment,
-        "version": __version__,
-        "git_commit": git_commit(),
+        **provenance(),
         "seed": seed,
         "counts_by_status": counts,
         "sim_seconds": round(sim_s, 6),

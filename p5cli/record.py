@@ -309,14 +309,20 @@ def _film_one(job: dict) -> dict:
 def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0, workers: int = 1,
                    films=REFERENCE_FILMS) -> "pd.DataFrame":
     """``films``' (experiment, row) trial 0 each into ``folder`` (binary wrist frames, GIF) and
-    films.csv (film, experiment, row, trial, status, frames, sim s); ``settings_of(name)``
+    films.csv (film, experiment, row, trial, status, frames, sim s) and manifest.json (the
+    code that made them, the wall seconds); ``settings_of(name)``
     and ``ctx_of(name, settings)`` give each experiment's settings and context as the run
     used them, so a film's trial is the run's.  The films are made on ``workers``
     processes (each film is its trial rerun: the same bytes on any worker)."""
+    import time
+
     import pandas as pd
 
+    from .output import write_json_atomic
+    from .provenance import provenance
     from .runner import run_tasks
 
+    t_wall = time.perf_counter()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     jobs = []
@@ -326,4 +332,7 @@ def film_reference(folder: Path, settings_of, ctx_of, fps: float = 10.0, workers
         jobs.append({"name": name, "row": row, "task": task, "fps": fps, "path": str(folder / film_name(name, row))})
     table = pd.DataFrame(run_tasks(_film_one, jobs, workers=workers))
     table.to_csv(folder / "films.csv", index=False)
+    write_json_atomic(folder / "manifest.json", {"experiment": "films", **provenance(), "films": len(table),
+                                                 "fps": fps, "wall_seconds": round(time.perf_counter() - t_wall, 3),
+                                                 "workers": workers})
     return table

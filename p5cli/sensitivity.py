@@ -289,7 +289,7 @@ def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None, base=
     base = load_spec() if base is None else base
     from SALib.analyze import morris as morris_analyze
 
-    from . import __version__
+    from .provenance import provenance
     from .output import write_csv, write_json_atomic
 
     X = design(cfg)
@@ -344,7 +344,7 @@ def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None, base=
         "wall_s": round(sum(points_wall_s(out / "points" / p) for i, p in enumerate(points.point) if i not in failed)
                         + time.perf_counter() - t_analysis, 1),
         "spec": base.as_dict(),
-        **run.info(), "version": __version__})
+        **run.info(), **provenance()})
     return effects
 
 

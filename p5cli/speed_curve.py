@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,11 +63,13 @@ def run_speed_curve(spec, cal, seed: int, out: Path, run, settings: SpeedCurveSe
     would leave the field) is a line with its reason and no numbers.  On ``run.resume`` a
     finished speed of the same plant is kept."""
     from .experiment import Context
-    from .output import write_csv
+    from .output import write_csv, write_json_atomic
     from .protocols.intercept import LINEAR
+    from .provenance import provenance
     from .runner import is_complete, made_by, run_experiment
 
     s = settings or load_speed_curve()
+    t_wall = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     base = dataclasses.replace(LINEAR.default_settings(spec=spec), horizons_s=tuple(s.horizons_s), trials=s.trials)
@@ -87,6 +90,10 @@ def run_speed_curve(spec, cal, seed: int, out: Path, run, settings: SpeedCurveSe
     curve = pd.DataFrame(lines)
     write_csv(out / "curve.csv", curve)
     plot_curve(curve, out / "speed-curve.png", float(spec.targets.linear_speed_px_s))
+    write_json_atomic(out / "manifest.json", {
+        "experiment": "speed-curve", **provenance(), "seed": seed, "speeds_px_s": [float(v) for v in s.speeds_px_s],
+        "horizons_s": [float(h) for h in s.horizons_s], "trials": s.trials,
+        "wall_seconds": round(time.perf_counter() - t_wall, 3), **run.info(), "spec": spec.as_dict()})
     return curve
 
 

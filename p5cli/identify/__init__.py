@@ -170,7 +170,7 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     (candidates.csv, parameters.csv, convergence.png, plant-identified.toml)."""
     import optuna
 
-    from .. import __version__
+    from ..provenance import provenance
     from ..output import write_csv, write_json_atomic
 
     base = load_spec("documented") if base is None else base
@@ -269,7 +269,7 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
         "fit_wall_s": round(fit_wall, 1), "heldout_wall_s": round(heldout_wall, 1),
         "wall_s": round(fit_wall + heldout_wall, 1), "spec": base.as_dict(),
         "identified_spec": spec_id.as_dict(),
-        **run.info(), "version": __version__})
+        **run.info(), **provenance()})
     return params
 
 
