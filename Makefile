@@ -4,8 +4,9 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+NPROC  := $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: setup test test-fast fuzz reproduce identify bench clean
+.PHONY: setup test test-fast fuzz reproduce sensitivity sweep identify bench clean
 
 setup: $(STAMP)
 
@@ -27,8 +28,18 @@ test-fast: setup
 fuzz: setup
 	HYPOTHESIS_PROFILE=random $(BIN)/pytest -q tests/test_fuzz.py
 
+# Every experiment, the films and REPORT.md; the studies (the sensitivity, the speed curve,
+# the grasp speed sweep) are kept where results/ holds one this code made on this plant
+# (REPORT.md says which commit made each), run again where stale.  The targets after it
+# run one study again whatever results/ holds.
 reproduce: setup
-	$(BIN)/p5 reproduce --out results --force --with-sensitivity --with-speed-curve
+	$(BIN)/p5 reproduce --out results --force --with-sensitivity --with-speed-curve --with-grasp-sweep
+
+sensitivity: setup
+	$(BIN)/p5 sensitivity --out results/sensitivity --force
+
+sweep: setup
+	$(BIN)/p5 grasp-sweep --out results/grasp-sweep --force --workers $(NPROC)
 
 identify: setup
 	$(BIN)/p5 identify --out results/identify --force --write-plant experiments/plant-identified.toml

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .experiment import Context
+from .provenance import study_state
 from .runner import RunOptions, is_complete, made_by, run_experiment
 
 
@@ -60,10 +61,17 @@ def reproduce_steps(sensitivity: bool = False, also: tuple[str, ...] = (), films
             *(["speed-curve"] if speed_curve else []), *(["sensitivity"] if sensitivity else [])]
 
 
+def kept_study(folder: Path, plant, seed: int | None):
+    """The state of the study in ``folder`` when ``p5 reproduce`` keeps it (this code made
+    it on ``plant`` from ``seed``; None: any seed), else None: it is run again."""
+    state = study_state(folder, plant.as_dict(), seed=seed)
+    return state if state.current else None
+
+
 def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOptions = RunOptions(),
                   progress=None, on_step=None, faults: dict | None = None, sensitivity: bool = False,
                   plant_file: str | Path | None = None, also: tuple[str, ...] = (), films: bool = True,
-                  on_start=None, speed_curve: bool = False) -> Path:
+                  on_start=None, speed_curve: bool = False, rerun_studies: bool = False, on_reuse=None) -> Path:
     """Every experiment into ``root/NAME`` and ``root/REPORT.md``.  ``quick``: each
     experiment's reduced settings; ``run.resume``: keep complete experiments, continue the
     interrupted one; ``progress(label)`` gives a progress factory for each experiment;
@@ -78,7 +86,13 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     ``films``: one trial of each Table 4.2 motion and one grasp per target filmed into
     ``root/films`` (``p5 record``'s films, binary wrist frames at 10 per sim second; ``quick``:
     one Table 4.2 trial and one grasp); ``speed_curve``: also the linear rows at every speed of
-    experiments/speed-curve.toml (``p5cli.speed_curve``, never reduced) into ``root/speed-curve``."""
+    experiments/speed-curve.toml (``p5cli.speed_curve``, never reduced) into ``root/speed-curve``.
+
+    A study (the sensitivity, the speed curve, an optional experiment such as the grasp
+    speed sweep) whose folder already holds a finished run that this code made on this
+    plant (``p5cli.provenance.study_state``: the same code digest and plant) is kept
+    rather than run again, unless ``rerun_studies``; ``on_reuse(name, state)`` then says
+    so.  A stale one (other code, another plant, unfinished) is run again."""
     from dataclasses import replace
 
     from .calibration import ensure_calibration
@@ -89,6 +103,15 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
     spec = clean.with_faults(faults or {})  # the experiments run under the faults, the calibration clean
     done = on_step or (lambda name, seconds, comp: None)
     start = on_start or (lambda name: None)
+    reused = on_reuse or (lambda name, state: None)
+
+    def kept(name: str, seeded: bool = True) -> bool:
+        """Whether study ``name``'s folder is kept (then said so); ``seeded``: it ran from
+        the reproduction's seed (the sensitivity has its own)."""
+        state = None if (rerun_studies or faults) else kept_study(root / name, clean, seed if seeded else None)
+        if state is not None:
+            reused(name, state)
+        return state is not None
 
     start("snapshot")
     t = time.perf_counter()
@@ -107,7 +130,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
         t = time.perf_counter()
         d = root / name
         d.mkdir(parents=True, exist_ok=True)
-        if run.resume and is_complete(d) and made_by(d, spec):
+        if (run.resume and is_complete(d) and made_by(d, spec)) or (name in also and kept(name)):
             comp = pd.read_csv(d / "comparison.csv")
         else:
             settings = exp.default_settings(spec=clean)
@@ -142,8 +165,9 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
 
         start("speed-curve")
         t = time.perf_counter()
-        run_speed_curve(spec, cal, seed, root / "speed-curve", run,
-                        progress=(lambda label: progress(f"speed-curve {label}")) if progress else None)
+        if not kept("speed-curve"):
+            run_speed_curve(spec, cal, seed, root / "speed-curve", run,
+                            progress=(lambda label: progress(f"speed-curve {label}")) if progress else None)
         done("speed-curve", time.perf_counter() - t, None)
     if sensitivity:
         from .sensitivity import load_sensitivity, run_sensitivity
@@ -151,7 +175,7 @@ def reproduce_all(root: Path, seed: int = 0, quick: bool = False, run: RunOption
         start("sensitivity")
         t = time.perf_counter()
         d = root / "sensitivity"
-        if not (run.resume and (d / "manifest.json").exists() and made_by(d, clean)):
+        if not (run.resume and (d / "manifest.json").exists() and made_by(d, clean)) and not kept("sensitivity", seeded=False):
             d.mkdir(parents=True, exist_ok=True)
             run_sensitivity(load_sensitivity(), d, replace(run, progress=None), base=clean)
         done("sensitivity", time.perf_counter() - t, None)

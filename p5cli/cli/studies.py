@@ -148,11 +148,14 @@ def _quick_help() -> str:
                    "(the event fraction, means and stds against the speed).")
 @click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False),
               help=_PLANT_HELP + " Its [settings.NAME] tables (an identified plant's) fix those settings too.")
+@click.option("--rerun-studies", is_flag=True,
+              help="Run the studies asked for with --with-... again even where OUT holds one this code made on this plant (by default such a study is kept, "
+                   "and REPORT.md says which commit made it and when; a stale one is always run again).")
 @click.option("--quiet", is_flag=True,
               help="No progress on stderr (which step of how many, each one's bar and ETA); the results' lines "
                    "and the closing table still go to stdout.")
 def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_sensitivity, with_speed_curve,
-              plant_file, quiet, **with_optional):
+              rerun_studies, plant_file, quiet, **with_optional):
     """Run every experiment: snapshot, calibration, then each experiment of the registry
     (Table 4.1, repeatability, timing, Table 4.2 linear and circular, the Kalman figures,
     and the experiments beyond the thesis), at the thesis's counts unless --quick; then
@@ -178,10 +181,15 @@ def reproduce(out, seed, quick, workers, scheduler, force, resume, faults, with_
         if comp is not None and name in EXPERIMENTS:
             _echo_comparison(EXPERIMENTS[name].headline(comp))
 
+    def reuse(name, state):
+        click.echo(f"{name}: {root / name} kept: this code made it on this plant "
+                   f"(commit {(state.git_commit or 'unknown')[:10]}, {state.made_utc}, {state.wall_s:.0f} s then)")
+
     report = reproduce_all(root, seed=seed, quick=quick, run=RunOptions(workers, scheduler, resume),
                            progress=None if quiet else (lambda name: _progress(label(name))), on_step=step,
                            on_start=announce, faults=faults, sensitivity=with_sensitivity, plant_file=plant_file,
-                           also=also, speed_curve=with_speed_curve)
+                           also=also, speed_curve=with_speed_curve, rerun_studies=rerun_studies,
+                           on_reuse=reuse)
     click.echo(f"wrote {report} [{time.perf_counter() - t0:.0f} s wall]")
     from ..report import run_table
 

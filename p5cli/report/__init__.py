@@ -19,7 +19,7 @@ from .format import FIT_LEGEND, FIT_MARK, counts_line, fmt, pivot, table
 from .pages import page_for
 from .readme import (FIRST_RUN, films_section, first_run, first_run_numbers, headline, run_table,
                      run_time)
-from .run import counts_words, fitted_settings_line, fitted_statistics, plant_words, run_spec
+from .run import counts_words, fitted_settings_line, fitted_statistics, plant_words, run_spec, studies_provenance
 from .studies import effects_sentence, identify_section, sensitivity_section, speed_curve_section
 
 __all__ = ["write_report", "section", "fmt", "pivot", "table", "counts_line", "FIT_MARK", "FIT_LEGEND",
@@ -69,6 +69,7 @@ def write_report(root: Path) -> Path:
                      + "\n".join(f"| {n} | {', '.join(f'{k} {v}' for k, v in m['counts_by_status'].items())} | "
                                  f"{m['sim_seconds']:.0f} | {m['wall_seconds']:.0f} | {m.get('workers', '')} |"
                                  for n, m in runs) + "\n")
+        parts += studies_provenance(root)
         parts.append("\n## Plant parameters (the run's plant file; each value's reason is in plant.toml)\n\n```\n")
         for sec, values in man0["spec"].items():
             parts.append(f"[{sec}]\n" + "".join(f"{k} = {v}\n" for k, v in values.items()))

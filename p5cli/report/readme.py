@@ -107,31 +107,44 @@ def run_table(root: Path) -> str:
     return "\n".join(lines)
 
 
+def _wall(folder: Path) -> float | None:
+    """A finished folder's wall seconds (its manifest's), None when it has none."""
+    if not (folder / "manifest.json").exists():
+        return None
+    m = read_manifest(folder)
+    return m.get("wall_seconds", m.get("wall_s"))
+
+
 def run_time(root: Path) -> str:
-    """The run's wall time in words, from its manifests: the whole, the thesis's
-    experiments (those beside a thesis table), the extensions and the costliest of them;
-    the optional experiments, the sensitivity and the identification each on its own."""
+    """The run's wall time in words, from its manifests: the experiments (the thesis's,
+    those beside a thesis table, and the extensions with the costliest of them) and the
+    films, in all; then each study as it was made (kept by ``p5 reproduce`` while current)
+    and the identification on its own."""
     root = Path(root)
     runs = {e.name: e for e in reproduced() if (root / e.name / "manifest.json").exists()}
-    walls = {n: read_manifest(root / n)["wall_seconds"] for n in ["snapshot", "calibration", *runs]
-             if (root / n / "manifest.json").exists()}
+    walls = {n: _wall(root / n) for n in ["snapshot", "calibration", *runs] if _wall(root / n) is not None}
     total = sum(walls.values())
     beyond = {n: walls[n] for n, e in runs.items() if e.table == "none"}
     costliest = max(beyond, key=beyond.get) if beyond else None
     workers = read_manifest(root / of_table("4.1")[0].name).get("workers", "")
-    sens = (root / "sensitivity" / "manifest.json")
-    sens_s = read_manifest(root / "sensitivity")["wall_s"] if sens.exists() else None
-    extra = (f" `p5 sensitivity` (`--with-sensitivity`, part of `make reproduce`) took {sens_s / 60:.1f} more."
-             if sens_s is not None else "")
-    for e in optional():
-        if (root / e.name / "manifest.json").exists():
-            extra += (f" The committed `p5 {e.name}` (`p5 reproduce --with-{e.name}`, made once) took "
-                      f"{read_manifest(root / e.name)['wall_seconds'] / 60:.1f}.")
-    if (root / "identify" / "manifest.json").exists():
-        extra += (f" The committed `p5 identify` (`make identify`, run on its own) took "
-                  f"{read_manifest(root / 'identify')['wall_s'] / 60:.1f}.")
+    films = _wall(root / "films")
     split = (f" ({(total - sum(beyond.values())) / 60:.1f} for the snapshot, the calibration and the thesis's "
              f"experiments, {sum(beyond.values()) / 60:.1f} for the extensions, of which `p5 {costliest}` "
-             f"{beyond[costliest] / 60:.1f}; the sum of its manifests' wall seconds)" if costliest else "")
-    return (f"`make reproduce` runs all of them at the thesis's counts: the committed run's experiments took "
-            f"{total / 60:.1f} minutes of wall time on {workers} workers{split}.{extra}\n")
+             f"{beyond[costliest] / 60:.1f})" if costliest else "")
+    whole = total + (films or 0.0)
+    text = (f"`make reproduce` runs all of them at the thesis's counts: the committed run's experiments took "
+            f"{total / 60:.1f} minutes of wall time on {workers} workers"
+            + (f" and its films {films / 60:.1f} more, {whole / 60:.1f} in all" if films is not None else "")
+            + f", the sum of its manifests' wall seconds{split}.")
+    studies = [(f"`p5 {e.name}`", _wall(root / e.name)) for e in optional()]
+    studies += [("`p5 sensitivity`", _wall(root / "sensitivity")), ("the speed curve", _wall(root / "speed-curve"))]
+    studies = [(what, w) for what, w in studies if w is not None]
+    if studies:
+        text += (" Its studies took, when they were made: " + ", ".join(f"{what} {w / 60:.1f}" for what, w in studies)
+                 + "; `make reproduce` keeps each while the code and the plant that made it are this checkout's "
+                 f"(REPORT.md's table of the studies says which are), so on unchanged code it costs the "
+                 f"{whole / 60:.1f}.")
+    ident = _wall(root / "identify")
+    if ident is not None:
+        text += f" The committed `p5 identify` (`make identify`, run on its own) took {ident / 60:.1f}."
+    return text + "\n"

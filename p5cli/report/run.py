@@ -80,3 +80,39 @@ def fitted_settings_line(exp, folder: Path) -> str:
                      f"{default.get(k)})" for k, v in fixed.items())
     return (f"\nSettings fitted with the plant (its [settings.{exp.settings_name}]): {said}; the numbers above ran "
             f"with them.\n")
+
+
+#: The study folders a run's root may hold beside its experiments, and what makes each.
+_STUDIES = (("sensitivity", "`p5 sensitivity` (`make sensitivity`)"),
+            ("speed-curve", "`p5 reproduce --with-speed-curve`"),
+            ("identify", "`p5 identify` (`make identify`)"))
+
+
+def studies_provenance(root: Path) -> list[str]:
+    """REPORT.md's table of where each study in ``root`` came from: which commit made it,
+    when, its wall time, and whether this code on the run's plant would make it again
+    (``p5cli.provenance.study_state``; the identification against the documented plant
+    it starts from).  A stale study is named stale, with why."""
+    from ..plant.spec import load_spec
+    from ..protocols import optional
+    from ..provenance import code_digest, study_state
+
+    root = Path(root)
+    plant = run_spec(root)
+    rows = [(e.name, f"`p5 {e.name}` (`p5 reproduce --with-{e.name}`)", plant) for e in optional()]
+    rows += [(name, how, load_spec("documented").as_dict() if name == "identify" else plant) for name, how in _STUDIES]
+    lines = []
+    for name, how, against in rows:
+        if not (root / name / "manifest.json").exists():
+            continue
+        st = study_state(root / name, against)
+        state = "current: this code makes it on this plant" if st.current else f"**stale**: {st.why}"
+        commit = f"`{st.git_commit[:10]}`" if st.git_commit else "unknown"
+        wall = f"{st.wall_s:.0f}" if st.wall_s is not None else ""
+        lines.append(f"| {name} | {how} | {commit} | {st.made_utc or 'unknown'} | {wall} | {state} |")
+    if not lines:
+        return []
+    return ["Where the studies come from (a study is kept by `p5 reproduce` while this code, digest "
+            f"`{code_digest()}`, on this plant would make it again; a stale one is run again when asked for):\n\n"
+            "| study | made by | commit | made (UTC) | wall s | state |\n|---|---|---|---|---|---|\n"
+            + "\n".join(lines) + "\n"]
