@@ -3,8 +3,8 @@
 Every manifest carries ``provenance()``: the package version, the git commit (None outside
 a checkout), the UTC time it was written and ``code_digest()``, a digest of the source
 every number depends on: the modules of the layers below presentation
-(``p5cli.layers.LAYERS``: foundation, science, infrastructure, experiments, studies) and the
-experiments' settings files.  The REPORT's words, the films, the orchestration and the CLI
+(``p5cli.layers.LAYERS``: foundation, science, infrastructure, experiments, studies; but
+``p5cli.plots``, the figures' style) and the experiments' settings files.  The REPORT's words, the films, the orchestration and the CLI
 are left out (changing them changes no number), and so are the plant files: a manifest
 holds its whole plant, compared by value (``p5cli.plant.spec.same_plant``).
 
@@ -32,6 +32,8 @@ __all__ = ["git_commit", "code_digest", "provenance", "StudyState", "study_state
 _PACKAGE = Path(__file__).resolve().parent
 #: The layers whose code the numbers depend on: every layer below presentation.
 _NUMBER_LAYERS = tuple(name for name, _ in LAYERS).index("presentation")
+#: Modules below presentation that only draw (a figure's style changes no number).
+_DRAWING = ("p5cli.plots",)
 
 
 def _module_name(path: Path) -> str:
@@ -43,7 +45,8 @@ def _module_name(path: Path) -> str:
 
 def _digested_files() -> list[Path]:
     """The package's modules below presentation and the experiments' settings files, sorted."""
-    modules = [p for p in _PACKAGE.rglob("*.py") if layer_of(_module_name(p)) < _NUMBER_LAYERS]
+    modules = [p for p in _PACKAGE.rglob("*.py")
+               if layer_of(_module_name(p)) < _NUMBER_LAYERS and _module_name(p) not in _DRAWING]
     settings = list((_PACKAGE / "data" / "experiments").glob("*.toml"))
     return sorted(modules + settings)
 

@@ -12,7 +12,7 @@ def test_the_digest_covers_the_code_numbers_depend_on_and_nothing_above():
     for needed in ("plant/arm.py", "vision/__init__.py", "protocols/intercept/trial.py", "runner.py",
                    "sensitivity.py", "data/experiments/intercept.toml"):
         assert needed in files
-    for words in ("report/__init__.py", "record.py", "reproduce.py", "cli/group.py", "data/plant.toml",
+    for words in ("plots.py", "report/__init__.py", "record.py", "reproduce.py", "cli/group.py", "data/plant.toml",
                   "data/plant-identified.toml"):
         assert words not in files
     assert len(code_digest()) == 16 and code_digest() == code_digest()
