@@ -265,3 +265,23 @@ def test_p5_run_name_is_p5_name_for_every_command():
             assert run_group.commands.get(name) is cmd, name
     res = CliRunner().invoke(group, ["run", "snapshot", "--help"])
     assert res.exit_code == 0 and "--joints" in res.output
+
+
+def test_progress_in_a_pipe_moves_in_plain_lines():
+    """Off a terminal the progress is lines that advance (every tenth and every every_s),
+    each with the count, the share and an ETA, and the last says all done."""
+    import io
+
+    from p5cli.cli.progress import LineProgress
+
+    t = [0.0]
+    out = io.StringIO()
+    with LineProgress(20, "[3/17] static-imaging", file=out, every_s=5.0, clock=lambda: t[0]) as bar:
+        for _ in range(20):
+            t[0] += 1.0
+            bar.update(1)
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "[3/17] static-imaging: 0/20 done (0%), 0 s"
+    assert "2/20 done (10%), 2 s, ETA 18 s" in lines[1]
+    assert lines[-1].endswith("20/20 done (100%), 20 s") and len(lines) == 11
+    assert "\r" not in out.getvalue() and "\x1b" not in out.getvalue()

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import sys
 import typing
 
 import click
@@ -14,6 +13,7 @@ from ..experiment import Context
 from ..plant.spec import load_spec
 from ..runner import is_complete, output_folder, RunOptions, UsageError
 from ..settings import SettingsError, flags
+from .progress import progress_factory
 from .group import _FAULTS_HELP, _faults_option, _PLANT_HELP, _scheduler_option, cli
 
 
@@ -94,8 +94,9 @@ def flag_options(exp) -> list:
 
 
 def _progress(label: str):
-    """A progress-bar factory: ``factory(total)`` -> click.progressbar on stderr."""
-    return lambda total: click.progressbar(length=total, label=label, file=sys.stderr, show_pos=True)
+    """A progress factory on stderr (``progress.progress_factory``: a bar on a terminal,
+    moving lines in a pipe)."""
+    return progress_factory(label)
 
 
 def _echo_comparison(comp) -> None:
