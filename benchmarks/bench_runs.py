@@ -135,7 +135,8 @@ def step_costs(steps: int = 4800) -> None:
         whole = (time.perf_counter() - t) / steps
     bullet = inside[0] / steps
     print(f"one physics step, holding with a moving disk: {1e6 * whole:.1f} us, of which Bullet's stepSimulation "
-          f"{1e6 * bullet:.1f} us (the drive's Python and its PyBullet calls: {1e6 * (whole - bullet):.1f} us)")
+          f"{1e6 * bullet:.1f} us (the drive's Python and its PyBullet calls: {1e6 * (whole - bullet):.1f} us); "
+          f"step / stepSimulation x{whole / bullet:.2f} (goal <= 1.5)")
 
 
 def _burn(n: int) -> int:
@@ -172,8 +173,10 @@ def trials_per_second(tmp: Path, dask: bool) -> None:
         run_tasks(icp.intercept_trial, tasks, workers=w)
         rates[w] = len(tasks) / (time.perf_counter() - t)
         print(f"Table 4.2 trials, {w} worker(s): {rates[w]:.2f} trials/s ({len(tasks)} trials, pool start included)")
+    ceiling = machine_ceiling()
     print(f"speed-up on 2 workers: {rates[2] / rates[1]:.2f} (this machine has {os.cpu_count()} CPUs; pure CPU "
-          f"work in 2 processes runs {machine_ceiling():.2f}x one here)")
+          f"work in 2 processes runs {ceiling:.2f}x one here): {rates[2] / rates[1] / ceiling:.0%} of the "
+          f"machine's 2-process ceiling (goal >= 90%)")
     if not dask:
         return
     from distributed import LocalCluster
@@ -184,7 +187,7 @@ def trials_per_second(tmp: Path, dask: bool) -> None:
         run_tasks(icp.intercept_trial, tasks, scheduler=cluster.scheduler_address)
         rate = len(tasks) / (time.perf_counter() - t)
     print(f"Dask LocalCluster, 2 workers: {rate:.2f} trials/s; parallel efficiency {rate / rates[1] / 2:.0%} "
-          f"(rate over twice the 1-worker rate)")
+          f"(rate over twice the 1-worker rate; goal >= 80%)")
 
 
 def full_reproduction() -> None:
@@ -197,7 +200,8 @@ def full_reproduction() -> None:
     print(f"full reproduction at the thesis's counts, {os.cpu_count()} workers:")
     for name, s in times.items():
         print(f"  {name:<20} {s:7.1f} s")
-    print(f"  {'total':<20} {total:7.1f} s ({total / 60:.1f} min; target 10 min)")
+    print(f"  {'total':<20} {total:7.1f} s ({total / 60:.1f} min; goal <= 10 min with the films, the studies "
+          f"kept)")
 
 
 def _time_study(label: str, count: str, target_min: float, run) -> None:
