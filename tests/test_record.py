@@ -80,3 +80,48 @@ def test_a_table_4_2_film_names_its_looks_prediction_and_error():
     assert trial_notes({"status": "ok"}) is None
     c, r = outside_pixel(90.0, 0.0)  # home, on the table: inside the outside pane
     assert 0 < c < PANE[0] and 0 < r < PANE[1]
+
+
+def test_a_gif_keeps_sim_time_and_holds_its_last_frame():
+    from p5cli.record import HOLD_LAST_MS, gif_durations_ms
+
+    d = gif_durations_ms(30, 15.0)
+    assert all(x % 10 == 0 for x in d)                       # a GIF counts hundredths of a second
+    assert sum(d[:-1]) == 1930 and d[-1] == HOLD_LAST_MS     # 29 frames at 15/s: 1.933 s to the hundredth
+    assert sum(gif_durations_ms(151, 15.0)[:-1]) == 10000    # 150 frames: exactly 10 s, not 9 s at 60 ms each
+
+
+def test_the_film_ends_on_the_final_snap_and_names_the_looks():
+    """A frame taken after the last pane on the film's grid (the final snap) still ends the
+    film; the look images are named from the camera's own frame times when the record has
+    none; a grasp's film names its phase and outcome."""
+    from types import SimpleNamespace
+
+    import p5cli.record as rec
+
+    panes = []
+    r = rec.Recorder(10.0)
+    rec_wrist, rec_out, rec_laser = rec.wrist_pane, rec.outside_pane, rec.laser_point
+    try:
+        rec.wrist_pane = lambda plant, binary=True: ("wrist", plant.last_frame)
+        rec.outside_pane = lambda plant: "outside"
+        rec.laser_point = lambda plant: None
+        for k in range(11):  # 0 .. 1.0 s on the grid, then a frame exposed at 1.02 s, read out by 1.05 s
+            plant = SimpleNamespace(now=0.1 * k, last_frame=None)
+            r.tick(plant)
+        final = SimpleNamespace(t_s=1.02)
+        for t in (1.03, 1.05):
+            r.tick(SimpleNamespace(now=t, last_frame=final))
+        panes = r.panes()
+    finally:
+        rec.wrist_pane, rec.outside_pane, rec.laser_point = rec_wrist, rec_out, rec_laser
+    assert len(panes) == 12 and panes[-1][1] == ("wrist", final) and panes[-1][0] == 1.03
+    assert r.frame_times == [1.02]
+    notes = rec.trial_notes({"t3_s": 2.0, "images": 3, "t_final_s": 7.0, "target_x_cm": 1.0, "target_y_cm": 2.0,
+                             "pred_x": 0.0, "pred_y": 0.0, "err_x": 0.0, "err_y": 0.0},
+                            frame_times=[0.5, 1.5, 1.75, 2.0, 7.0])
+    assert notes(1.5)[0] == ["look image 1"] and notes(2.0)[0][0] == "look image 3"
+    grasp = rec.trial_notes({"phase_reached": "withdraw", "status": "ok", "time_s": 3.5,
+                             "trace": [{"t_s": 0.0, "phase": "align"}, {"t_s": 1.0, "phase": "grasp"}]})
+    assert grasp(0.5)[0] == ["phase: align"]
+    assert grasp(2.0, True)[0] == ["phase: grasp", "outcome: ok, grasped at 3.50 s"]

@@ -243,8 +243,8 @@ def record(experiment, row, trial, seed, out_file, fps, plant_file, settings_fil
     trial_csv = out.with_name(out.stem + ".trial.csv")
     exp.summarise(ctx, [record_]).trials.to_csv(trial_csv, index=False)
     write_film(frames, out, fps)
-    click.echo(f"wrote {out} ({len(frames)} frames at {fps:g}/s of sim time, {time.perf_counter() - t0:.0f} s) "
-               f"and {trial_csv}")
+    click.echo(f"wrote {out}: {len(frames)} frames at {fps:g} a sim second ({len(frames) / fps:.1f} s of sim time; "
+               f"made in {time.perf_counter() - t0:.0f} s of wall time) and {trial_csv}")
 
 
 def step_label(steps: list[str], name: str) -> str:
