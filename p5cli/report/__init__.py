@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ..output import read_manifest, write_text_atomic
 from ..protocols import EXPERIMENTS
-from .format import FIT_LEGEND, FIT_MARK, counts_line, fmt, pivot, table
+from .format import FIT_LEGEND, FIT_MARK, counts_line, fmt, pivot, table, toml_text
 from .pages import page_for
 from .readme import (FIRST_RUN, films_section, first_run, first_run_numbers, headline, run_table,
                      run_time)
@@ -70,10 +70,8 @@ def write_report(root: Path) -> Path:
                                  f"{m['sim_seconds']:.0f} | {m['wall_seconds']:.0f} | {m.get('workers', '')} |"
                                  for n, m in runs) + "\n")
         parts += studies_provenance(root)
-        parts.append("\n## Plant parameters (the run's plant file; each value's reason is in plant.toml)\n\n```\n")
-        for sec, values in man0["spec"].items():
-            parts.append(f"[{sec}]\n" + "".join(f"{k} = {v}\n" for k, v in values.items()))
-        parts.append("```\n")
+        parts.append("\n## Plant parameters (the run's plant file, as TOML; each value's reason is in plant.toml)"
+                     "\n\n```toml\n" + toml_text(man0["spec"]) + "```\n")
     path = root / "REPORT.md"
     write_text_atomic(path, "\n".join(parts))
     return path

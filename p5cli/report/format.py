@@ -3,8 +3,10 @@ for what was fitted.  Pure formatting of a run's files (the bottom of the presen
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..names import Statistic
@@ -14,6 +16,17 @@ from ..output import read_manifest
 def fmt(v) -> str:
     """A table cell: 4 significant digits, empty for NaN."""
     return "" if pd.isna(v) else f"{v:.4g}"
+
+
+def num(v: float) -> str:
+    """A number in running text: 2 significant digits, a whole number below 10 with its
+    tenth ("1.0 times", never "1 times"), large ones in plain digits (12000, not 1.2e+04)."""
+    if not np.isfinite(v):
+        return "n/a"
+    text = f"{v:.2g}"
+    if "e" in text:
+        return f"{float(text):.0f}" if abs(v) >= 1 else text
+    return f"{v:.1f}" if "." not in text and abs(v) < 10 else text
 
 
 #: How REPORT.md and the README mark a training statistic of the identification.
@@ -59,4 +72,30 @@ def table(df: pd.DataFrame, drop=("seed",)) -> str:
 def counts_line(folder: Path) -> str:
     man = read_manifest(folder)
     counts = ", ".join(f"{k} {v}" for k, v in man["counts_by_status"].items())
-    return f"\nTrials by status: {counts}. Sim {man['sim_seconds']:.0f} s, wall {man['wall_seconds']:.0f} s.\n"
+    sim = f"Sim {man['sim_seconds']:.0f} s, wall" if man["sim_seconds"] >= 0.5 else "Wall (no sim time)"
+    return f"\nTrials by status: {counts}. {sim} {man['wall_seconds']:.0f} s.\n"
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v) if np.isfinite(v) else ("nan" if v != v else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, str):
+        return json.dumps(v)  # a JSON string is a TOML basic string
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"no TOML form for {type(v).__name__}")
+
+
+def toml_text(data: dict, prefix: str = "") -> str:
+    """``data`` (sections of keys, tables inside them) as TOML that reads back to it."""
+    out = []
+    for name, table in data.items():
+        header = f"{prefix}{name}"
+        plain = {k: v for k, v in table.items() if not isinstance(v, dict)}
+        out.append(f"[{header}]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in plain.items()))
+        nested = {k: v for k, v in table.items() if isinstance(v, dict)}
+        if nested:
+            out.append(toml_text(nested, header + "."))
+    return "\n".join(out)

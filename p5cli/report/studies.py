@@ -14,7 +14,7 @@ from ..output import read_manifest
 from ..plant.spec import same_plant
 from ..protocols import of_table
 from ..sensitivity import axis_role, top_effects
-from .format import fmt
+from .format import fmt, num
 from .run import run_spec
 
 
@@ -61,7 +61,7 @@ def sensitivity_section(root: Path) -> list[str]:
         if not stats:
             continue
         top = top_effects(effects, stats, 3)
-        cells = [f"{r.parameter.split('.', 1)[1]} ({r.mu_star:.2g}, sigma {r.sigma:.2g})" for r in top.itertuples()]
+        cells = [f"{r.parameter.split('.', 1)[1]} ({num(r.mu_star)}, sigma {num(r.sigma)})" for r in top.itertuples()]
         lines.append(f"| {label} | " + " | ".join(cells + [""] * (3 - len(cells))) + " |")
     lines.append("\n![effects.png](sensitivity/effects.png)\n")
     return ["\n".join(lines) + "\n"]
@@ -198,10 +198,10 @@ def effects_sentence(root: Path, folder: Path, experiment: str, select, what: st
         return ""
     top = top_effects(effects, stats, n)
     e = effects.iloc[0]
-    parts = ", ".join(f"{r.parameter.split('.', 1)[1]} ({r.mu_star:.2g})" for r in top.itertuples())
+    parts = ", ".join(f"{r.parameter.split('.', 1)[1]} ({num(r.mu_star)})" for r in top.itertuples())
     se = effects[effects.statistic.isin(stats)].groupby("statistic").noise_se.first().mean() \
         if "noise_se" in effects else float("nan")
-    noise = (f"; a row mean's standard error at these counts is {se:.2g} px: a mu* below ~{1.4 * se:.2g} px is "
+    noise = (f"; a row mean's standard error at these counts is {num(se)} px: a mu* below ~{num(1.4 * se)} px is "
              f"within the trials' own noise" if np.isfinite(se) else "")
     return (f"Over the open parameters' admissible ranges (Morris elementary effects, {int(e.points)} points of "
             f"{int(e.intercept_trials_per_row)} trials per row, common random numbers: results/sensitivity), "
@@ -213,7 +213,7 @@ def speed_curve_section(root: Path) -> list[str]:
     f = Path(root) / "speed-curve" / "curve.csv"
     if not f.exists():
         return []
-    c = pd.read_csv(f)
+    c = pd.read_csv(f, dtype={"refused": str})
     c["refused"] = c.refused.fillna("")  # written on every line; "" reads back as NaN
     good = c[c.refused == ""]
     lines = ["## The linear rows against the speed\n",

@@ -21,7 +21,10 @@ class GraspPage(Page):
         overall = s[s.condition == "all"].drop(columns=["condition", "bin"])
         text = table(overall)
         bins = s[s.condition != "all"]
-        if len(bins):
+        if len(bins) and (bins.successes == bins.trials).all():  # at the ceiling the bins carry nothing more
+            text += (f"\nBy condition: every one of the {len(bins)} condition bins ("
+                     f"{', '.join(dict.fromkeys(bins.condition))}) succeeded in all its attempts.\n")
+        elif len(bins):
             cell = bins.assign(cell=[f"{r.success_rate:.0%} [{r.ci_low:.0%}, {r.ci_high:.0%}] of {r.trials}"
                                      for r in bins.itertuples()])
             wide = cell.pivot_table(index=["condition", "bin"], columns="target", values="cell", aggfunc="first",
@@ -36,12 +39,13 @@ class GraspPage(Page):
         fails = t[t.status.map(failed)]
         seen = ", ".join(f"{k} {v}" for k, v in fails.status.value_counts().items()) or "none"
         return ("The second source's phases on the grasp world: align on the centroid, reach on SSD features with "
-                f"the depth estimated on line from the outline's expansion and the encoders' approach, fine features "
-                f"once the object fills the frame, close on contact, lift and hold for a second. Every attempt draws "
-                f"its own start, speed and direction (or circle), lamp, puck size, mass, friction and heading from "
-                f"experiments/grasp.toml's ranges. Success "
-                + ", ".join(f"{r.target} {r.success_rate:.0%} ({r.ci_low:.0%}-{r.ci_high:.0%})" for r in s.itertuples())
-                + f"; "
+                "the depth estimated on line from the outline's expansion and the encoders' approach, fine features "
+                "once the object fills the frame, close on contact, lift and hold for a second. Every attempt draws "
+                "its own start, speed and direction (or circle), lamp, puck size, mass, friction and heading from "
+                "experiments/grasp.toml's ranges. Success "
+                + ", ".join(f"{r.target} {r.success_rate:.0%} (95% interval {r.ci_low:.0%}-{r.ci_high:.0%})"
+                            for r in s.itertuples())
+                + "; "
                 f"mean times {', '.join(f'{r.mean_time_s:.2f}' for r in s.itertuples())} s (sd "
                 f"{', '.join(f'{r.std_time_s:.2g}' for r in s.itertuples())}); failures seen: {seen}. A moving "
                 f"object is grasped because the law keeps centring it while the fingers close; the look-then-move "

@@ -14,7 +14,7 @@ from ...names import Table42Row
 from ...protocols.intercept import Intercept
 from ...protocols.intercept.table import event_free
 from ...reference import thesis_tables
-from ..format import fmt
+from ..format import fmt, num
 from ..studies import effects_sentence
 from .base import Page, page
 
@@ -23,8 +23,8 @@ def _span(values) -> str:
     v = [x for x in values if np.isfinite(x)]
     if not v:
         return "n/a"
-    lo, hi = min(v), max(v)
-    return f"{lo:.2g}" if f"{lo:.2g}" == f"{hi:.2g}" else f"{lo:.2g}-{hi:.2g}"
+    lo, hi = num(min(v)), num(max(v))
+    return lo if lo == hi else f"{lo}-{hi}"
 
 
 def _T(row: str) -> str:

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from ...protocols.kalman import Kalman
-from ..format import counts_line
+from ..format import counts_line, num
 from .base import Page, page
 
 
@@ -22,6 +22,6 @@ class KalmanPage(Page):
         f = pd.read_csv(folder / "figure-4.1.csv").dropna(subset=["var_x_px2", "var_y_px2"])
         ratio = (f[["var_x_px2", "var_y_px2"]].min(axis=1) / f.filter_var_px2)
         return (f"Fig 4.1's filter is the best linear estimate from the same three images and the static scatter; "
-                f"the system's variance is {ratio.min():.2g}-{ratio.max():.2g} times it over T = "
+                f"the system's variance is {num(ratio.min())}-{num(ratio.max())} times it over T = "
                 f"{f.prediction_time_s.min():g}-{f.prediction_time_s.max():g} s (the smaller of X and Y), the "
                 f"second-difference noise of Table 4.2 and the plant's slow motion added to the centre noise.")

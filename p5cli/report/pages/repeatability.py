@@ -11,6 +11,7 @@ import pandas as pd
 from ...protocols.repeatability import ROW, Repeatability
 from ...reference import thesis_value
 from ..studies import effects_sentence
+from ..format import num
 from .base import Page, page
 
 
@@ -20,7 +21,7 @@ class RepeatabilityPage(Page):
         s = pd.read_csv(folder / "summary.csv").iloc[0]
         tx, ty, tr = (thesis_value(exp.table, ROW, f"std_{q}") for q in ("x", "y", "r"))
         bound = math.sqrt(tx ** 2 + ty ** 2)
-        return (f"The simulated sigma_x, sigma_y are {s.std_x / tx:.2g} and {s.std_y / ty:.2g} times the thesis's "
+        return (f"The simulated sigma_x, sigma_y are {num(s.std_x / tx)} and {num(s.std_y / ty)} times the thesis's "
                 f"({s.std_x:.2f}, {s.std_y:.2f} against {tx:g}, {ty:g} px). Where the arm stops is set by the end of "
                 f"the move inside the CAMAC's count tolerance, the mount's ring-down before the snap and the gears' "
                 f"dead bands; the thesis blames the P-5's end-of-move dynamics. "

@@ -14,6 +14,17 @@ from ..format import fmt
 from .base import Page, page
 
 
+#: A depth error past this (%) is an estimate that has run away, not a measurement.
+DIVERGED_PCT = 1000.0
+
+
+def depth_pct(v: float) -> str:
+    """A depth error in percent, or "diverged (> 1000%)" for a runaway estimate."""
+    if not np.isfinite(v):
+        return ""
+    return f"diverged (> {DIVERGED_PCT:.0f}%)" if v > DIVERGED_PCT else f"{v:.3g}%"
+
+
 @page(Servo)
 class ServoPage(Page):
     def body(self, exp, folder: Path, root: Path) -> str:
@@ -22,7 +33,7 @@ class ServoPage(Page):
         ref = thesis_tables()
         ref = ref[ref.table == "4.2"].set_index(["row", "quantity"]).value
         lines = ["| target | law | speed | servo steady RMS | servo max | time to 1 px (s) | "
-                 "depth error after 1 s (%) | "
+                 "depth error after 1 s | "
                  "look-then-move T=5, simulated | look-then-move T=5, thesis |",
                  "|---|---|---|---|---|---|---|---|---|"]
         for r in pd.read_csv(folder / "summary.csv").itertuples():
@@ -37,7 +48,7 @@ class ServoPage(Page):
                 th = fmt(float(np.hypot.reduce([ref[(row, q)] for q in qs])))
             speed = "" if r.target == "static" else f"{float(r.speed):g}x"
             lines.append(f"| {r.target} | {r.law} | {speed} | {fmt(r.steady_rms_px)} | {fmt(r.steady_max_px)} | "
-                         f"{fmt(r.time_to_1px_s)} | {fmt(r.depth_err_after_1s_pct)} | {sim} | {th} |")
+                         f"{fmt(r.time_to_1px_s)} | {depth_pct(r.depth_err_after_1s_pct)} | {sim} | {th} |")
         return "\n".join(lines) + "\n"
 
     def why(self, exp, folder: Path, root: Path) -> str:
@@ -54,11 +65,11 @@ class ServoPage(Page):
             text += (f" At the thesis's speeds {what} holds the moving targets to "
                      f"{g.steady_rms_px.min():.2g}-{g.steady_rms_px.max():.2g} px steady RMS, its depth estimate "
                      f"off by "
-                     f"at most {g.depth_err_after_1s_pct.max():.3g}% after the first second")
+                     f"at most {depth_pct(g.depth_err_after_1s_pct.max())} after the first second")
             fast = s[(s.law == law) & (s.target != "static") & (s.speed > 1.0)]
             if len(fast):
                 text += (f" ({fast.steady_rms_px.min():.2g}-{fast.steady_rms_px.max():.2g} px and "
-                         f"{fast.depth_err_after_1s_pct.max():.3g}% at "
+                         f"{depth_pct(fast.depth_err_after_1s_pct.max())} at "
                          + ", ".join(f"{v:g}x" for v in sorted(set(fast.speed))) + ")")
             text += "."
         if {"paper", "feedforward"} <= set(s.law):

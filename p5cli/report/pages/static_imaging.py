@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from ...protocols.static_imaging import StaticImaging
-from ..format import counts_line, fmt, pivot
+from ..format import counts_line, fmt, num, pivot
 from ..run import fitted_statistics
 from ..studies import effects_sentence
 from .base import Page, page
@@ -41,13 +41,24 @@ class StaticImagingPage(Page):
                   f"cross-hairs centre one that is non-zero in {a.events_x:.0%} (x) and {a.events_y:.0%} (y) of the "
                   f"bursts: the events the thesis's estimator multiplies by T/dT, which its Table 4.2 allows in "
                   f"about one look in a hundred. " if "d2_rms_x" in a.index and a.bursts > 0 else "")
-        return (f"The average sigmas are {', '.join(f'{a.ratio:.2g}' for a in avg)} times the thesis's (x, y, R). "
+        return (f"The average sigmas are {', '.join(num(a.ratio) for a in avg)} times the thesis's (x, y, R). "
                 f"sigma_y < sigma_x in {int((s.std_y < s.std_x).sum())} of {len(s)} runs (the thesis: in every run). "
                 f"The held pose's time structure (its sub-pixel centroid's Allan deviation, both axes' mean): "
-                f"{held.iloc[0]:.2g} zoomed px at {held.index[0]:.2g} s, {held.max():.2g} at its largest "
-                f"({held.idxmax():.3g} s), {held.iloc[-1]:.2g} at {held.index[-1]:.3g} s. " + bursts
+                + held_sentence(held) + bursts
                 + f"Of the centre methods on the same frames, {noisiest} is the noisiest "
                 f"(sigma_x {m.std_x.max():.3g} against {m.std_x.min():.3g}); the thesis dropped the turtle for its "
                 f"noise. "
                 + effects_sentence(root, folder, exp.name, lambda row, q: row == "average" and q != "std_R",
                                    "the average sigma_x and sigma_y", unit="zoomed px"))
+
+
+def held_sentence(held) -> str:
+    """The held pose's Allan deviation in words: at its first and last averaging time, and
+    at its largest when that is neither (a series by averaging time, s)."""
+    first, last, top = held.index[0], held.index[-1], held.idxmax()
+    parts = [f"{held.iloc[0]:.2g} zoomed px at {first:.2g} s"]
+    if top not in (first, last):
+        parts.append(f"{held.max():.2g} at its largest ({top:.3g} s)")
+    if last != first:
+        parts.append(f"{held.iloc[-1]:.2g} at {last:.3g} s" + (" (its largest)" if top == last else ""))
+    return ", ".join(parts) + ". "

@@ -9,6 +9,7 @@ import pandas as pd
 
 from ...protocols.timing import ROW, Timing
 from ...reference import thesis_value
+from ..format import num
 from .base import Page, page
 
 
@@ -21,6 +22,6 @@ class TimingPage(Page):
                 f"the interception runs) against the PDP-11/60's Fortran ({calc:g} s); those runs advance the sim "
                 f"clock by the thesis's "
                 f"measured time instead, so the machine's speed never enters Table 4.2. The moves take "
-                f"{s.robot_move_time:.3g} s on average ({s.robot_move_time / move:.2g} times the thesis's {move:g} s; "
+                f"{s.robot_move_time:.3g} s on average ({num(s.robot_move_time / move)} times the thesis's {move:g} s; "
                 f"{int(s.moves_not_settled)} of {int(s.moves)} did not settle inside the move timeout), set by the "
                 f"drive's speed and its slow-down zone (plant.toml's [controller]).")
