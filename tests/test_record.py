@@ -125,3 +125,22 @@ def test_the_film_ends_on_the_final_snap_and_names_the_looks():
                              "trace": [{"t_s": 0.0, "phase": "align"}, {"t_s": 1.0, "phase": "grasp"}]})
     assert grasp(0.5)[0] == ["phase: align"]
     assert grasp(2.0, True)[0] == ["phase: grasp", "outcome: ok, grasped at 3.50 s"]
+
+
+def test_record_refuses_a_folder_it_cannot_write_before_filming(tmp_path, monkeypatch):
+    import os
+
+    import p5cli.cli.studies as studies
+    import p5cli.record as rec
+
+    monkeypatch.setattr(studies.os, "access", lambda path, mode: mode != os.W_OK)
+    monkeypatch.setattr(rec, "film_trial", lambda *a, **k: pytest.fail("filmed before the folder check"))
+    res = CliRunner().invoke(cli, ["record", "grasp", "--out", str(tmp_path / "film.gif")])
+    assert res.exit_code == 2 and "not writable" in res.output and "Traceback" not in res.output
+
+
+def test_calibrate_prints_each_term_with_its_own_sign():
+    from p5cli.cli.plant_commands import _linear
+
+    assert _linear(0.0625, "X", -0.000101, "Y", -0.1101) == "0.062500 X - 0.000101 Y - 0.1101"
+    assert _linear(0.0625, "X", 0.0002, "Y", 3.0) == "0.062500 X + 0.000200 Y + 3.0000"

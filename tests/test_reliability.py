@@ -86,7 +86,8 @@ CASES = [
     (["intercept-linear", "--calibration", "{d}/wrongcal.json"], 1, "not a p5 calibration"),
     (["intercept-linear", "--settings", "{d}/farchange.toml"], 1, "change_px = 12 is outside its admissible range [1, 7]"),
     (["intercept-linear", "--settings", "{d}/badrange.toml"], 1, "lower <= upper"),
-    *[([e, "--trials", t], 2, "--trials") for e in ("static-imaging", "repeatability", "grasp") for t in ("0", "-3", "x")],
+    *[([e, "--trials", t], 2, "--trials") for e in ("static-imaging", "repeatability", "grasp")
+      for t in ("0", "-3", "x", "99999999999999999999")],
     *[(["intercept-linear", "--horizon", h], 2, "estimation time") for h in ("0", "-3", "abc", "", "1e9", "nan")],
     (["intercept-circular", "--estimator", "foo"], 2, "thesis"),
     (["intercept-linear", "--images", "1"], 2, "--images"),

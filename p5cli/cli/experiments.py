@@ -24,7 +24,8 @@ def _input_dest(need) -> str:
 def _common_options(exp, out_default: str) -> list:
     """The options every experiment command takes, from its declarations."""
     opts = [] if exp.count is None else [
-        click.option("--trials", type=click.IntRange(min=1), default=None, help=exp.count_help)]
+        click.option("--trials", type=click.IntRange(min=1, max=MAX_TRIALS), default=None,
+                     help=f"{exp.count_help} At most {MAX_TRIALS:,}.")]
     opts += [
         click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
                      help="Experiment seed; every trial's seed derives from it and the trial's index."),
@@ -91,6 +92,11 @@ def flag_options(exp) -> list:
         out.append(click.option(fl.name, name, multiple=fl.multiple, callback=callback, metavar=metavar,
                                 help=fl.help_text()))
     return out
+
+
+#: The largest ``--trials`` a command takes: far beyond any study here (the thesis's counts are
+#: 100 to 1000), small enough that the task list fits in memory.
+MAX_TRIALS = 1_000_000
 
 
 def _progress(label: str):

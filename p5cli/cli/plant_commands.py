@@ -69,5 +69,13 @@ def calibrate(object_xy, out, seed, points, settle_s, plant_file, force):
                               points=points, progress=bar.update)
     a, b, x0, c, d, y0 = fit.map.coefficients
     click.echo(("resumed; " if resuming else "") + f"wrote {out_dir / CALIBRATION_FILE}")
-    click.echo(f"  x5 = {a:.6f} X + {b:.6f} Y + {x0:.4f}   y5 = {c:.6f} X + {d:.6f} Y + {y0:.4f}  (cm, px)")
+    click.echo(f"  x5 = {_linear(a, 'X', b, 'Y', x0)}   y5 = {_linear(c, 'X', d, 'Y', y0)}  (cm, px)")
     click.echo(f"  mean-square error: x {fit.mse_cm2[0]:.5f} cm^2, y {fit.mse_cm2[1]:.5f} cm^2")
+
+
+def _linear(a: float, x: str, b: float, y: str, c: float) -> str:
+    """``a X + b Y + c`` with each term's own sign: "0.062 X - 0.000101 Y - 0.1101"."""
+    def term(v: float, name: str, digits: int) -> str:
+        return f"{'-' if v < 0 else '+'} {abs(v):.{digits}f}{' ' + name if name else ''}"
+
+    return f"{a:.6f} {x} {term(b, y, 6)} {term(c, '', 4)}"

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -232,6 +233,8 @@ def record(experiment, row, trial, seed, out_file, fps, plant_file, settings_fil
         raise UsageError(f"{out} exists; pass --force to overwrite it", "--out")
     if not out.parent.exists():
         raise UsageError(f"no folder {out.parent} for {out.name}", "--out")
+    if not os.access(out.parent, os.W_OK):  # said before the trial is rerun, not after
+        raise UsageError(f"{out.parent} is not writable: the film cannot be written there", "--out")
     exp = EXPERIMENTS[experiment]
     spec = load_spec(plant_file)
     settings = exp.default_settings(settings_file, spec)
