@@ -13,8 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_numbers_in_running_text_never_read_one_times():
-    assert [num(v) for v in (1.0, 0.93, 2.4, 13.0, 123456.0, 0.0004, math.nan)] == \
-        ["1.0", "0.93", "2.4", "13", "120000", "0.0004", "n/a"]
+    assert [num(v) for v in (1.0, 0.93, 2.4, 13.0, 123456.0, 0.0004, 0.0, math.nan)] == \
+        ["1.0", "0.93", "2.4", "13", "120000", "0.0004", "0", "n/a"]
 
 
 def test_the_plant_block_is_toml_that_reads_back_to_the_plant():

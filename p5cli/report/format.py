@@ -20,9 +20,11 @@ def fmt(v) -> str:
 
 def num(v: float) -> str:
     """A number in running text: 2 significant digits, a whole number below 10 with its
-    tenth ("1.0 times", never "1 times"), large ones in plain digits (12000, not 1.2e+04)."""
+    tenth ("1.0 times", never "1 times"; zero as "0"), large ones in plain digits (12000, not 1.2e+04)."""
     if not np.isfinite(v):
         return "n/a"
+    if v == 0:
+        return "0"
     text = f"{v:.2g}"
     if "e" in text:
         return f"{float(text):.0f}" if abs(v) >= 1 else text
