@@ -122,7 +122,8 @@ def run_time(root: Path) -> str:
     and the identification on its own."""
     root = Path(root)
     runs = {e.name: e for e in reproduced() if (root / e.name / "manifest.json").exists()}
-    walls = {n: _wall(root / n) for n in ["snapshot", "calibration", *runs] if _wall(root / n) is not None}
+    walls = {n: _wall(root / n) for n in ["snapshot", "calibration", *runs]}
+    walls = {n: w for n, w in walls.items() if w is not None}
     total = sum(walls.values())
     beyond = {n: walls[n] for n, e in runs.items() if e.table == "none"}
     costliest = max(beyond, key=beyond.get) if beyond else None
