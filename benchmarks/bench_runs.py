@@ -12,6 +12,7 @@ temporary folder, never into results/.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import os
 import pstats
@@ -139,6 +140,57 @@ def step_costs(steps: int = 4800) -> None:
           f"step / stepSimulation x{whole / bullet:.2f} (goal <= 1.5)")
 
 
+@contextlib.contextmanager
+def _step_timers():
+    """Every CamacDrive made inside: its whole physics step and its stepSimulation call
+    timed (the wrappers' own cost, ~1 us a step, falls on the whole step's side)."""
+    from p5cli.plant.arm import CamacDrive
+
+    acc = {"whole": 0.0, "bullet": 0.0, "steps": 0}
+    init, step = CamacDrive.__init__, CamacDrive.physics_step
+
+    def timed_init(self, *a, **k):
+        init(self, *a, **k)
+        inner = self._step_simulation
+
+        def timed():
+            t0 = time.perf_counter()
+            inner()
+            acc["bullet"] += time.perf_counter() - t0
+        self._step_simulation = timed
+
+    def timed_step(self, i):
+        t0 = time.perf_counter()
+        step(self, i)
+        acc["whole"] += time.perf_counter() - t0
+        acc["steps"] += 1
+
+    CamacDrive.__init__, CamacDrive.physics_step = timed_init, timed_step
+    try:
+        yield acc
+    finally:
+        CamacDrive.__init__, CamacDrive.physics_step = init, step
+
+
+def step_costs_by_experiment(tmp: Path) -> None:
+    """The physics step against stepSimulation in each experiment's own scenes (its quick
+    settings, 1 worker): Bullet's share grows where bodies touch (the grasp's fingers)."""
+    spec = load_spec()
+    cal = ensure_calibration(tmp / "calibration", spec, 0)
+    print("one physics step in each experiment's own scenes (its --quick settings, 1 worker):")
+    for name, exp in EXPERIMENTS.items():
+        d = tmp / name
+        d.mkdir()
+        ctx = Context(spec, 0, exp.quick_settings(exp.default_settings()), cal if exp.calibration else None,
+                      {i.experiment: tmp / i.experiment for i in exp.inputs})
+        with _step_timers() as acc:
+            run_experiment(exp, d, ctx, RunOptions(workers=1))
+        n = acc["steps"]
+        if n:
+            print(f"  {name:<20} {n:9,d} steps  {1e6 * acc['whole'] / n:6.1f} us, stepSimulation "
+                  f"{1e6 * acc['bullet'] / n:6.1f} us: x{acc['whole'] / acc['bullet']:.2f} (goal <= 1.5)")
+
+
 def _burn(n: int) -> int:
     s = 0
     for i in range(n):
@@ -212,24 +264,24 @@ def _time_study(label: str, count: str, target_min: float, run) -> None:
         run(Path(d), RunOptions(workers=os.cpu_count() or 1))
         total = time.perf_counter() - t0
     print(f"{label}, {count}, {os.cpu_count()} workers: {total:.0f} s "
-          f"({total / 60:.1f} min; target {target_min:g} min on 2 cores)")
+          f"({total / 60:.1f} min; goal <= {target_min:g} min on 2 cores)")
 
 
 def sensitivity_time() -> None:
-    """`p5 sensitivity` at experiments/sensitivity.toml's counts (its budget: 30 min on 2 cores)."""
+    """`p5 sensitivity` at experiments/sensitivity.toml's counts (goal: 10 min on 2 cores)."""
     from p5cli.sensitivity import load_sensitivity, run_sensitivity
 
     cfg = load_sensitivity()
-    _time_study("p5 sensitivity", f"{cfg.points} points", 30, lambda d, o: run_sensitivity(cfg, d, o))
+    _time_study("p5 sensitivity", f"{cfg.points} points", 10, lambda d, o: run_sensitivity(cfg, d, o))
 
 
 def identify_time() -> None:
-    """`p5 identify` at experiments/identify.toml's budget (its target: 60 min on 2 cores),
+    """`p5 identify` at experiments/identify.toml's budget (its goal: 30 min on 2 cores),
     the fit and the two held-out runs."""
     from p5cli.identify import load_identify, run_identify
 
     cfg = load_identify()
-    _time_study("p5 identify", f"{cfg.candidates} candidates", 60, lambda d, o: run_identify(cfg, d, o))
+    _time_study("p5 identify", f"{cfg.candidates} candidates", 30, lambda d, o: run_identify(cfg, d, o))
 
 
 def main() -> None:
@@ -243,6 +295,8 @@ def main() -> None:
     step_costs()
     with tempfile.TemporaryDirectory() as d:
         trials_per_second(Path(d), not args.skip_dask)
+    with tempfile.TemporaryDirectory() as d:
+        step_costs_by_experiment(Path(d))
     with tempfile.TemporaryDirectory() as d:
         profile_experiments(Path(d))
     if not args.skip_full:

@@ -14,9 +14,11 @@ statistic counts as much as it is known.
 The optimiser is Optuna's TPE sampler (multivariate, with the constant liar for the
 batches): the objective is expensive (a candidate is a few hundred simulated trials),
 noisy in its parameters even under common random numbers (a centre's integer pixel flips),
-bounded and mixed (the change threshold is a whole number), and the budget is ~150
-evaluations: TPE models where good candidates lie from that many; a differential
-evolution over 15 parameters needs a population of that size per generation.  Candidates
+bounded and mixed (the change threshold is a whole number), and the budget is tens of
+evaluations (identify.toml's ``candidates``): TPE models where good candidates lie from
+that many; a differential evolution over 15 parameters needs a population of 150 per
+generation.  The sampler never sees the budget, so a fit's first N candidates are those
+of any longer fit with the same seed (a shorter budget is a prefix, never another fit).  Candidates
 are asked ``batch`` at a time, so the fit does not depend on the worker count; resume
 replays the study from its seed and reuses every candidate already run (a candidate's
 folder keeps its parameters and statistics), so a killed fit continues where it stopped
