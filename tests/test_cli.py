@@ -219,7 +219,7 @@ def test_the_plants_go_by_name_and_the_identified_one_is_the_default(tmp_path):
     assert load_spec("documented").as_dict() == load_spec(DOCUMENTED_PLANT_TOML).as_dict()
     assert load_spec().as_dict() != load_spec("documented").as_dict()
     assert plant_name(load_spec().with_faults({"drop": 0.1}).as_dict()) == "identified"
-    assert plant_name(load_spec("documented").with_overrides({"camera": {"fps": 25.0}}).as_dict()) is None
+    assert plant_name(load_spec("documented").with_overrides({"camera": {"fps": 24.0}}).as_dict()) is None
     res = CliRunner().invoke(cli, ["snapshot", "--out", str(tmp_path / "x"), "--plant", "identifed"])
     assert res.exit_code == 1 and "identified, documented or a plant FILE" in res.output
 

@@ -21,6 +21,7 @@ from typing import Any
 
 from ..config import DATA, SpecError, check_range, read_toml, settings_path
 from . import sections
+from .limits import limit_problem
 
 #: The documented plant file, package data (a wheel carries it): the reference every plant
 #: file is checked against (its sections, keys and [ranges]).
@@ -267,9 +268,12 @@ def reference_plant() -> dict[str, Any]:
 
 def check_plant(data: dict[str, Any], ranges: dict[str, Any], source: str) -> None:
     """The checks of a plant's values beyond their kinds, for a plant file and an override
-    alike: the hold mode and the gears' model are known ones, and every key ``ranges`` names (the project's
+    alike: every number inside its physical limit (``limits.LIMITS``), the hold mode and the gears' model are known ones, and every key ``ranges`` names (the project's
     ``[ranges]``: KEY = [lower, upper], the key of exactly one section; a plant file cannot
     widen them) lies inside its range."""
+    problem = limit_problem(data)
+    if problem is not None:
+        raise SpecError(f"{source}: {problem}")
     hold = data["controller"]["hold"]
     if hold not in HOLD_MODES:
         raise SpecError(f"{source}: [controller] hold must be one of {', '.join(HOLD_MODES)}, not {hold!r}")
