@@ -48,9 +48,9 @@ def tasks_key(tasks: Sequence) -> str:
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
-def read_journal(path: Path, key: str, n: int) -> dict[int, Any]:
-    """Results already in the journal at ``path`` (index -> result)."""
-    done: dict[int, Any] = {}
+def _journal_lines(path: Path) -> tuple[dict | None, list[dict]]:
+    """The journal at ``path``: its header (None: not a p5 journal) and its whole trial
+    lines (a line cut short by a kill is left out)."""
     with open(path) as fh:
         lines = fh.read().split("\n")
     try:
@@ -58,37 +58,66 @@ def read_journal(path: Path, key: str, n: int) -> dict[int, Any]:
     except (json.JSONDecodeError, IndexError):
         head = None
     if not isinstance(head, dict) or head.get("journal") != "p5":
-        raise JournalError(f"{path} is not a p5 trial journal; pass --force to start over")
-    if head.get("key") != key or head.get("n") != n:
-        raise JournalError(f"{path} was made by a run with other settings or trial counts; "
-                           f"use the same options to resume, or --force to start over")
+        return None, []
+    recs = []
     for line in lines[1:]:
         try:
             rec = json.loads(line)
         except json.JSONDecodeError:
             continue  # the last line of a killed run may be cut short
-        if isinstance(rec, dict) and isinstance(rec.get("i"), int) and 0 <= rec["i"] < n:
-            done.setdefault(rec["i"], rec["r"])
+        if isinstance(rec, dict) and isinstance(rec.get("i"), int):
+            recs.append(rec)
+    return head, recs
+
+
+def read_journal(path: Path, key: str, n: int) -> dict[int, Any]:
+    """Results already in the journal at ``path`` (index -> result)."""
+    head, recs = _journal_lines(path)
+    if head is None:
+        raise JournalError(f"{path} is not a p5 trial journal; pass --force to start over")
+    if head.get("key") != key or head.get("n") != n:
+        raise JournalError(f"{path} was made by a run with other settings or trial counts; "
+                           f"use the same options to resume, or --force to start over")
+    done: dict[int, Any] = {}
+    for rec in recs:
+        if 0 <= rec["i"] < n:
+            done.setdefault(rec["i"], rec.get("r"))
     return done
 
 
+def journal_count(path: Path) -> tuple[int, int] | None:
+    """(trials held, trials in the run) of the journal at ``path``; None when there is no
+    p5 journal there."""
+    if not Path(path).exists():
+        return None
+    head, recs = _journal_lines(path)
+    if head is None or not isinstance(head.get("n"), int):
+        return None
+    return len({r["i"] for r in recs}), head["n"]
+
+
 class _Journal:
+    """The journal at ``path`` (None: none), opened when the first trial's result comes:
+    a run that fails before any trial finishes leaves no journal behind."""
+
     def __init__(self, path: Path | None, key: str, n: int):
-        self.path = path
+        self.path, self.key, self.n = path, key, n
         self.fh = None
-        if path is None:
-            return
-        new = not path.exists()
-        self.fh = open(path, "a")
-        if new:
-            self.fh.write(json.dumps({"journal": "p5", "key": key, "n": n}) + "\n")
-            self._sync()
         self.pending = 0
         self.last_sync = time.monotonic()
 
+    def _open(self) -> None:
+        new = not self.path.exists()
+        self.fh = open(self.path, "a")
+        if new:
+            self.fh.write(json.dumps({"journal": "p5", "key": self.key, "n": self.n}) + "\n")
+            self._sync()
+
     def append(self, i: int, result: Any) -> None:
-        if self.fh is None:
+        if self.path is None:
             return
+        if self.fh is None:
+            self._open()
         self.fh.write(json.dumps({"i": i, "r": result}) + "\n")
         self.pending += 1
         if self.pending >= SYNC_EVERY_LINES or time.monotonic() - self.last_sync >= SYNC_EVERY_S:
@@ -216,13 +245,16 @@ def _dask(fn, items, scheduler: str) -> Iterator[tuple[int, Any]]:
 
 def run_tasks(fn: Callable[[dict], Any], tasks: Sequence[dict], workers: int = 1,
               progress: Callable[[int], None] | None = None, journal: Path | None = None,
-              scheduler: str | None = None) -> list[Any]:
+              scheduler: str | None = None, resumed: Callable[[int, int], None] | None = None) -> list[Any]:
     """``[fn(t) for t in tasks]``: on ``workers`` processes when > 1, on the Dask cluster at
-    ``scheduler`` when given; ``progress(n)`` as trials finish; resumes from ``journal``."""
+    ``scheduler`` when given; ``progress(n)`` as trials finish; resumes from ``journal``
+    (``resumed(k, n)``, else ``progress(k)``, told how many of the n it held)."""
     n = len(tasks)
     key = tasks_key(tasks)
     done = read_journal(journal, key, n) if journal is not None and journal.exists() else {}
-    if progress and done:
+    if done and resumed:
+        resumed(len(done), n)
+    elif done and progress:
         progress(len(done))
     items = [(i, tasks[i]) for i in range(n) if i not in done]
     from .plant import world
@@ -282,6 +314,10 @@ def output_folder(path: str | Path, force: bool = False, resume: bool = False) -
     if out.exists() and not out.is_dir():
         raise UsageError(f"{out} exists and is not a folder", "--out")
     if out.exists() and any(out.iterdir()) and not (force or resume):
+        held = journal_count(out / JOURNAL)
+        if held is not None and not (out / "manifest.json").exists():
+            raise UsageError(f"{out} holds an interrupted run ({held[0]} of {held[1]} trials in its journal): pass "
+                             f"--resume with the same options to continue it, or --force to start over", "--out")
         raise UsageError(f"{out} already holds results; pass --force to overwrite them", "--out")
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -328,7 +364,8 @@ def run_journaled(fn: Callable, tasks: Sequence, out: Path, run: RunOptions) -> 
     if not run.resume:
         journal.unlink(missing_ok=True)
     with run.progress(len(tasks)) if run.progress else nullcontext() as bar:
-        return run_tasks(fn, tasks, run.workers, bar.update if bar is not None else None, journal, run.scheduler)
+        return run_tasks(fn, tasks, run.workers, bar.update if bar is not None else None, journal, run.scheduler,
+                         getattr(bar, "resumed", None))
 
 
 def run_experiment(exp, out: Path, ctx, run: RunOptions = RunOptions(), label: str | None = None,

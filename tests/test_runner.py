@@ -53,6 +53,31 @@ def test_journal_of_another_run_is_refused(tmp_path):
         run_tasks(square, TASKS, journal=tmp_path / "junk.jsonl")
 
 
+def test_a_run_that_fails_before_any_trial_finishes_leaves_no_journal(tmp_path):
+    journal = tmp_path / "j.jsonl"
+
+    def broken(t):
+        raise RuntimeError("the plant would not build")
+
+    with pytest.raises(RuntimeError):
+        run_tasks(broken, TASKS, journal=journal)
+    assert not journal.exists()  # so the next plain run is not refused, nor a --resume of "other settings"
+    assert run_tasks(square, TASKS, journal=journal) == [square(t) for t in TASKS]
+
+
+def test_a_resumed_run_says_how_many_trials_it_found():
+    from p5cli.cli.progress import LineProgress
+    import io
+
+    out, clock = io.StringIO(), iter([0.0, 0.0, 10.0])  # made, opened, after the 2 new trials
+    with LineProgress(10, "demo", file=out, clock=lambda: next(clock)) as bar:
+        bar.resumed(4, 10)
+        bar.update(2)  # 2 trials in 10 s: 4 left, ETA 20 s (the journal's 4 are not counted in the rate)
+    text = out.getvalue()
+    assert "demo: resumed 4 of 10 trials from the journal" in text
+    assert "demo: 6/10 done (60%), 10 s, ETA 20 s" in text, text
+
+
 @pytest.mark.slow
 def test_processes_and_dask_give_the_serial_results(tmp_path, calibration_file):
     pytest.importorskip("distributed")
@@ -120,9 +145,11 @@ def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path, calib
     assert 0 < kept < n and not (cut / "trials.csv").exists()
     # without --resume the folder is refused, nothing is lost
     res = CliRunner().invoke(cli, [*map(str, base[3:]), "--out", str(cut)])
-    assert res.exit_code == 2 and "--force" in res.output and journal.exists()
+    assert res.exit_code == 2 and journal.exists()
+    assert f"holds an interrupted run ({kept} of {n} trials in its journal): pass --resume" in res.output
     res = CliRunner().invoke(cli, [*map(str, base[3:]), "--out", str(cut), "--resume"])
     assert res.exit_code == 0, res.output
+    assert f"resumed {kept} of {n} trials from the journal" in res.output
     assert (cut / "trials.csv").read_text() == (whole / "trials.csv").read_text()
     assert (cut / "summary.csv").read_text() == (whole / "summary.csv").read_text()
     assert not journal.exists()
