@@ -180,6 +180,24 @@ def _serial(fn, items) -> Iterator[tuple[int, Any]]:
 _POOL: dict = {"pool": None, "workers": 0}
 
 
+#: How often a worker checks that the process that started it is still alive, s.
+PARENT_CHECK_S = 0.5
+
+
+def _exit_with_parent(parent: int) -> None:
+    """A pool worker's initializer: a daemon thread that ends the worker once its parent
+    is gone (killed with SIGKILL, nothing tells a pool's workers; they would live on as
+    orphans, and with them the resource tracker that waits for them)."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="p5-parent-watch", daemon=True).start()
+
+
 def _pool(workers: int, fresh: bool = False) -> ProcessPoolExecutor:
     """The kept pool of ``workers`` processes (a new one when ``fresh``, when the count
     differs, or when none is kept)."""
@@ -187,7 +205,8 @@ def _pool(workers: int, fresh: bool = False) -> ProcessPoolExecutor:
         if _POOL["pool"] is not None:
             _POOL["pool"].shutdown(wait=False, cancel_futures=True)
         # spawn: a fresh interpreter per worker, so no PyBullet state or thread is inherited
-        _POOL.update(pool=ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")),
+        _POOL.update(pool=ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                                              initializer=_exit_with_parent, initargs=(os.getpid(),)),
                      workers=workers)
     return _POOL["pool"]
 

@@ -162,6 +162,35 @@ def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path, calib
     assert res.exit_code == 0 and "nothing to resume" in res.output
 
 
+@pytest.mark.slow
+def test_workers_exit_when_their_parent_is_killed(tmp_path, calibration_file):
+    import os
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "p5cli.cli", "repeatability", "--trials", "400", "--workers", "2",
+                             "--calibration", str(calibration_file), "--plant", "documented", "--out",
+                             str(tmp_path / "o")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def children():
+        out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(proc.pid)], capture_output=True, text=True).stdout
+        return [int(p) for p in out.split()]
+
+    deadline = time.monotonic() + 60
+    while len(children()) < 3 and time.monotonic() < deadline:  # two workers and the resource tracker
+        time.sleep(0.2)
+    kids = children()
+    assert len(kids) >= 2, kids
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 10
+    alive = kids
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.2)
+        alive = [k for k in kids if os.path.exists(f"/proc/{k}") and
+                 "zombie" not in open(f"/proc/{k}/status").read().lower()]
+    assert not alive, f"orphans left alive: {alive}"
+
+
 def test_a_refused_scheduler_port_is_told_from_one_that_listens(dead_scheduler):
     """A port nothing listens on is refused at once (no 10 s of Client retries); a
     listening one, or an address the probe cannot judge, is left to the Client."""
