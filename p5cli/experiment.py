@@ -78,6 +78,8 @@ class Experiment:
     settings_name: ClassVar[str]            # experiments/NAME.toml (several experiments may share one)
     table: ClassVar[str] = "none"           # the thesis table in thesis_tables.csv, or "none"
     calibration: ClassVar[bool] = False     # needs a camera calibration
+    simulates: ClassVar[bool] = True        # builds plants (False: reads its inputs' results alone, so its
+                                            # command takes no --seed, --plant, --workers, --scheduler or --faults)
     count: ClassVar[str | None] = None      # the settings field `--trials` sets
     count_help: ClassVar[str] = ""
     quick: ClassVar[dict] = {}              # settings for `p5 reproduce --quick`

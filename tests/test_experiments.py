@@ -115,6 +115,10 @@ def test_timing_end_to_end(run, tmp_path, calibration_file):
     comp = pd.read_csv(out / "comparison.csv").set_index("quantity")
     assert comp.at["robot_move_time", "simulated"] == pytest.approx(moved.robot_move_time_s.mean())
     assert (out / "timing.png").exists()
+    # no plant of its own: its manifest names the plant its inputs ran on (the documented one, not the default)
+    from p5cli.plant.spec import load_spec
+
+    assert json.loads((out / "manifest.json").read_text())["spec"] == load_spec("documented").as_dict()
 
 
 def _timing_toml(tmp_path):

@@ -60,15 +60,20 @@ def files(tmp_path_factory):
 EXPERIMENTS = ["static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular",
                "compare-estimators", "shape-bias", "laser-depth", "servo", "grasp"]
 
+#: The commands that build plants (timing reads the interception runs alone)
+SIMULATING = [e for e in EXPERIMENTS if e != "timing"]
+
 #: (command args, expected exit code, a word the message must contain); {d} is the folder of broken inputs
 CASES = [
-    *[([e, "--seed", "-1"], 2, "--seed") for e in EXPERIMENTS],
-    *[([e, "--workers", "0"], 2, "--workers") for e in EXPERIMENTS],
-    *[([e, "--plant", "{d}/none.toml"], 1, "not found") for e in EXPERIMENTS],
-    *[([e, "--plant", "{d}/corrupt.toml"], 1, "not valid TOML") for e in EXPERIMENTS],
-    *[([e, "--faults", "drop=2"], 2, "[0, 1]") for e in EXPERIMENTS],
-    *[([e, "--faults", "smoke=0.1"], 2, "kinds") for e in EXPERIMENTS],
-    *[([e, "--scheduler", "nonsense"], 2, "tcp://") for e in EXPERIMENTS],
+    *[([e, "--seed", "-1"], 2, "--seed") for e in SIMULATING],
+    *[([e, "--workers", "0"], 2, "--workers") for e in SIMULATING],
+    *[([e, "--plant", "{d}/none.toml"], 1, "not found") for e in SIMULATING],
+    *[([e, "--plant", "{d}/corrupt.toml"], 1, "not valid TOML") for e in SIMULATING],
+    *[([e, "--faults", "drop=2"], 2, "[0, 1]") for e in SIMULATING],
+    *[([e, "--faults", "smoke=0.1"], 2, "kinds") for e in SIMULATING],
+    *[([e, "--scheduler", "nonsense"], 2, "tcp://") for e in SIMULATING],
+    *[(["timing", opt, "1"], 2, "No such option") for opt in ("--seed", "--workers", "--plant", "--faults",
+                                                               "--scheduler")],
     *[([e, "--force", "--resume"], 2, "--resume") for e in EXPERIMENTS],
     *[([e, "--out", "{d}/afile"], 2, "file") for e in EXPERIMENTS],
     *[([e, "--out", "{d}/afile/sub"], 2, "cannot make the folder") for e in EXPERIMENTS],
@@ -79,7 +84,7 @@ CASES = [
     (["intercept-linear", "--plant", "{d}/shortlist.toml"], 1, "list of 3"),
     (["repeatability", "--plant", "{d}/farhome.toml"], 1, "off the table"),
     (["repeatability", "--plant", "{d}/lowhome.toml"], 1, "below the table"),
-    (["timing", "--plant", "{d}/nan.toml"], 1, "finite"),
+    (["repeatability", "--plant", "{d}/nan.toml"], 1, "finite"),
     (["grasp", "--plant", "{d}/baddt.toml", "--trials", "1", "--target", "static"], 1, "dt_s"),
     *[([e, "--calibration", "{d}/none.json"], 1, "not found") for e in ("repeatability", "intercept-linear", "servo")],
     *[([e, "--calibration", "{d}/badcal.json"], 1, "corrupt") for e in ("repeatability", "intercept-circular", "laser-depth")],
@@ -166,9 +171,10 @@ def test_an_unwritable_output_folder(tmp_path):
 
 
 def test_debug_shows_the_traceback(files, tmp_path):
-    plain = CliRunner().invoke(cli, ["timing", "--plant", str(files / "unknownkey.toml"), "--out", str(tmp_path / "a")])
+    plain = CliRunner().invoke(cli, ["repeatability", "--plant", str(files / "unknownkey.toml"), "--out",
+                                     str(tmp_path / "a")])
     assert plain.exit_code == 1 and isinstance(plain.exception, SystemExit)
-    debug = CliRunner().invoke(cli, ["--debug", "timing", "--plant", str(files / "unknownkey.toml"),
+    debug = CliRunner().invoke(cli, ["--debug", "repeatability", "--plant", str(files / "unknownkey.toml"),
                                      "--out", str(tmp_path / "b")])
     assert debug.exit_code == 1 and type(debug.exception).__name__ == "SpecError"
 

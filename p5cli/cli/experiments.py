@@ -26,24 +26,28 @@ def _common_options(exp, out_default: str) -> list:
     opts = [] if exp.count is None else [
         click.option("--trials", type=click.IntRange(min=1, max=MAX_TRIALS), default=None,
                      help=f"{exp.count_help} At most {MAX_TRIALS:,}.")]
-    opts += [
+    simulation = [
         click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
                      help="Experiment seed; every trial's seed derives from it and the trial's index."),
-        click.option("--out", default=out_default, show_default=True, type=click.Path(file_okay=False),
-                     help="Folder for the results."),
         click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
                      help="Run trials in this many processes (same numbers as 1)."),
         click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
                      help="Run trials on this Dask cluster instead (same numbers as 1 worker)."),
         click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False),
                      help=_PLANT_HELP),
+        click.option("--faults", callback=_faults_option, metavar="KIND=P,...", help=_FAULTS_HELP),
+    ]
+    opts += (simulation[:1] if exp.simulates else []) + [
+        click.option("--out", default=out_default, show_default=True, type=click.Path(file_okay=False),
+                     help="Folder for the results."),
+        *(simulation[1:4] if exp.simulates else []),
         click.option("--settings", "settings_file", type=click.Path(dir_okay=False),
                      help=f"Settings file (default: the package's {exp.settings_name}.toml, = "
                           f"experiments/{exp.settings_name}.toml)."),
         click.option("--force", is_flag=True, help="Start over in a folder that already holds results."),
         click.option("--resume", is_flag=True,
                      help="Continue an interrupted run in --out (same options) from its trial journal."),
-        click.option("--faults", callback=_faults_option, metavar="KIND=P,...", help=_FAULTS_HELP),
+        *(simulation[4:] if exp.simulates else []),
     ]
     if exp.calibration:
         opts.append(click.option("--calibration", "calibration_file", type=click.Path(dir_okay=False),
@@ -111,13 +115,32 @@ def _echo_comparison(comp) -> None:
                    f"   ratio {r.ratio:6.3g}")
 
 
+def _inputs_spec(exp, o: dict):
+    """The plant the first input run of ``exp`` ran on (its manifest's), else the default
+    plant: a results-reading experiment records the plant its inputs ran on."""
+    from ..output import read_manifest
+    from ..plant.spec import PlantSpec
+
+    for need in exp.inputs:
+        man = Path(o[_input_dest(need)]) / "manifest.json"
+        if man.exists():
+            data = read_manifest(man.parent).get("spec")
+            if isinstance(data, dict):
+                return PlantSpec(data, str(man))
+    return load_spec()
+
+
 def run_command(exp, o: dict) -> None:
     """What every experiment command does: load the plant, settings and calibration, check
     the folder and the inputs, run, print the comparison."""
     from ..calibration import load_calibration
     from ..runner import check_inputs, run_experiment
 
-    spec = load_spec(o["plant_file"]).with_faults(o["faults"])
+    if exp.simulates:
+        spec = load_spec(o["plant_file"]).with_faults(o["faults"])
+    else:  # it reads its inputs alone: their plant is its plant, on one worker
+        o = {"seed": 0, "workers": 1, "scheduler": None, **o}
+        spec = _inputs_spec(exp, o)
     try:
         settings = exp.configure(exp.default_settings(o["settings_file"], spec), o)
     except SettingsError as exc:

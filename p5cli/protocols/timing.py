@@ -119,6 +119,7 @@ class Timing(Experiment):
         """The move time: the calculation's wall time measures the machine, not the plant."""
         return comparison[~comparison.quantity.str.startswith("calculation_time")]
     plots = ("timing.png",)
+    simulates = False  # each run is an interception trial's own timing: no plant is built here
     inputs = (Input("--linear", "intercept-linear", ("trials.csv",), "Folder of a `p5 intercept-linear` run "
                     "(the linear motions' looks and moves)."),
               Input("--circular", "intercept-circular", ("trials.csv",), "Folder of a `p5 intercept-circular` run "
