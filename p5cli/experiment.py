@@ -82,6 +82,7 @@ class Experiment:
                                             # command takes no --seed, --plant, --workers, --scheduler or --faults)
     count: ClassVar[str | None] = None      # the settings field `--trials` sets
     count_help: ClassVar[str] = ""
+    ran_column: ClassVar[str | None] = None  # summary.csv's column of how many made each row's numbers
     quick: ClassVar[dict] = {}              # settings for `p5 reproduce --quick`
     studied: ClassVar[bool] = False         # run at every point of `p5 sensitivity` and `p5 identify`
     reproduced: ClassVar[bool] = True       # run by a plain `p5 reproduce` (else only with --with-NAME)

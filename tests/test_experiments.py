@@ -77,6 +77,8 @@ def test_repeatability_end_to_end(run, tmp_path, calibration_file):
     out = tmp_path / "rep"
     res = run("repeatability", "--trials", 4, "--out", out, "--calibration", calibration_file, "--plant", "documented")
     assert res.exit_code == 0, res.output
+    # the thesis's row label names its 100 trials; the line says how many this run's numbers come from
+    assert all("100 trials" in line and "(4 ran)" in line for line in res.output.splitlines() if "std_" in line)
     trials = pd.read_csv(out / "trials.csv")
     assert len(trials) == 4 and (trials.status == "ok").all()
     # the laser lands on the disk: where the move ended in its tolerance and the home move before it

@@ -109,9 +109,16 @@ def _progress(label: str):
     return progress_factory(label)
 
 
-def _echo_comparison(comp) -> None:
+def _echo_comparison(comp, summary=None, ran_column: str | None = None) -> None:
+    """The comparison's lines; a row's label is the thesis's (its counts), so each line
+    says how many this run's number comes from when the summary tells."""
+    ran = {}
+    if ran_column and summary is not None and {"row", ran_column} <= set(summary.columns):
+        for row, n in zip(summary.row, summary[ran_column]):
+            ran.setdefault(row, n)  # the first line of a row: the method the thesis tabulates
     for r in comp.itertuples():
-        click.echo(f"  {r.row:>12} {r.quantity:<18} simulated {r.simulated:10.4g}   thesis {r.thesis:10.4g}"
+        n = f" ({int(ran[r.row])} ran)" if r.row in ran else ""
+        click.echo(f"  {r.row:>12} {r.quantity:<18} simulated {r.simulated:10.4g}{n:<11}  thesis {r.thesis:10.4g}"
                    f"   ratio {r.ratio:6.3g}")
 
 
@@ -157,7 +164,7 @@ def run_command(exp, o: dict) -> None:
     run = RunOptions(o["workers"], o["scheduler"], o["resume"], _progress(exp.name))
     summary, comp = run_experiment(exp, out_dir, ctx, run)
     click.echo(f"wrote {out_dir}")
-    _echo_comparison(exp.headline(comp))
+    _echo_comparison(exp.headline(comp), summary, exp.ran_column)
     for line in exp.echo(summary):
         click.echo(line)
 

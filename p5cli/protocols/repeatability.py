@@ -156,6 +156,7 @@ class Repeatability(Experiment):
     calibration = True
     count = "trials"
     count_help = "Trials (default 100, the thesis's)."
+    ran_column = "ok"
     quick = {"trials": 20}
     studied = True
 

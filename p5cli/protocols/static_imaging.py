@@ -386,6 +386,7 @@ class StaticImaging(Experiment):
     count = "measurements"
     count_help = ("Measurements per run (default 1000, the thesis's); the held-pose series and the bursts "
                   "scale with it unless --held-series gives their lengths (--trials 50: 1.5 s, 60 s, 1 burst).")
+    ran_column = "n_ok"
     quick = {"measurements": 50, "held_series_s": (10.0, 120.0), "bursts": 5}
     studied = True
 

@@ -107,6 +107,7 @@ class Timing(Experiment):
     table = "timing"
     count = "runs"
     count_help = "Runs (default 1000, the thesis's); at most what the interception folders hold."
+    ran_column = "runs"
     quick = {"runs": 60}
     studied = True
 

@@ -43,6 +43,7 @@ class Intercept(Experiment):
     calibration = True
     count = "trials"
     count_help = "Trials per row (default 100, the thesis's)."
+    ran_column = "ok"
     quick = {"trials": 10}
     studied = True
     filmable = True
