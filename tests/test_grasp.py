@@ -272,3 +272,14 @@ def test_the_speed_sweep_is_its_own_experiment_with_the_grasps_attempts(tmp_path
     assert len(pd.read_csv(out / "trials.csv")) == 4
     res = CliRunner().invoke(cli, ["reproduce", "--help"])
     assert "--with-grasp-sweep" in res.output
+
+
+def test_the_grasp_headline_reads_as_a_rate_and_its_interval():
+    import pandas as pd
+
+    from p5cli.protocols.grasp import EXPERIMENT
+
+    row = {"target": "static", "condition": "all", "trials": 5, "successes": 5, "success_rate": 1.0, "ci_low": 0.51,
+           "ci_high": 1.0, "mean_time_s": 3.5, "failures": ""}
+    (line,) = EXPERIMENT.echo(pd.DataFrame([row, {**row, "condition": "lamp"}]))
+    assert line.strip() == "static: 5/5 grasped, 100% (95% interval 51% to 100%), mean time 3.50 s"

@@ -35,7 +35,7 @@ def test_the_held_pose_sentence_names_the_largest_only_once():
 
 
 def test_a_runaway_depth_estimate_reads_diverged():
-    from p5cli.report.pages.servo import depth_pct
+    from p5cli.protocols.servo import depth_pct
 
     assert depth_pct(78.6) == "78.6%" and depth_pct(1.04e5) == "diverged (> 1000%)" and depth_pct(math.nan) == ""
 

@@ -132,6 +132,9 @@ def test_servo_end_to_end_on_the_plant(tmp_path, calibration_file):
     for col in ("t_s", "law", "speed", "err_px", "u_x_cm_s", "depth_est_cm", "depth_true_cm", "stability"):
         assert col in trace.columns
     assert (trace.stability <= 1.0 + 1e-9).all() and (out / "servo.png").exists()
+    # the command's headline: a line per run with its steady error and when it came within 1 px
+    line = next(li for li in res.output.splitlines() if li.strip().startswith("static paper:"))
+    assert f"steady {s.at['static paper', 'steady_rms_px']:.3g} px RMS" in line and "within 1 px at" in line
 
 
 def test_the_feedforward_law_cancels_a_moving_target_s_lag_and_its_depth_is_not_fooled(tmp_path,

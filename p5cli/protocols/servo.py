@@ -114,6 +114,17 @@ def _target(spec: PlantSpec, kind: str, t0: float, speed: float = 1.0):
     raise ValueError(f"unknown servo target {kind!r}; choose from {', '.join(TARGETS)}")
 
 
+#: A depth error past this (%) is an estimate that has run away, not a measurement.
+DIVERGED_PCT = 1000.0
+
+
+def depth_pct(v: float) -> str:
+    """A depth error in percent, or "diverged (> 1000%)" for a runaway estimate ("" when none)."""
+    if not math.isfinite(v):
+        return ""
+    return f"diverged (> {DIVERGED_PCT:.0f}%)" if v > DIVERGED_PCT else f"{v:.3g}%"
+
+
 def run_window(s: ServoSettings, target: str, speed: float) -> tuple[float, float]:
     """(duration, steady from) of one run, s: a linear target covers the same path at
     every speed (the one it covers in ``duration_s`` at the thesis's speed, inside the
@@ -376,6 +387,16 @@ class Servo(Experiment):
                                               for r in records},
                                  "frames": {run_label(r["target"], r["law"], r["speed"]): len(r["rows"])
                                             for r in records}})
+
+    def echo(self, summary: pd.DataFrame) -> list[str]:
+        """One line per run: its steady error, when it first came within 1 px, its depth."""
+        lines = []
+        for r in summary.itertuples():
+            reached = f"within 1 px at {r.time_to_1px_s:.2f} s" if math.isfinite(r.time_to_1px_s) else "never within 1 px"
+            depth = depth_pct(r.depth_err_after_1s_pct)
+            lines.append(f"  {r.row:>24}: {r.status}, steady {r.steady_rms_px:.3g} px RMS (max {r.steady_max_px:.3g}), "
+                         f"{reached}" + (f", depth error after 1 s {depth}" if depth else ""))
+        return lines
 
     def plot(self, ctx, outcome, out: Path) -> None:
         from ..plots import pyplot, save

@@ -106,8 +106,8 @@ class Grasp(Experiment):
         save(fig, out / "grasp.png")
 
     def echo(self, summary: pd.DataFrame) -> list[str]:
-        return [f"  {r.target:>9}: {r.successes}/{r.trials} grasped ({r.success_rate:.0%}, 95% "
-                f"{r.ci_low:.0%}-{r.ci_high:.0%}), mean time {r.mean_time_s:.2f} s"
+        return [f"  {r.target:>9}: {r.successes}/{r.trials} grasped, {r.success_rate:.0%} (95% interval "
+                f"{r.ci_low:.0%} to {r.ci_high:.0%}), mean time {r.mean_time_s:.2f} s"
                 + (f"; failures: {r.failures}" if isinstance(r.failures, str) and r.failures else "")
                 for r in summary[summary.condition == "all"].itertuples()]
 

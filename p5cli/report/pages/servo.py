@@ -8,21 +8,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ...protocols.servo import LOOK_THEN_MOVE, Servo
+from ...protocols.servo import LOOK_THEN_MOVE, Servo, depth_pct
 from ...reference import thesis_tables
 from ..format import fmt
 from .base import Page, page
-
-
-#: A depth error past this (%) is an estimate that has run away, not a measurement.
-DIVERGED_PCT = 1000.0
-
-
-def depth_pct(v: float) -> str:
-    """A depth error in percent, or "diverged (> 1000%)" for a runaway estimate."""
-    if not np.isfinite(v):
-        return ""
-    return f"diverged (> {DIVERGED_PCT:.0f}%)" if v > DIVERGED_PCT else f"{v:.3g}%"
 
 
 @page(Servo)
