@@ -121,7 +121,7 @@ def fit_affine(cam_xy, link5_xy, min_sv_ratio: float = 1e-6) -> AffineFit:
 # ------------------------------------------------------------------ files
 def save_calibration(path: Path, fit: AffineFit, laser_xy: np.ndarray, points: list[dict], extra: dict) -> None:
     write_json_atomic(path, {
-        "coefficients": dict(zip(("a", "b", "x0", "c", "d", "y0"), fit.map.coefficients)),
+        "coefficients": dict(zip(COEFFICIENTS, fit.map.coefficients)),
         "units": "X, Y: full-frame px from the frame centre (X = 2x - 256, Y = 2y - 240); x5, y5: cm",
         "laser_px": [float(v) for v in laser_xy],
         "mse_cm2": {"x": fit.mse_cm2[0], "y": fit.mse_cm2[1]},
@@ -181,16 +181,43 @@ def load_calibration(path: str | Path | None = None, spec=None) -> Calibration:
                                f"(or pass --calibration FILE)")
     if spec is not None:
         check_calibration_plant(path, spec)
-    try:
-        data = json.loads(path.read_text())
-        k = data["coefficients"]
-        m = CameraToLink5(*(float(k[n]) for n in ("a", "b", "x0", "c", "d", "y0")))
-        laser = np.array([float(v) for v in data["laser_px"]])
-    except (ValueError, KeyError, TypeError) as exc:
-        raise CalibrationError(f"calibration file {path} is corrupt or not a p5 calibration ({exc})") from None
-    if laser.shape != (2,) or not np.all(np.isfinite(m.coefficients)) or abs(np.linalg.det(m.matrix)) < 1e-12:
+    m, laser = _read_map(path)
+    if not np.all(np.isfinite(m.coefficients)) or abs(np.linalg.det(m.matrix)) < 1e-12:
         raise CalibrationError(f"calibration file {path} holds an unusable map")
     return Calibration(m, laser, str(path))
+
+
+#: calibration.json's map coefficients (Table 3.2's six numbers), in CameraToLink5's order.
+COEFFICIENTS = ("a", "b", "x0", "c", "d", "y0")
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _read_map(path: Path) -> tuple[CameraToLink5, np.ndarray]:
+    """The map and the laser pixel of calibration file ``path``; CalibrationError saying
+    what is wrong in the file's own terms when it is not a p5 calibration."""
+    bad = f"calibration file {path} is corrupt or not a p5 calibration"
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise CalibrationError(f"{bad}: not valid JSON (line {exc.lineno}, column {exc.colno})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CalibrationError(f"{bad}: cannot read it ({getattr(exc, 'strerror', None) or exc})") from None
+    if not isinstance(data, dict):
+        raise CalibrationError(f"{bad}: it must hold a JSON object with \"coefficients\" and \"laser_px\"")
+    k = data.get("coefficients")
+    if not isinstance(k, dict):
+        raise CalibrationError(f"{bad}: \"coefficients\" must be an object of the numbers {', '.join(COEFFICIENTS)}")
+    wrong = [n for n in COEFFICIENTS if not _number(k.get(n))]
+    if wrong:
+        raise CalibrationError(f"{bad}: \"coefficients\" lacks the number(s) {', '.join(wrong)} (it needs "
+                               f"{', '.join(COEFFICIENTS)})")
+    laser = data.get("laser_px")
+    if not (isinstance(laser, list) and len(laser) == 2 and all(_number(v) for v in laser)):
+        raise CalibrationError(f"{bad}: \"laser_px\" must be two numbers (the laser spot's X, Y in full-frame centred px)")
+    return CameraToLink5(*(float(k[n]) for n in COEFFICIENTS)), np.array([float(v) for v in laser])
 
 
 def check_calibration_plant(path: Path, spec) -> None:

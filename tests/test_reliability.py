@@ -41,6 +41,10 @@ def files(tmp_path_factory):
     (d / "baddt.toml").write_text(good.replace("dt_s = 0.0020833333333333333", "dt_s = 0.003", 1))
     (d / "badcal.json").write_text('{"bad json')
     (d / "wrongcal.json").write_text('{"a": 1}')
+    (d / "listcal.json").write_text('[1, 2]')
+    (d / "halfcal.json").write_text('{"coefficients": {"a": 1, "b": 0, "x0": 0, "c": 0}, "laser_px": [1, 2]}')
+    (d / "lasercal.json").write_text('{"coefficients": {"a": 1, "b": 0, "x0": 0, "c": 0, "d": 1, "y0": 0}, '
+                                     '"laser_px": [1, "x"]}')
     (d / "afile").write_text("x")
     from p5cli.settings import settings_path
 
@@ -88,7 +92,11 @@ CASES = [
     (["grasp", "--plant", "{d}/baddt.toml", "--trials", "1", "--target", "static"], 1, "dt_s"),
     *[([e, "--calibration", "{d}/none.json"], 1, "not found") for e in ("repeatability", "intercept-linear", "servo")],
     *[([e, "--calibration", "{d}/badcal.json"], 1, "corrupt") for e in ("repeatability", "intercept-circular", "laser-depth")],
-    (["intercept-linear", "--calibration", "{d}/wrongcal.json"], 1, "not a p5 calibration"),
+    (["intercept-linear", "--calibration", "{d}/wrongcal.json"], 1, "\"coefficients\" must be an object"),
+    (["intercept-linear", "--calibration", "{d}/badcal.json"], 1, "not valid JSON (line 1"),
+    (["intercept-linear", "--calibration", "{d}/listcal.json"], 1, "must hold a JSON object"),
+    (["intercept-linear", "--calibration", "{d}/halfcal.json"], 1, "lacks the number(s) d, y0"),
+    (["intercept-linear", "--calibration", "{d}/lasercal.json"], 1, "\"laser_px\" must be two numbers"),
     (["intercept-linear", "--settings", "{d}/farchange.toml"], 1, "change_px = 12 is outside its admissible range [1, 7]"),
     (["intercept-linear", "--settings", "{d}/badrange.toml"], 1, "lower <= upper"),
     *[([e, "--trials", t], 2, "--trials") for e in ("static-imaging", "repeatability", "grasp")
