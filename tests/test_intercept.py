@@ -92,6 +92,21 @@ def test_run_intercept_alias_and_measured_latency(tmp_path, calibration_file):
     assert json.loads((out / "manifest.json").read_text())["settings"]["estimator"] == "thesis-text"
 
 
+def test_a_horizon_the_arm_cannot_meet_is_late_not_ok(tmp_path, calibration_file):
+    """T = 1 ms: the calculation's latency and the move take longer, so the final snap is
+    not at the predicted time; such a trial is 'late', outside the statistics, and said."""
+    out = tmp_path / "late"
+    res = _run("intercept-linear", "--axis", "x", "--horizon", "0.001,3", "--trials", 1, "--out", out,
+               "--calibration", calibration_file, "--plant", "documented")
+    assert res.exit_code == 0, res.output
+    trials = pd.read_csv(out / "trials.csv").set_index("horizon")
+    assert trials.at[0.001, "status"] == "late" and trials.at[3.0, "status"] == "ok"
+    assert trials.at[0.001, "t_final_s"] - trials.at[0.001, "t3_s"] > 0.5  # the snap came after the move, ~1 s late
+    s = pd.read_csv(out / "summary.csv").set_index("horizon")
+    assert s.at[0.001, "late"] == 1 and s.at[0.001, "ok"] == 0 and np.isnan(s.at[0.001, "mean_err_x"])
+    assert "linear x T=0.001: 0 of 1 trials measured; 1 late" in res.output
+
+
 @pytest.mark.parametrize("args, needle", [
     (["--horizon", "0"], "horizon"), (["--horizon", "abc"], "horizon"), (["--horizon", "61"], "horizon"),
     (["--horizon", "3,-1"], "horizon"), (["--latency", "soon"], "latency"), (["--estimator", "kalman"], "estimator"),

@@ -87,6 +87,18 @@ class Intercept(Experiment):
     def headline(self, comparison):
         return comparison[comparison.quantity.str.startswith("mean_err")]
 
+    def echo(self, summary) -> list[str]:
+        """A line for each row with trials outside the statistics, saying why."""
+        lines = []
+        for r in summary.itertuples():
+            why = {k: int(getattr(r, k, 0) or 0) for k in ("lost", "unreachable", "late", "faults")}
+            if any(why.values()):
+                parts = ", ".join(f"{n} {k}" for k, n in why.items() if n)
+                late = (f" (late: the calculation and the move outlast T = {r.horizon:g} s)"
+                        if why["late"] else "")
+                lines.append(f"  {r.row}: {r.ok} of {r.trials} trials measured; {parts}{late}")
+        return lines
+
 
 LINEAR = Intercept("intercept-linear", AXES["both"],
                    "Table 4.2: overall system error, linear motion (full-frame px, mean |error|)",

@@ -66,7 +66,7 @@ class InterceptRecord:
     motion: str
     axis: str
     horizon: float
-    status: str
+    status: str  # "ok", "lost", "unreachable" or "late" (the snap more than a frame after t3 + horizon)
     err_x: float
     err_y: float
     estimator: str

@@ -72,7 +72,9 @@ class LookSettings:
     start_box_cm: float
     horizons_s: tuple[float, ...] = flag(name="--horizon", multiple=True, parse=_horizon_value, metavar="T[,T...]",
                                          units="s", shown_range=(0, MAX_HORIZON_S),
-                                         help="Estimation time(s) T, repeatable or comma-separated (default 3,5,7,9)")
+                                         help="Estimation time(s) T, the prediction's time after the third image, "
+                                              "repeatable or comma-separated (default 3,5,7,9); a trial whose "
+                                              "calculation and move outlast T is 'late' (about 1 s on the arm)")
     trials: int
     change_px: int                  # the listing's change test, INTEGER zoomed px (illegible in the scan; see the TOML)
     motions: tuple[str, ...] = flag(("linear-y", "linear-x"), name="--axis", choices=tuple(AXES), values=AXES,

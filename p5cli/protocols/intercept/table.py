@@ -26,6 +26,8 @@ SUMMARY_COLUMNS = {
     "catch_up": "fraction of trials whose look took the listing's catch-up branch (an object called still)",
     "trials": "trials run", "ok": "trials with an error measured",
     "lost": "object not found in a frame", "unreachable": "target outside the arm's reach",
+    "late": "the calculation and the move outlasted the horizon, so the final snap came more than a frame after "
+            "the predicted time (its error is in trials.csv, outside the statistics; a column only when any is)",
 }
 
 
@@ -66,6 +68,7 @@ def summarise_table(trials: pd.DataFrame) -> pd.DataFrame:
         line["catch_up"] = float(branch.astype(str).str.startswith("catch-up").mean()) if len(g) else math.nan
         line.update(trials=len(g), ok=len(ok), lost=int((g.status == "lost").sum()),
                     unreachable=int((g.status == "unreachable").sum()),
+                    **({"late": int((g.status == "late").sum())} if (trials.status == "late").any() else {}),
                     **({"faults": int(g.status.str.startswith("fault:").sum())}
                        if g.status.str.startswith("fault:").any() else {}))
         lines.append(line)

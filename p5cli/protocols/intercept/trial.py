@@ -313,6 +313,8 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
         else:
             err = tuple(c - cal.laser_px)
         t_final = frame.t_s
+        if status == "ok" and t_final - (out.t3_s + task.horizon_s) > 1.0 / plant.spec.camera.fps:
+            status = "late"  # the calculation and the move outlasted the horizon: the snap is not at the predicted time
     ox, oy = plant.object_xy()
     row = Table42Row.of(task.motion, task.horizon_s)
     moved = {k: v for k, v in vars(out).items() if k not in ("status", "t_images_s")}
