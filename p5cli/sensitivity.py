@@ -379,21 +379,34 @@ def standard_errors(values: pd.DataFrame, cfg: SensitivityConfig) -> dict:
 
 
 def plot_effects(effects: pd.DataFrame, path: Path) -> None:
-    """The heat map: statistic x parameter, each statistic's mu* over its largest."""
+    """The heat map: statistic x parameter, mu* over the thesis's value of the statistic
+    (an effect as a fraction of what is measured, so colours compare across rows), on a
+    log scale; a statistic the thesis gives no number for is left blank."""
+    from matplotlib.colors import LogNorm
+
     from .plots import pyplot, save
+    from .reference import thesis_tables
 
     m = effects.pivot(index="statistic", columns="parameter", values="mu_star")
     m = m[[c for c in effects.parameter.unique()]].loc[list(dict.fromkeys(effects.statistic))]
-    rel = m.div(m.max(axis=1).replace(0, np.nan), axis=0)
+    ref = thesis_tables()
+    stats = [Statistic.parse(s) for s in m.index]
+    thesis = {}
+    for st in stats:
+        hit = ref[(ref.row == st.row) & (ref.quantity == st.quantity)]
+        thesis[str(st)] = abs(float(hit.value.iloc[0])) if len(hit) else np.nan
+    rel = m.div(pd.Series(thesis).reindex(m.index).replace(0, np.nan), axis=0)
+    values = rel.to_numpy(dtype=float)
+    shown = values[np.isfinite(values) & (values > 0)]
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(2 + 0.45 * rel.shape[1], 1.5 + 0.22 * rel.shape[0]))
-    im = ax.imshow(rel.to_numpy(dtype=float), aspect="auto", cmap="viridis", vmin=0, vmax=1)
+    fig, ax = plt.subplots(figsize=(3 + 0.45 * rel.shape[1], 2 + 0.25 * rel.shape[0]))
+    norm = LogNorm(vmin=max(float(shown.min()), 1e-3 * float(shown.max())), vmax=float(shown.max())) if len(shown) else None
+    im = ax.imshow(np.where(values > 0, values, np.nan), aspect="auto", cmap="viridis", norm=norm)
     ax.set_xticks(range(rel.shape[1]), [c.replace("plant.", "").replace("settings.", "") for c in rel.columns],
                   rotation=70, ha="right", fontsize=7)
-    ax.set_yticks(range(rel.shape[0]), [f"{st.row} | {st.quantity}" for st in map(Statistic.parse, rel.index)],
-                  fontsize=6)
-    fig.colorbar(im, ax=ax, label="mu* / the statistic's largest mu*")
-    ax.set_title("What moves what: Morris elementary effects")
+    ax.set_yticks(range(rel.shape[0]), [f"{st.experiment}, {st.row}: {st.quantity}" for st in stats], fontsize=7)
+    fig.colorbar(im, ax=ax, label="mu* / the thesis's value (log; blank: no effect)")
+    ax.set_title("What moves what: Morris elementary effects, as a fraction of the thesis's number")
     save(fig, path)
 
 

@@ -404,25 +404,28 @@ class Servo(Experiment):
         trials, summary = outcome.trials, outcome.summary
         fig, axes = pyplot().subplots(1, 3, figsize=(16, 4.2))
         base = trials[trials.speed == min(ctx.settings.speeds)]
+        colour = {tg: f"C{i}" for i, tg in enumerate(dict.fromkeys(trials.target))}  # a target's colour, a law's line
         for (tg, law), g in base.groupby(["target", "law"], sort=False):
             ls = "-" if law == "feedforward" else ":"
-            axes[0].semilogy(g.t_s, g.err_px.clip(lower=1e-2), lw=0.8, ls=ls, label=f"{tg} {law}")
-            axes[1].plot(g.t_s, g.depth_est_cm, lw=0.8, ls=ls, label=f"{tg} {law}")
+            axes[0].semilogy(g.t_s, g.err_px.clip(lower=1e-2), lw=0.9, ls=ls, color=colour[tg], label=f"{tg} {law}")
+            axes[1].plot(g.t_s, g.depth_est_cm, lw=0.9, ls=ls, color=colour[tg], label=f"{tg} {law}")
         if len(base):
             axes[1].plot(base.t_s, base.depth_true_cm, ",", color="k", label="true")
         axes[0].set(xlabel="t (s)", ylabel="|disk - laser| (full-frame px)",
-                    title=f"servo error at {min(ctx.settings.speeds):g}x the thesis's speeds")
+                    title=f"servo error at {min(ctx.settings.speeds):g}x the thesis's speeds\n"
+                          "(colour: target; solid: feedforward, dotted: paper)")
         axes[1].set(xlabel="t (s)", ylabel="estimated depth (cm)", title="on-line depth (true: black dots)",
                     ylim=(0.0, 2.5 * float(base.depth_true_cm.mean())) if len(base) else None)
         moving = summary[summary.target != "static"]
         for (tg, law), g in moving.groupby(["target", "law"], sort=False):
-            axes[2].semilogy(g.speed, g.steady_rms_px, "o-" if law == "feedforward" else "s:", label=f"{tg} {law}")
+            axes[2].semilogy(g.speed, g.steady_rms_px, "o-" if law == "feedforward" else "s:", color=colour[tg],
+                             label=f"{tg} {law}")
         axes[2].axhline(1.0, color="k", lw=0.6, ls="--")
         axes[2].set(xlabel="target speed (x the thesis's)", ylabel="steady RMS (full-frame px)",
                     title="steady error against speed")
         for ax in axes:
             if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=6)
+                ax.legend(fontsize=7)
         save(fig, out / "servo.png")
 
 

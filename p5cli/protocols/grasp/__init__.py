@@ -96,13 +96,16 @@ class Grasp(Experiment):
             axes[2].errorbar(mid, g.success_rate, yerr=wilson_bars(g), fmt="o-", capsize=3, label=tg)
         axes[2].set(xlabel="target speed (x the thesis's), bin centre", ylabel="success rate (Wilson 95%)",
                     title="success against speed", ylim=(0.0, 1.05))
+        if len(sp) and (sp.success_rate == 1.0).all():  # a flat line at the ceiling: say what it does tell
+            axes[2].text(0.5, 0.35, f"every bin 100%: {int(sp.trials.sum())} attempts;\nthe lowest 95% bound "
+                         f"{sp.ci_low.min():.0%}", transform=axes[2].transAxes, ha="center", fontsize=9)
         ok = trials[trials.status == "ok"]
         for tg, g in ok.groupby("target", sort=False):
             axes[3].hist(g.time_s, bins=20, alpha=0.6, label=tg)
         axes[3].set(xlabel="time to grasp (s)", ylabel="attempts", title="successful attempts")
         for ax in axes:
             if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=6)
+                ax.legend(fontsize=8)
         save(fig, out / "grasp.png")
 
     def echo(self, summary: pd.DataFrame) -> list[str]:

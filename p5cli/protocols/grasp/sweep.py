@@ -92,7 +92,7 @@ class GraspSweep(Experiment):
         ax2.set(xlabel="t (s)", ylabel="|centroid - axis| (full-frame px)",
                 title="the first failure of each target and law: centring")
         if ax2.get_legend_handles_labels()[0]:
-            ax2.legend(fontsize=6)
+            ax2.legend(fontsize=7)
         for (tg, law), g in outcome.summary.groupby(["target", "law"], sort=False):
             ax.errorbar(g.speed, g.success_rate, yerr=wilson_bars(g), fmt="o-" if law == "feedforward" else "s:",
                         capsize=3, label=f"{tg} {law}")

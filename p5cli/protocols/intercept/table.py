@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 
@@ -82,18 +83,24 @@ def plot_table_42(summary: pd.DataFrame, path: Path) -> None:
 
     ref = thesis_tables()
     ref = ref[ref.table == "4.2"]
+    summary = summary.assign(axis=summary.axis.astype(object).fillna(""))  # the circle has none (NaN from a CSV)
     groups = [(m, a) for m, a in summary[["motion", "axis"]].drop_duplicates().itertuples(index=False)]
     plt = pyplot()
-    fig, axes = plt.subplots(1, len(groups), figsize=(4.5 * len(groups), 4), squeeze=False)
+    fig, axes = plt.subplots(1, len(groups), figsize=(max(4.5 * len(groups), 6.5), 4.2), squeeze=False)
     for ax, (motion, axis) in zip(axes[0], groups):
         g = summary[(summary.motion == motion) & (summary.axis == axis)].sort_values("horizon")
-        for q, colour in (("x", "C0"), ("y", "C1")):
-            ax.errorbar(g.horizon, g[f"mean_err_{q}"], yerr=g[f"std_{q}"], color=colour, marker="o", capsize=3,
-                        label=f"simulated |err {q}|")
-            th = ref[ref.row.isin(g.row) & (ref.quantity == f"mean_err_{q}")].set_index("row").reindex(g.row)
-            ax.plot(g.horizon, th.value.to_numpy(), color=colour, ls="--", marker="s", mfc="none",
-                    label=f"thesis {q}")
-        ax.set(title=f"{motion} {axis}".strip(), xlabel="estimation time T (s)", ylabel="mean error (full-frame px)")
+        for q, colour, shift in (("x", "C0", -0.08), ("y", "C1", 0.08)):
+            mean, sd = g[f"mean_err_{q}"].to_numpy(), g[f"std_{q}"].to_numpy()
+            # a spread of |error|, which is >= 0: the bar is mean +- sd, its lower half cut at zero
+            ax.errorbar(g.horizon + shift, mean, yerr=[np.minimum(sd, mean), sd], color=colour, marker="o",
+                        capsize=3, label=f"simulated |err {q}|")
+            th = ref[ref.row.isin(g.row)].pivot_table(index="row", columns="quantity", values="value").reindex(g.row)
+            th_mean = th[f"mean_err_{q}"].to_numpy() if f"mean_err_{q}" in th else np.full(len(g), np.nan)
+            th_sd = th[f"std_{q}"].to_numpy() if f"std_{q}" in th else np.zeros(len(g))
+            ax.errorbar(g.horizon - shift, th_mean, yerr=[np.minimum(th_sd, th_mean), th_sd], color=colour, ls="--",
+                        marker="s", mfc="none", capsize=3, label=f"thesis {q}")
+        ax.set(title=f"{motion} {axis}".strip(), xlabel="estimation time T (s)", ylabel="mean |error| (full-frame px)")
+        ax.set_ylim(bottom=0)
         ax.legend(fontsize=8)
-    fig.suptitle("Table 4.2: overall system error, simulated (bars: sd) and thesis")
+    fig.suptitle("Table 4.2: overall system error, simulated and thesis\n(bars: sd, cut at 0)", fontsize=11)
     save(fig, path)
