@@ -48,6 +48,10 @@ OUTSIDE_FOV_DEG = 45.0
 #: Where the outside camera looks when no wrist is given (the home pose's x, y).
 OUTSIDE_TARGET_CM = (90.0, 0.0, OUTSIDE_LOOK_Z_CM)
 PANE = (320, 240)
+#: The outside view's light: its own, given in every call (PyBullet's renderer keeps the last
+#: call's coefficients, so a view that gave none drew in the wrist camera's, lamp and all).
+OUTSIDE_LIGHT = {"lightDirection": [0.4, -0.6, 1.0], "lightAmbientCoeff": 0.6, "lightDiffuseCoeff": 0.35,
+                 "lightSpecularCoeff": 0.05, "shadow": 0}
 
 
 class RecordError(ValueError):
@@ -199,7 +203,7 @@ def outside_pane(plant) -> tuple[np.ndarray, tuple]:
     was = scene._ground_shown  # the wrist renders leave out the floor and table when the table fills the view
     scene.show_ground(True, True)
     img = plant._bc.getCameraImage(w, h, viewMatrix=view, projectionMatrix=proj, renderer=pb.ER_TINY_RENDERER,
-                                   lightDirection=[0.4, -0.6, 1.0])[2]
+                                   **OUTSIDE_LIGHT)[2]
     scene.show_ground(*was)
     return np.asarray(img, dtype=np.uint8).reshape(h, w, 4)[..., :3], target
 

@@ -144,3 +144,20 @@ def test_calibrate_prints_each_term_with_its_own_sign():
 
     assert _linear(0.0625, "X", -0.000101, "Y", -0.1101) == "0.062500 X - 0.000101 Y - 0.1101"
     assert _linear(0.0625, "X", 0.0002, "Y", 3.0) == "0.062500 X + 0.000200 Y + 3.0000"
+
+
+def test_the_outside_view_keeps_its_light_whatever_the_wrist_camera_s_lamp():
+    """PyBullet's renderer keeps the last call's light: the outside view gives its own, so
+    a dim lamp on the wrist camera (a grasp condition) does not dim the outside view."""
+    from p5cli.plant import Plant, Static
+    from p5cli.plant.spec import load_spec
+    from p5cli.record import outside_pane
+
+    spec = load_spec("documented")
+    views = []
+    for sp in (spec, spec.with_overrides({"camera": {"light_ambient": 0.3, "light_diffuse": 0.2}})):
+        with Plant(spec=sp, seed=0) as plant:
+            plant.place_object(Static(92.0, 3.0))
+            plant.render_clean()
+            views.append(outside_pane(plant)[0])
+    assert np.array_equal(views[0], views[1])
