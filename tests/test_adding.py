@@ -51,8 +51,9 @@ def test_the_recipe_makes_a_working_experiment(tmp_path, monkeypatch):
     cmd = make_command(exp)
     bad = CliRunner().invoke(cmd, ["--settings", str(tmp_path / "drift.toml"), "--trials", "0", "--out", str(out)])
     assert bad.exit_code == 2 and "--trials" in bad.output  # a usage error names its option
+    # one worker: the recipe's module lives in this process only (a real one is a file every worker imports)
     res = CliRunner().invoke(cmd, ["--settings", str(tmp_path / "drift.toml"), "--trials", "2", "--duration", "30",
-                                   "--out", str(out)])
+                                   "--out", str(out), "--workers", "1"])
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv")
     assert set(trials.status) == {"ok"} and trials.seed.nunique() == 2

@@ -75,13 +75,16 @@ def linear_statistics(rows: dict[str, pd.DataFrame], th: pd.Series) -> dict[str,
             acc["ef_std"] += ef.std(ddof=1)
             acc["th_mean"] += th[("4.2", row, f"mean_err_{a}")]
             acc["th_std"] += th[("4.2", row, f"std_{a}")]
-        out[f"4.2 linear {role}: mean |err| / thesis"] = acc["mean"] / acc["th_mean"]
-        out[f"4.2 linear {role}: median |err| / thesis mean"] = acc["median"] / acc["th_mean"]
-        out[f"4.2 linear {role}: std / thesis"] = acc["std"] / acc["th_std"]
-        out[f"4.2 linear {role}, event-free looks: mean |err| / thesis"] = acc["ef_mean"] / acc["th_mean"]
-        out[f"4.2 linear {role}, event-free looks: std / thesis"] = acc["ef_std"] / acc["th_std"]
-    every = pd.concat(list(rows.values()))
-    out["4.2 linear: looks with an event (fraction)"] = float(_events(every).mean())
+        def ratio(a, b):  # no held-out row with an ok trial: no statistic (NaN, which no band holds)
+            return acc[a] / acc[b] if acc[b] else float("nan")
+
+        out[f"4.2 linear {role}: mean |err| / thesis"] = ratio("mean", "th_mean")
+        out[f"4.2 linear {role}: median |err| / thesis mean"] = ratio("median", "th_mean")
+        out[f"4.2 linear {role}: std / thesis"] = ratio("std", "th_std")
+        out[f"4.2 linear {role}, event-free looks: mean |err| / thesis"] = ratio("ef_mean", "th_mean")
+        out[f"4.2 linear {role}, event-free looks: std / thesis"] = ratio("ef_std", "th_std")
+    every = pd.concat(list(rows.values())) if rows else None
+    out["4.2 linear: looks with an event (fraction)"] = float(_events(every).mean()) if rows else float("nan")
     for row in TRAINING_ROWS:
         if row in rows:
             for a in ("x", "y"):
@@ -106,9 +109,10 @@ def circular_statistics(rows: dict[str, pd.DataFrame], th: pd.Series) -> dict[st
             mean, median, std = mean + e.mean(), median + e.median(), std + e.std(ddof=1)
             th_mean += th[("4.2", row, f"mean_err_{a}")]
             th_std += th[("4.2", row, f"std_{a}")]
-    out["4.2 circular: mean |err| / thesis"] = mean / th_mean
-    out["4.2 circular: median |err| / thesis mean"] = median / th_mean
-    out["4.2 circular: std / thesis"] = std / th_std
+    nan = float("nan")  # no held-out row with an ok trial: no statistic, which no band holds
+    out["4.2 circular: mean |err| / thesis"] = mean / th_mean if th_mean else nan
+    out["4.2 circular: median |err| / thesis mean"] = median / th_mean if th_mean else nan
+    out["4.2 circular: std / thesis"] = std / th_std if th_std else nan
     return out
 
 

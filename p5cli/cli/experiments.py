@@ -14,7 +14,7 @@ from ..plant.spec import load_spec
 from ..runner import is_complete, output_folder, RunOptions, UsageError
 from ..settings import SettingsError, flags
 from .progress import progress_factory
-from .group import _FAULTS_HELP, _faults_option, _PLANT_HELP, _scheduler_option, cli
+from .group import DEFAULT_WORKERS, _FAULTS_HELP, _faults_option, _PLANT_HELP, _scheduler_option, cli
 
 
 def _input_dest(need) -> str:
@@ -29,8 +29,8 @@ def _common_options(exp, out_default: str) -> list:
     simulation = [
         click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
                      help="Experiment seed; every trial's seed derives from it and the trial's index."),
-        click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
-                     help="Run trials in this many processes (same numbers as 1)."),
+        click.option("--workers", default=DEFAULT_WORKERS, show_default="this machine's CPU count",
+                     type=click.IntRange(1, 256), help="Run trials in this many processes (same numbers as 1)."),
         click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
                      help="Run trials on this Dask cluster instead (same numbers as 1 worker)."),
         click.option("--plant", "plant_file", metavar="NAME|FILE", type=click.Path(dir_okay=False),

@@ -131,11 +131,15 @@ def _scheduler_option(ctx, param, value):
     return value
 
 
+#: Every command's default worker count: the machine's processors (the numbers never depend on it).
+DEFAULT_WORKERS = os.cpu_count() or 1
+
+
 def _many_runs_options(what: str, kept: str):
     """--workers, --scheduler, --force and --resume of a command that runs many experiments
     (``what``: what a worker count is per; ``kept``: what --resume keeps)."""
     opts = [
-        click.option("--workers", default=os.cpu_count() or 1, show_default="this machine's CPU count",
+        click.option("--workers", default=DEFAULT_WORKERS, show_default="this machine's CPU count",
                      type=click.IntRange(1, 256), help=f"Processes per {what} (the numbers do not depend on it)."),
         click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
                      help="Run the trials on this Dask cluster instead."),

@@ -15,15 +15,16 @@ from ..protocols import optional
 from ..record import FILMABLE
 from ..runner import output_folder, RunOptions, UsageError
 from .experiments import _echo_comparison, _progress
-from .group import _FAULTS_HELP, _faults_option, _many_runs_options, _PLANT_HELP, _scheduler_option, cli
+from .group import (DEFAULT_WORKERS, _FAULTS_HELP, _faults_option, _many_runs_options, _PLANT_HELP,
+                    _scheduler_option, cli)
 
 
 @cli.command()
 @click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
 @click.option("--out", default=str(Path("results") / "sweep"), show_default=True, type=click.Path(file_okay=False),
               help="Folder for the cells (cell-NNN/), cells.csv and sweep.csv.")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 256),
-              help="Processes per cell (the numbers do not depend on it).")
+@click.option("--workers", default=DEFAULT_WORKERS, show_default="this machine's CPU count",
+              type=click.IntRange(1, 256), help="Processes per cell (the numbers do not depend on it).")
 @click.option("--scheduler", callback=_scheduler_option, metavar="tcp://HOST:PORT",
               help="Run every cell's trials on this Dask cluster.")
 @click.option("--force", is_flag=True, help="Start over in a folder that already holds a sweep.")
