@@ -230,15 +230,16 @@ def _cross(draw, c: float, r: float, half: int, width: int) -> None:
     draw.line([(c, r - half), (c, r + half)], fill=(0, 220, 0), width=width)
 
 
-def _key(draw, height: int, aim: bool, predicted: bool) -> None:
-    """The wrist pane's key, bottom left: what its marks are."""
+def _key(draw, height: int, aim: bool, predicted: bool, off: bool = False) -> None:
+    """The wrist pane's key, bottom left: what its marks are (``off``: the predicted centre
+    lies beyond the image, marked by a dot on its edge)."""
     items = [("+ blob centre", (255, 40, 40))]
     if aim:
         items.append(("o laser pixel (error = centre - it)", (255, 140, 0)))
     if predicted:
-        items.append(("+ predicted centre", (0, 220, 0)))
+        items.append(("* predicted centre: beyond the image" if off else "+ predicted centre", (0, 220, 0)))
     for k, (text, colour) in enumerate(reversed(items)):
-        draw.text((6, height - 14 - 12 * k), text, fill=colour)
+        draw.text((6, height - 16 - 12 * k), text, fill=colour)
 
 
 def compose(wrist: np.ndarray, outside, t_s: float, lines=(), points=(), wrist_points=(),
@@ -259,14 +260,21 @@ def compose(wrist: np.ndarray, outside, t_s: float, lines=(), points=(), wrist_p
     im = Image.fromarray(canvas)
     draw = ImageDraw.Draw(im)
     draw.text((6, 4), f"t = {t_s:5.2f} s (sim)", fill=(255, 255, 0))
+    w_w, w_h = wrist.shape[1], wrist.shape[0]
+    off = False
     for c, r in wrist_points:
-        _cross(draw, c, r, 5, 1)
+        if 0 <= c < w_w and 0 <= r < w_h:
+            _cross(draw, c, r, 5, 1)
+        else:  # beyond the wrist image: a mark on its edge where it lies, never drawn into the outside pane
+            off = True
+            ce, re_ = min(max(c, 3), w_w - 4), min(max(r, 3), w_h - 4)
+            draw.ellipse([(ce - 3, re_ - 3), (ce + 3, re_ + 3)], fill=(0, 220, 0))
     if aim is not None:
         c, r = aim
         draw.ellipse([(c - 4, r - 4), (c + 4, r + 4)], outline=(255, 140, 0), width=1)
     for k, line in enumerate(lines):
         draw.text((6, 18 + 12 * k), line, fill=(255, 255, 0))
-    _key(draw, wrist.shape[0], aim is not None, bool(wrist_points))
+    _key(draw, wrist.shape[0], aim is not None, bool(wrist_points), off)
     for x, y in points:
         c, r = outside_pixel(x, y, target=target)
         _cross(draw, c + wrist.shape[1], r, 6, 2)

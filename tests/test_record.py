@@ -161,3 +161,18 @@ def test_the_outside_view_keeps_its_light_whatever_the_wrist_camera_s_lamp():
             plant.render_clean()
             views.append(outside_pane(plant)[0])
     assert np.array_equal(views[0], views[1])
+
+
+def test_a_predicted_centre_beyond_the_wrist_image_stays_on_the_wrist_pane():
+    """A prediction off the wrist image (a fast disk, a long T) is a dot on the wrist pane's
+    edge and says so in the key; it is never drawn into the outside view beside it."""
+    from p5cli.record import compose
+
+    wrist = np.zeros((240, 256, 3), np.uint8)
+    outside = np.full((240, 320, 3), 90, np.uint8)
+    plain = compose(wrist, outside, 1.0, wrist_points=[(100.0, 100.0)])
+    beyond = compose(wrist, outside, 1.0, wrist_points=[(297.0, 92.0)])
+    assert np.array_equal(beyond[:, 256:], plain[:, 256:])  # the outside pane is untouched
+    edge = beyond[85:100, 245:256]
+    assert (edge[..., 1] > 200).any() and (edge[..., 0] < 50).any()  # the green dot on the right edge
+    assert not np.array_equal(beyond[:, :256], plain[:, :256])
