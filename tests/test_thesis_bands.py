@@ -4,7 +4,6 @@ late each move a statistic out of its band."""
 
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
