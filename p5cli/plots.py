@@ -14,10 +14,11 @@ def pyplot():
 
 
 def save(fig, path, dpi: int = 110) -> None:
-    """Lay out, write and close ``fig``."""
+    """Lay out, write and close ``fig``; the image takes in every text drawn (a title or a
+    colour bar's label longer than the figure is wide grows the image, never cut)."""
     plt = pyplot()
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.05)
     plt.close(fig)
 
 
@@ -26,9 +27,10 @@ MIN_FONT_PT = 7.0
 
 
 def figure_problems(fig) -> list[str]:
-    """What makes ``fig`` unreadable or wrong, as ``save`` would lay it out: text cut off
-    at the figure's edge, text below ``MIN_FONT_PT``, a panel with nothing drawn (or only
-    NaN), and error bars that reach below zero
+    """What makes ``fig`` unreadable or wrong, as ``save`` would lay it out: text below
+    ``MIN_FONT_PT``, a panel with nothing drawn (or only NaN), text outside what ``save``
+    writes (the tight box of everything drawn, so only text clipped by its own axes), and
+    error bars that reach below zero
     on an axis whose every value is >= 0 (a spread of |error| drawn as mean - sd < 0).
     A test runs it on every experiment's figure; an empty list is a clean figure."""
     import numpy as np
@@ -37,7 +39,7 @@ def figure_problems(fig) -> list[str]:
     fig.tight_layout()
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
-    W, H = fig.bbox.width, fig.bbox.height
+    box = fig.get_tightbbox(renderer).transformed(fig.dpi_scale_trans)  # what save writes, in display px
     out = []
     from matplotlib.text import Text
 
@@ -49,8 +51,8 @@ def figure_problems(fig) -> list[str]:
     texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip() and t not in ticks]
     for t in texts:
         bb = t.get_window_extent(renderer)
-        if bb.x0 < -1 or bb.y0 < -1 or bb.x1 > W + 1 or bb.y1 > H + 1:
-            out.append(f"text cut off at the figure's edge: {t.get_text()[:60]!r}")
+        if bb.x0 < box.x0 - 1 or bb.y0 < box.y0 - 1 or bb.x1 > box.x1 + 1 or bb.y1 > box.y1 + 1:
+            out.append(f"text cut off at the image's edge: {t.get_text()[:60]!r}")
         if t.get_fontsize() < MIN_FONT_PT:
             out.append(f"text of {t.get_fontsize():.1f} pt (< {MIN_FONT_PT:g}): {t.get_text()[:60]!r}")
     for ax in fig.axes:

@@ -31,16 +31,19 @@ def checked(monkeypatch):
     return seen
 
 
-def test_the_checker_finds_a_cut_title_small_text_and_a_bar_below_zero():
+def test_save_never_cuts_a_text_and_the_checker_finds_small_text_and_a_bar_below_zero(tmp_path):
+    from PIL import Image
+
     plt = plots.pyplot()
     fig, ax = plt.subplots(figsize=(3, 2))
-    fig.suptitle("a title far too long for a figure three inches wide, which the edge cuts off")
+    fig.suptitle("a title far too long for a figure three inches wide, which its edge would cut")
     ax.errorbar([1, 2], [1.0, 2.0], yerr=[3.0, 1.0], label="tiny")
     ax.legend(fontsize=5)
     problems = plots.figure_problems(fig)
-    plt.close(fig)
-    assert any("cut off" in p for p in problems) and any("pt" in p for p in problems)
-    assert any("below zero" in p for p in problems)
+    assert not any("cut off" in p for p in problems)  # save writes the tight box of everything drawn
+    assert any("pt" in p for p in problems) and any("below zero" in p for p in problems)
+    plots.save(fig, tmp_path / "long.png")
+    assert Image.open(tmp_path / "long.png").size[0] > 3 * 110  # the image grew to take the title in
     fig, ax = plt.subplots()
     ax.plot([1, 2], [np.nan, np.nan])
     ax.set_title("empty")
