@@ -63,8 +63,26 @@ def sensitivity_section(root: Path) -> list[str]:
         top = top_effects(effects, stats, 3)
         cells = [f"{r.parameter.split('.', 1)[1]} ({num(r.mu_star)}, sigma {num(r.sigma)})" for r in top.itertuples()]
         lines.append(f"| {label} | " + " | ".join(cells + [""] * (3 - len(cells))) + " |")
+    lines += _left_out(d, effects)
     lines.append("\n![effects.png](sensitivity/effects.png)\n")
     return ["\n".join(lines) + "\n"]
+
+
+def _left_out(d: Path, effects: pd.DataFrame) -> list[str]:
+    """A line naming the statistics values.csv has but effects.csv lacks: at some point of
+    the design they have no value, so no complete one-at-a-time path gives their effects."""
+    if not (d / "values.csv").exists():
+        return []
+    values = pd.read_csv(d / "values.csv")
+    missing = [c for c in values.columns if c != "point" and c not in set(effects.statistic)]
+    if not missing:
+        return []
+    stats = [Statistic.parse(s) for s in missing]
+    rows = list(dict.fromkeys(f"{st.experiment} {st.row}" for st in stats))
+    n_stat = len(values.columns) - 1
+    return [f"\n{len(missing)} of the {n_stat} statistics the points give have no value at some point of the design, "
+            f"so no effects: a row with no measured trial there (lost, unreachable, or late: its calculation and "
+            f"move outlasting T) or a single one (no standard deviation). Their rows: {', '.join(rows)}."]
 
 
 #: The agreement aimed at on the held-out rows: a ratio simulated / thesis within these.
