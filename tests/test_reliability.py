@@ -178,6 +178,14 @@ def test_an_unwritable_output_folder(tmp_path):
     assert res.exit_code == 2 and "cannot make the folder" in res.output
 
 
+@pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs Linux's /proc, where nobody makes folders")
+def test_a_folder_nobody_can_make_is_refused_before_any_trial(tmp_path):
+    """The same refusal where even root cannot write (the test above skips as root)."""
+    res = CliRunner().invoke(cli, ["repeatability", "--trials", "1", "--out", "/proc/p5-no/sub"])
+    assert res.exit_code == 2 and "cannot make the folder /proc/p5-no/sub" in res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
 def test_debug_shows_the_traceback(files, tmp_path):
     plain = CliRunner().invoke(cli, ["repeatability", "--plant", str(files / "unknownkey.toml"), "--out",
                                      str(tmp_path / "a")])
