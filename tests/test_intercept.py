@@ -181,3 +181,14 @@ def test_compare_estimators(tmp_path, reduced, calibration_file):
     b = table.groupby(["motion", "horizon", "images"]).bound.first()
     assert b["linear-x", 9.0, 8] < b["linear-x", 9.0, 3] and b["linear-x", 3.0, 3] < b["linear-x", 9.0, 3]
     assert (out / "estimators.png").stat().st_size > 0
+
+
+def test_the_rows_outside_the_statistics_are_said_even_where_a_count_is_missing():
+    """A faults column only the rows with faults give (NaN on the others) is read as none."""
+    from p5cli.protocols.intercept import LINEAR
+
+    summary = pd.DataFrame([{"row": "linear x T=3", "horizon": 3.0, "trials": 4, "ok": 3, "lost": 0, "unreachable": 0,
+                             "faults": 1.0},
+                            {"row": "linear x T=5", "horizon": 5.0, "trials": 4, "ok": 4, "lost": 0, "unreachable": 0,
+                             "faults": np.nan}])
+    assert LINEAR.echo(summary) == ["  linear x T=3: 3 of 4 trials measured; 1 faults"]

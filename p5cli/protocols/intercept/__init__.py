@@ -91,7 +91,9 @@ class Intercept(Experiment):
         """A line for each row with trials outside the statistics, saying why."""
         lines = []
         for r in summary.itertuples():
-            why = {k: int(getattr(r, k, 0) or 0) for k in ("lost", "unreachable", "late", "faults")}
+            # a count column only some rows give (faults) is NaN on the others: none there
+            why = {k: int(v) if (v := getattr(r, k, 0)) == v else 0
+                   for k in ("lost", "unreachable", "late", "faults")}
             if any(why.values()):
                 parts = ", ".join(f"{n} {k}" for k, n in why.items() if n)
                 late = (f" (late: the calculation and the move outlast T = {r.horizon:g} s)"
