@@ -29,20 +29,18 @@ MIN_FONT_PT = 7.0
 def figure_problems(fig) -> list[str]:
     """What makes ``fig`` unreadable or wrong, as ``save`` would lay it out: text below
     ``MIN_FONT_PT``, a panel with nothing drawn (or only NaN), text outside what ``save``
-    writes (the tight box of everything drawn, so only text clipped by its own axes), and
-    error bars that reach below zero
-    on an axis whose every value is >= 0 (a spread of |error| drawn as mean - sd < 0).
-    A test runs it on every experiment's figure; an empty list is a clean figure."""
+    writes (the tight box of everything drawn), and error bars that reach below zero on an
+    axis whose every value is >= 0 (a spread of |error| drawn as mean - sd < 0).  A test
+    runs it on every experiment's figure; an empty list is a clean figure."""
     import numpy as np
     from matplotlib.container import ErrorbarContainer
+    from matplotlib.text import Text
 
     fig.tight_layout()
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     box = fig.get_tightbbox(renderer).transformed(fig.dpi_scale_trans)  # what save writes, in display px
     out = []
-    from matplotlib.text import Text
-
     ticks = set()  # tick labels are laid out by tight_layout; those beyond the view exist but are never drawn
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):

@@ -10,6 +10,11 @@ import time
 import click
 
 
+def resumed_line(label: str, k: int, n: int) -> str:
+    """What a resumed run says first, bar or lines alike."""
+    return f"{label}: resumed {k} of {n} trials from the journal"
+
+
 class LineProgress:
     """click.progressbar's interface (a context manager with ``update(n)``) as plain lines."""
 
@@ -30,7 +35,7 @@ class LineProgress:
     def resumed(self, k: int, n: int) -> None:
         """``k`` of the ``n`` trials came from the journal: said once; the rate and ETA
         count only the trials run now."""
-        click.echo(f"{self.label}: resumed {k} of {n} trials from the journal", file=self.file or sys.stderr)
+        click.echo(resumed_line(self.label, k, n), file=self.file or sys.stderr)
         self.done = self._base = int(k)
         self._last_tenth = (10 * self.done) // max(self.total, 1)
 
@@ -68,7 +73,7 @@ class _Bar:
         self.bar.__exit__(*exc)
 
     def resumed(self, k: int, n: int) -> None:
-        click.echo(f"\n{self.label}: resumed {k} of {n} trials from the journal", file=sys.stderr)
+        click.echo("\n" + resumed_line(self.label, k, n), file=sys.stderr)
         self.bar.update(k)
 
     def update(self, n: int) -> None:
