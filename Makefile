@@ -47,6 +47,7 @@ identify: setup
 bench: setup
 	$(BIN)/python benchmarks/bench_plant.py
 	$(BIN)/python benchmarks/bench_frames.py
+	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_runs.py
 
 clean:

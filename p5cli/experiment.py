@@ -18,10 +18,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, ClassVar, Sequence
 
-import pandas as pd
 
+from .lazy import lazy_module
 from .plant import PlantSpec
 from .settings import SettingsError, flag_changes, load_settings
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ package above it."""
 
 LAYERS = (
     ("foundation", ("p5cli", "p5cli.config", "p5cli.data", "p5cli.reference", "p5cli.seeding", "p5cli.faults",
-                    "p5cli.kinematics", "p5cli.names", "p5cli.layers")),
+                    "p5cli.kinematics", "p5cli.names", "p5cli.layers", "p5cli.lazy")),
     ("science", ("p5cli.plant", "p5cli.vision", "p5cli.estimation", "p5cli.servo")),
     ("infrastructure", ("p5cli.settings", "p5cli.output", "p5cli.provenance", "p5cli.plots", "p5cli.distributed", "p5cli.runner",
                         "p5cli.calibration", "p5cli.experiment")),

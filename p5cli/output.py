@@ -19,9 +19,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
+from .lazy import lazy_module
 from .provenance import provenance
+
+pd = lazy_module("pandas", __name__, "pd")
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)

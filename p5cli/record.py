@@ -31,11 +31,11 @@ from pathlib import Path
 import numpy as np
 
 from .experiment import record_rows
+from .lazy import lazy_module
 from .plant._quiet import quiet_fds
 from .protocols import EXPERIMENTS
 
-with quiet_fds():
-    import pybullet as pb
+pb = lazy_module("pybullet", __name__, "pb", quiet_fds)
 
 #: The experiments ``p5 record`` films (each ``filmable`` one of the registry).
 FILMABLE = tuple(name for name, exp in EXPERIMENTS.items() if exp.filmable)

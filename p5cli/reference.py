@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from importlib import resources
 
-import pandas as pd
+from .lazy import lazy_module
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 #: How this project reads a scanned number the scan cannot have right: (table, row,

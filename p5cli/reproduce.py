@@ -7,11 +7,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from .experiment import Context
+from .lazy import lazy_module
 from .provenance import study_state
 from .runner import RunOptions, is_complete, made_by, run_experiment
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 def run_snapshot(out: Path, spec, seed: int, joints=None, object_xy=None, settle_s: float = 0.5) -> dict:

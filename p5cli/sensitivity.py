@@ -29,13 +29,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from .config import SpecError, read_toml
+from .lazy import lazy_module
 from .names import Address, Statistic, Table42Row
 from .plant.spec import load_spec, reference_plant
 from .protocols import EXPERIMENTS
 from .settings import settings_path
+
+pd = lazy_module("pandas", __name__, "pd")
 
 #: The experiments a point runs, in the registry's order (timing reads the interception
 #: trials): every ``studied`` one.

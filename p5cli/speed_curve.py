@@ -24,10 +24,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
 
+from .lazy import lazy_module
 from .plant.spec import SpecError
 from .settings import SettingsError, load_settings
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @dataclass(frozen=True)

@@ -18,12 +18,14 @@ import dataclasses
 import itertools
 from pathlib import Path
 
-import pandas as pd
 
 from .config import SpecError, read_toml
+from .lazy import lazy_module
 from .plant.spec import load_spec
 from .protocols.intercept import LINEAR, MOTIONS, LookSettings, check_in_view
 from .settings import SettingsError
+
+pd = lazy_module("pandas", __name__, "pd")
 
 #: grid keys of the trial's settings -> LookSettings fields (the plant's are plant.SECTION.KEY)
 GRID_KEYS = {"horizon": "horizons_s", "estimator": "estimator", "latency": "latency_s", "images": "images",

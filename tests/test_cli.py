@@ -119,6 +119,38 @@ def test_help_lists_commands(run):
     assert res.exit_code == 0 and "snapshot" in res.output and "reproduce" in res.output
 
 
+#: What a ``--help`` must not load (benchmarks/bench_cli.py times it): ~0.8 s of a 1.0 s start.
+HEAVY = ("pandas", "scipy", "pybullet", "matplotlib", "dask", "distributed", "imageio", "optuna", "SALib")
+
+
+def _heavy_loaded(*argv) -> tuple[str, list]:
+    """``p5 ARGV`` in a fresh process: its stdout and which of ``HEAVY`` it imported."""
+    import ast
+    import subprocess
+    import sys
+
+    probe = ("import sys; from p5cli.cli import main\n"
+             "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+             f"print(sorted(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)")
+    res = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True, timeout=120)
+    return res.stdout, ast.literal_eval(res.stderr.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["intercept-linear", "--help"], ["reproduce", "--help"],
+                                  ["sensitivity", "--help"], ["record", "--help"], ["run", "intercept", "--help"]])
+def test_help_loads_no_heavy_library(argv):
+    """Every command's help leaves pandas, SciPy, PyBullet, matplotlib and the studies'
+    libraries unimported (the lazy imports of ``p5cli.lazy``)."""
+    out, heavy = _heavy_loaded(*argv)
+    assert "Usage:" in out and heavy == []
+
+
+def test_a_running_command_loads_what_it_uses(tmp_path):
+    """The probe sees an import when there is one: a snapshot renders, so PyBullet is loaded."""
+    out, heavy = _heavy_loaded("snapshot", "--out", str(tmp_path / "snap"))
+    assert "pybullet" in heavy and "scipy" in heavy
+
+
 def test_reproduce_resume_keeps_finished_experiments(run, quick_results, tmp_path):
     import shutil
 

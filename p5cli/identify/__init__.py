@@ -42,11 +42,11 @@ import math
 import time
 from pathlib import Path
 
-import pandas as pd
 
 from ..calibration import CalibrationError
 from ..config import read_toml, SpecError
 from ..kinematics import UnreachableError
+from ..lazy import lazy_module
 from ..plant.spec import load_spec
 from ..names import Statistic
 from ..protocols import of_table
@@ -58,6 +58,8 @@ from .config import _counts, AT_BOUND, COUNT_KEYS, IdentifyConfig, load_identify
 from .loss import (FAILED_LOSS, FLOOR, log_variance, loss_terms, MOVE_TIME, MOVE_TIME_CV, MOVE_TIME_ROWS,
                    thesis_statistics, THESIS_TRIALS)
 from .plantfile import _toml_value, identified_plant_text, range_reason
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 #: The interception experiments (Table 4.2's): the costly runs of a candidate, and its moves.

@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
 
+from ..lazy import lazy_module
 from ..names import Statistic
 from ..protocols import of_table
 from .loss import thesis_statistics
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 def claims_table(stats_doc: pd.Series, stats_id: pd.Series, spec_doc, spec_id) -> pd.DataFrame:

@@ -7,10 +7,12 @@ import math
 
 import functools
 import numpy as np
-import pandas as pd
 
 from ..config import SpecError
+from ..lazy import lazy_module
 from ..names import Statistic
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 #: The thesis's trial counts behind its statistics (Table 4.2 rows, the repeatability).

@@ -6,14 +6,16 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import pandas as pd
 
 from ..config import read_toml
+from ..lazy import lazy_module
 from ..plant.spec import DOCUMENTED_PLANT_TOML
 from ..names import Address
 from ..sensitivity import point_setup
 from ..settings import settings_path, shown_path
 from .config import IdentifyConfig
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 def range_reason(name: str) -> str:

@@ -66,11 +66,11 @@ import numpy as np
 
 from ._quiet import quiet_fds
 
-with quiet_fds():
-    import pybullet as pb
-
 from ..kinematics import Q_ENCODER_ZERO_RAD, home_joints
+from ..lazy import lazy_module
 from .spec import PlantSpec, SpecError
+
+pb = lazy_module("pybullet", __name__, "pb", quiet_fds)
 
 
 @dataclass

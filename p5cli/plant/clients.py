@@ -5,17 +5,28 @@ numbers are DIRECT mode's)."""
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 
 from ._quiet import quiet_fds
+from ..lazy import lazy_module
 
-with quiet_fds():
-    import pybullet as pb
-    from pybullet_utils.bullet_client import BulletClient
+pb = lazy_module("pybullet", __name__, "pb", quiet_fds)
+bullet_client = lazy_module("pybullet_utils.bullet_client", __name__, "bullet_client", quiet_fds)
 
 #: Emptied PyBullet clients kept for the next plants of this process (at most ``_MAX_FREE``).
 _FREE_CLIENTS: list = []
 _MAX_FREE = 4
+
+
+@atexit.register
+def _disconnect_pool() -> None:
+    """At exit, before modules are torn down: a client still connected then would be
+    closed by its ``__del__`` after PyBullet's helper module has lost its globals."""
+    while _FREE_CLIENTS:
+        bc = _FREE_CLIENTS.pop()
+        if bc.isConnected():
+            bc.disconnect()
 
 
 #: ``p5 --gui``'s window while a command runs inside ``gui_window()``: asked for, and the one open.
@@ -49,7 +60,7 @@ def gui_on() -> bool:
     return _GUI["wanted"]
 
 
-def take_client() -> BulletClient:
+def take_client() -> bullet_client.BulletClient:
     """A client for a new plant: a pooled one, the GUI window once when asked, else a new DIRECT one."""
     while _FREE_CLIENTS:
         bc = _FREE_CLIENTS.pop()
@@ -60,16 +71,16 @@ def take_client() -> BulletClient:
         bc._client = -1
     if _GUI["wanted"] and _GUI["client"] is None:
         try:
-            bc = BulletClient(connection_mode=pb.GUI)
+            bc = bullet_client.BulletClient(connection_mode=pb.GUI)
         except Exception as exc:  # no GL context, no window system
             raise GuiError(f"--gui could not open PyBullet's window ({exc}); run without --gui") from None
         _GUI["client"] = bc
         return bc
     with quiet_fds():
-        return BulletClient(connection_mode=pb.DIRECT)
+        return bullet_client.BulletClient(connection_mode=pb.DIRECT)
 
 
-def give_client(bc: BulletClient) -> None:
+def give_client(bc: bullet_client.BulletClient) -> None:
     """Back to the pool, emptied (or disconnected when the pool is full)."""
     if len(_FREE_CLIENTS) < _MAX_FREE:
         bc.resetSimulation()

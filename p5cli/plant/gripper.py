@@ -8,9 +8,9 @@ Two prismatic fingers in the URDF, velocity-driven under the motor's force limit
 from __future__ import annotations
 
 from ._quiet import quiet_fds
+from ..lazy import lazy_module
 
-with quiet_fds():
-    import pybullet as pb
+pb = lazy_module("pybullet", __name__, "pb", quiet_fds)
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0

@@ -9,17 +9,17 @@ import tempfile
 
 from ._quiet import quiet_fds
 
-with quiet_fds():
-    import pybullet as pb
-    from pybullet_utils.bullet_client import BulletClient
-
 from ..kinematics import home_joints
 from .arm import movable_joints
+from ..lazy import lazy_module
 from .spec import PlantSpec
 from .urdf import ARM_JOINTS, write_p5_urdf
 
+pb = lazy_module("pybullet", __name__, "pb", quiet_fds)
+bullet_client = lazy_module("pybullet_utils.bullet_client", __name__, "bullet_client", quiet_fds)
 
-def load_p5(bc: BulletClient, spec: PlantSpec, gripper: bool, rotor_inertia=None) -> int:
+
+def load_p5(bc: bullet_client.BulletClient, spec: PlantSpec, gripper: bool, rotor_inertia=None) -> int:
     """The P-5's URDF (``urdf.p5_urdf``) loaded into ``bc``; its body id."""
     fd, path = tempfile.mkstemp(suffix=".urdf", prefix="p5_")
     os.close(fd)
@@ -37,7 +37,7 @@ def rotor_inertias(spec: PlantSpec, gripper: bool) -> tuple[float, ...]:
     all it carries, the bracket and the hand included).  Computed once per plant, in a
     client of its own, on the arm without rotors (they sit in the base and change no link's)."""
     with quiet_fds():
-        bc = BulletClient(connection_mode=pb.DIRECT)
+        bc = bullet_client.BulletClient(connection_mode=pb.DIRECT)
     try:
         robot = load_p5(bc, spec, gripper)
         movable = movable_joints(bc, robot)

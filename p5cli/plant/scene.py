@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._quiet import quiet_fds
+from ..lazy import lazy_module
 
-with quiet_fds():
-    import pybullet as pb
+pb = lazy_module("pybullet", __name__, "pb", quiet_fds)
 
 M_PER_CM = 0.01
 CM_PER_M = 100.0

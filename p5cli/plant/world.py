@@ -19,13 +19,11 @@ import numpy as np
 
 from ._quiet import quiet_fds
 
-with quiet_fds():
-    import pybullet as pb
-
 from ..kinematics import check_joint_limits, home_joints
 from ..faults import FaultInjector
 from .arm import CamacDrive, MoveResult
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
+from ..lazy import lazy_module
 from .spec import PlantSpec, SpecError, load_spec
 from .gripper import Gripper
 from .scene import TableScene, pose_matrix
@@ -33,6 +31,8 @@ from .targets import Static
 from .clients import GuiError, give_client, gui_on, gui_window, take_client
 from .robot import load_p5, rotor_inertias
 from .urdf import ARM_JOINTS, BRACKET_NAME, FINGER_JOINTS, LINK5_NAME, MOUNT_JOINTS, ROTOR_JOINTS
+
+pb = lazy_module("pybullet", __name__, "pb", quiet_fds)
 
 #: ``p5 --gui``'s switch and its error, as the CLI and the runner reach them (p5cli.plant.clients).
 __all__ = ["Plant", "Frame", "GuiError", "gui_on", "gui_window", "rotor_inertias"]

@@ -12,13 +12,15 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..estimation.bounds import crlb_circular, crlb_linear
 from ..experiment import Context, Experiment, Input, Outcome
+from ..lazy import lazy_module
 from ..settings import SettingsError, load_settings
 from .intercept import ESTIMATORS, MOTIONS, BranchTask, LookSettings, branch_trial, in_view_start_box_cm, look_tasks
 from .kalman import measurement_sigma_px
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @dataclass(frozen=True)

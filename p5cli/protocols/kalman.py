@@ -20,15 +20,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..estimation import thesis_predict
 from ..estimation.kalman import GeneralKalman, constant_velocity, prediction_variance
 from ..experiment import Context, Experiment, Input, Outcome
+from ..lazy import lazy_module
 from ..plant import Plant, PlantSpec
 from ..plant.targets import thesis_circular
 from ..seeding import derive_seed
 from ..vision import crosshairs_centre, zoomed_to_centred
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @dataclass(frozen=True)

@@ -15,15 +15,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..calibration import Calibration
 from ..experiment import Context, Experiment, Outcome
 from ..kinematics import fk, working_joints
+from ..lazy import lazy_module
 from ..plant import Plant, PlantSpec, Static, Surface, TableScene
 from ..seeding import derive_seed
 from ..vision import METHODS, UnusableFrame, centres, zoomed_to_centred
 from .static_imaging import rows_of
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @dataclass(frozen=True)

@@ -19,15 +19,17 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import pandas as pd
 
 from ..calibration import Calibration
 from ..experiment import Context, Experiment, Outcome
 from ..kinematics import UnreachableError, fk, home_joints, working_joints
+from ..lazy import lazy_module
 from ..plant import Plant, PlantSpec, Static
 from ..seeding import derive_seed
 from ..settings import SettingsError
 from .intercept import centre_px
+
+pd = lazy_module("pandas", __name__, "pd")
 
 NAN = math.nan
 ROW = "100 trials"  # the thesis's row name, whatever the trial count (n is a column)

@@ -21,11 +21,11 @@ from typing import Any
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..calibration import Calibration
 from ..experiment import Context, Experiment, Outcome
 from ..kinematics import UnreachableError, fk, working_joints
+from ..lazy import lazy_module
 from ..plant import Plant, PlantSpec, Static
 from ..plant.targets import thesis_circular, thesis_linear
 from ..seeding import derive_seed
@@ -35,6 +35,8 @@ from ..servo.depth import InverseDepthEstimator, ScaleDepth
 from ..servo.interaction import point_interaction
 from ..servo.loop import run_loop
 from ..vision import find_blob, zoomed_to_centred
+
+pd = lazy_module("pandas", __name__, "pd")
 
 #: "linear" moves along base x (Table 4.2's pure-x row), "linear-y" along y.
 TARGETS = ("static", "linear", "linear-y", "circular")

@@ -15,14 +15,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..experiment import Context, Experiment, Outcome
+from ..lazy import lazy_module
 from ..plant import Plant, PlantSpec, Shape, Static, TableScene
 from ..seeding import derive_seed
 from ..settings import SettingsError
 from ..vision import METHODS
 from .static_imaging import measure_still, rows_of
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @dataclass(frozen=True)

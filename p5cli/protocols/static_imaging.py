@@ -21,15 +21,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..experiment import Context, Experiment, Outcome, replace
+from ..lazy import lazy_module
 from ..plant import Plant, PlantSpec, Static
 from ..reference import thesis_tables
 from ..seeding import derive_seed
 from ..settings import SettingsError, flag
 from ..vision import METHODS, UnusableFrame, centres, crosshairs_centre
 
+pd = lazy_module("pandas", __name__, "pd")
 NAME = "static-imaging"
 TABLE = "4.1"
 QUANTITIES = ["mean_x", "mean_y", "mean_R", "std_x", "std_y", "std_R"]

@@ -18,13 +18,15 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import pandas as pd
 
 from ..experiment import Context, Experiment, Input, Outcome
+from ..lazy import lazy_module
 from ..reference import thesis_value
 from ..runner import UsageError
 from ..settings import SettingsError
 from .intercept import CIRCULAR, LINEAR, MOTIONS
+
+pd = lazy_module("pandas", __name__, "pd")
 
 ROW = "1000 runs"  # the thesis's row name, whatever the run count (n is a column)
 #: Where each motion's trials are: the experiment that makes them, and the row's motion/axis.

@@ -7,10 +7,12 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
+from ..lazy import lazy_module
 from ..names import Statistic
 from ..output import read_manifest
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 def fmt(v) -> str:

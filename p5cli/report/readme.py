@@ -6,14 +6,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import pandas as pd
 
+from ..lazy import lazy_module
 from ..names import Statistic
 from ..output import read_manifest
 from ..protocols import EXPERIMENTS, of_table, optional, reproduced
 from ..protocols.intercept import CIRCULAR
 from ..reference import thesis_tables
 from .run import fitted_statistics
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 def headline(root: Path) -> str:

@@ -7,8 +7,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
+from ..lazy import lazy_module
 from ..names import Statistic, Table42Row
 from ..output import read_manifest
 from ..plant.spec import same_plant
@@ -16,6 +16,8 @@ from ..protocols import of_table
 from ..sensitivity import axis_role, top_effects
 from .format import fmt, num
 from .run import run_spec
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 def _motion(row: str) -> str | None:

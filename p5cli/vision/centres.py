@@ -31,7 +31,10 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy import ndimage
+
+from ..lazy import lazy_module
+
+ndimage = lazy_module("scipy.ndimage", __name__, "ndimage")
 
 SCAN_STEP = 5          # every 5th line (p. 27)
 MIN_CHORD = 4          # a first chord shorter than this is noise (p. 28)

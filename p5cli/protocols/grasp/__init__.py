@@ -12,15 +12,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ...experiment import Context, Experiment, Outcome
+from ...lazy import lazy_module
 from ...seeding import derive_seed
 from .attempt import PHASES, GraspAttempt, failed, grasp_attempt
 from .conditions import CONDITIONS, TARGETS, draw_conditions, draw_target
 from .settings import GraspSettings, GraspTask
 from .summary import TRIAL_COLUMNS, summarise_attempts, summarise_sweep, wilson, wilson_bars
 from .sweep import GraspSweep
+
+pd = lazy_module("pandas", __name__, "pd")
 
 __all__ = ["EXPERIMENT", "SWEEP", "CONDITIONS", "GraspSettings", "GraspTask", "GraspAttempt", "PHASES", "TARGETS",
            "draw_conditions", "draw_target", "grasp_attempt", "summarise_sweep", "wilson"]

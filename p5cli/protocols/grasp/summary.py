@@ -7,9 +7,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
 
+from ...lazy import lazy_module
 from .records import TRIAL_COLUMNS
+
+pd = lazy_module("pandas", __name__, "pd")
 
 __all__ = ["TRIAL_COLUMNS", "BINNED", "wilson", "wilson_bars", "summarise_attempts", "summarise_sweep"]
 
@@ -84,8 +86,6 @@ def summarise_attempts(trials: pd.DataFrame, targets, settings=None) -> pd.DataF
                 if len(sel):
                     lines.append(_line(tg, cond, f"{edges[b]:.3g}-{edges[b + 1]:.3g}", sel))
     return pd.DataFrame(lines)
-
-
 
 
 def summarise_sweep(trials: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:

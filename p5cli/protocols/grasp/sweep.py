@@ -10,15 +10,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 
 from ...experiment import Context, Experiment, Outcome
+from ...lazy import lazy_module
 from ...runner import UsageError
 from ...seeding import derive_seed
 from ..servo import LAWS
 from .attempt import failed, grasp_attempt
 from .settings import GraspSettings, GraspTask
 from .summary import TRIAL_COLUMNS, summarise_sweep, wilson_bars
+
+pd = lazy_module("pandas", __name__, "pd")
 
 __all__ = ["GraspSweep", "SWEEP_TARGETS"]
 

@@ -18,9 +18,9 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-import pandas as pd
 
 from ...experiment import Context, Experiment, Outcome
+from ...lazy import lazy_module
 from ...names import Table42Row
 from .look import (check_change_threshold, check_in_view, circular_displacement_px, field_room_cm,
                    in_view_start_box_cm, linear_displacement_px, look_duration_s, row_name, snap_spacing_s)
@@ -31,6 +31,8 @@ from .table import plot_table_42, summarise_table, SUMMARY_COLUMNS
 from .trial import (_intercept, _loop, branch_trial, BranchTask, calculate, centre_px, draw_motion,
                     intercept_trial, listing_path, look_and_move, look_differences, look_task, look_tasks,
                     LookTask, row_chain, row_or_trial, row_tasks, RowTask)
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 # ----------------------------------------------------------------- the experiments

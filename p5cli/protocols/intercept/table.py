@@ -6,7 +6,10 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
+
+from ...lazy import lazy_module
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 # ----------------------------------------------------------------- Table 4.2

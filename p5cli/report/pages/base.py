@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 
 from ..format import counts_line, pivot
+from ...lazy import lazy_module
 from ..run import fitted_statistics
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 class Page:

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.compare_estimators import CompareEstimators
 from ..format import fmt
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(CompareEstimators)

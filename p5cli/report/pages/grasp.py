@@ -5,12 +5,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.grasp.attempt import failed
 from ...protocols.grasp import Grasp, GraspSweep
 from ..format import table
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(Grasp)

@@ -8,8 +8,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...names import Table42Row
 from ...protocols.intercept import Intercept
 from ...protocols.intercept.table import event_free
@@ -17,6 +17,8 @@ from ...reference import thesis_tables
 from ..format import fmt, num
 from ..studies import effects_sentence
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 def _span(values) -> str:

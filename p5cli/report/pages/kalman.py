@@ -5,11 +5,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.kalman import Kalman
 from ..format import counts_line, num
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(Kalman)

@@ -6,12 +6,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.laser_depth import LaserDepth
 from ...output import read_manifest
 from ..format import table
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(LaserDepth)

@@ -6,13 +6,15 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.repeatability import ROW, Repeatability
 from ...reference import thesis_value
 from ..studies import effects_sentence
 from ..format import num
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(Repeatability)

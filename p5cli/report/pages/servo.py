@@ -6,12 +6,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.servo import LOOK_THEN_MOVE, Servo, depth_pct
 from ...reference import thesis_tables
 from ..format import fmt
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(Servo)

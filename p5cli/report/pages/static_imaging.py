@@ -5,13 +5,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.static_imaging import StaticImaging
 from ..format import counts_line, fmt, num, pivot
 from ..run import fitted_statistics
 from ..studies import effects_sentence
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(StaticImaging)

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
 
+from ...lazy import lazy_module
 from ...protocols.timing import ROW, Timing
 from ...reference import thesis_value
 from ..format import num
 from .base import Page, page
+
+pd = lazy_module("pandas", __name__, "pd")
 
 
 @page(Timing)
