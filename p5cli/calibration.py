@@ -163,6 +163,15 @@ class Calibration:
         z5 = -(T[2, 0] * x5 + T[2, 1] * y5 + T[2, 3]) / T[2, 2]
         return (T @ np.array([x5, y5, z5, 1.0]))[:2]
 
+    def pixel_of(self, table_xy_cm, T_base_link5: np.ndarray) -> np.ndarray:
+        """The full-frame centred px that ``table_point`` maps onto base (x, y) cm
+        ``table_xy_cm`` from pose ``T_base_link5``: its inverse (the map is affine in the
+        pixel, so three pixels fix it)."""
+        T = np.asarray(T_base_link5, dtype=float)
+        o = self.table_point((0.0, 0.0), T)
+        A = np.column_stack([self.table_point((1.0, 0.0), T) - o, self.table_point((0.0, 1.0), T) - o])
+        return np.linalg.solve(A, np.asarray(table_xy_cm, dtype=float) - o)
+
     def pointer_target(self, cam_px, T_base_link5: np.ndarray) -> np.ndarray:
         """Base (x, y) cm for link 5's origin that puts the laser spot on the table point
         seen at ``cam_px``: the pointer is carried onto the object by a pure translation,

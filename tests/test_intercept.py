@@ -92,19 +92,23 @@ def test_run_intercept_alias_and_measured_latency(tmp_path, calibration_file):
     assert json.loads((out / "manifest.json").read_text())["settings"]["estimator"] == "thesis-text"
 
 
-def test_a_horizon_the_arm_cannot_meet_is_late_not_ok(tmp_path, calibration_file):
+def test_a_horizon_the_arm_cannot_meet_is_late_and_in_the_statistics(tmp_path, calibration_file):
     """T = 1 ms: the calculation's latency and the move take longer, so the final snap is
-    not at the predicted time; such a trial is 'late', outside the statistics, and said."""
+    not at the predicted time; such a trial is flagged late, its error measured and in the
+    statistics (the thesis's program would have tabulated it), and said."""
     out = tmp_path / "late"
     res = _run("intercept-linear", "--axis", "x", "--horizon", "0.001,3", "--trials", 1, "--out", out,
                "--calibration", calibration_file, "--plant", "documented")
     assert res.exit_code == 0, res.output
     trials = pd.read_csv(out / "trials.csv").set_index("horizon")
-    assert trials.at[0.001, "status"] == "late" and trials.at[3.0, "status"] == "ok"
+    assert (trials.status == "ok").all()
+    assert trials.at[0.001, "late"] and not trials.at[3.0, "late"]
     assert trials.at[0.001, "t_final_s"] - trials.at[0.001, "t3_s"] > 0.5  # the snap came after the move, ~1 s late
     s = pd.read_csv(out / "summary.csv").set_index("horizon")
-    assert s.at[0.001, "late"] == 1 and s.at[0.001, "ok"] == 0 and np.isnan(s.at[0.001, "mean_err_x"])
-    assert "linear x T=0.001: 0 of 1 trials measured; 1 late" in res.output
+    assert s.at[0.001, "late"] == 1 and s.at[0.001, "ok"] == 1 and s.at[3.0, "late"] == 0
+    assert s.at[0.001, "mean_err_x"] == pytest.approx(abs(trials.at[0.001, "err_x"]))
+    assert "linear x T=0.001: 1 of 1 trials measured; 1 of the measured late" in res.output
+    assert "linear x T=3:" not in res.output
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -162,25 +166,48 @@ def test_thesis_estimator_refuses_other_image_counts(tmp_path):
 
 
 def test_compare_estimators(tmp_path, reduced, calibration_file):
-    static = tmp_path / "si"
+    static, noise = tmp_path / "si", tmp_path / "ln"
     assert _run("static-imaging", "--trials", 8, "--out", static, "--held-series", "0,0").exit_code == 0
+    assert _run("look-noise", "--trials", 3, "--out", noise, "--calibration", calibration_file,
+                "--plant", "documented").exit_code == 0
     out = tmp_path / "cmp"
-    res = _run("run", "compare-estimators", "--trials", 1, "--out", out, "--static", static,
+    res = _run("run", "compare-estimators", "--trials", 1, "--out", out, "--static", static, "--look-noise", noise,
                "--calibration", calibration_file, "--plant", "documented", "--workers", 2)
     assert res.exit_code == 0, res.output
     table = pd.read_csv(out / "estimators.csv")
     cols = "estimator,motion,horizon,images,interval,trials,mean_err,rms_err,bound,efficiency".split(",")
     assert list(table.columns[:len(cols)]) == cols
     assert set(table.motion) == {"linear-x", "linear-y", "circular"}
-    assert set(table.estimator) == {"thesis", "thesis-text", "cv", "ca", "circle", "select"}
-    # 6 estimators x 3 motions x 2 horizons x 2 looks, less the thesis's two without a longer look
-    assert len(table) == 60 and (table.trials == 1).all()
+    assert set(table.estimator) == {"thesis", "thesis-text", "cv", "ca", "circle", "select", "imm", "truth"}
+    # 8 estimators x 3 motions x 2 horizons x 2 looks, less the thesis's two without a longer look
+    assert len(table) == 84 and (table.trials == 1).all()
     assert (table[table.estimator.str.startswith("thesis")].images == 3).all()
-    assert np.allclose(table.efficiency, table.rms_err / table.bound, equal_nan=True)
-    # the bound shrinks with the longer look and grows with T
-    b = table.groupby(["motion", "horizon", "images"]).bound.first()
+    # the truth branch aims at the object's true place: no prediction error, its final error its own bound
+    truth = table[table.estimator == "truth"]
+    assert (truth.pred_rms == 0).all() and np.allclose(truth.bound, truth.rms_err)
+    # one trial per cell is too few for a look's moments: no bound, said by its count
+    assert (table.moments_from <= 1).all() and table[table.estimator != "truth"].bound_pred.isna().all()
+    # the white-noise bound beside shrinks with the longer look and grows with T
+    b = table.groupby(["motion", "horizon", "images"]).bound_white.first()
     assert b["linear-x", 9.0, 8] < b["linear-x", 9.0, 3] and b["linear-x", 3.0, 3] < b["linear-x", 9.0, 3]
+    trials = pd.read_csv(out / "trials.csv")
+    # every record carries its look's per-image errors and the true place's pixel at T
+    n = trials.images.to_numpy()
+    assert all(len(v.split()) == k for v, k in zip(trials.look_err_x, n))
+    assert np.isfinite(trials.true_x).all()
     assert (out / "estimators.png").stat().st_size > 0
+
+
+def test_a_look_without_its_moments_is_a_usage_error(tmp_path, calibration_file):
+    static, noise = tmp_path / "si", tmp_path / "ln"
+    assert _run("static-imaging", "--trials", 4, "--out", static, "--held-series", "0,0").exit_code == 0
+    (noise).mkdir()
+    pd.DataFrame([{"look": "5 images 0.25 s", "images": 5, "interval_s": 0.25, "centre": "fractional", "axis": "x",
+                   "i": 0, "j": 0, "moment_px2": 1.0, "looks": 2}]).to_csv(noise / "covariance.csv", index=False)
+    res = _run("compare-estimators", "--trials", 1, "--out", tmp_path / "cmp", "--static", static,
+               "--look-noise", noise, "--calibration", calibration_file, "--plant", "documented")
+    assert res.exit_code == 2 and "run p5 look-noise with these looks" in res.output
+    assert not (tmp_path / "cmp").exists()
 
 
 def test_the_rows_outside_the_statistics_are_said_even_where_a_count_is_missing():

@@ -31,8 +31,10 @@ def test_exact_linear_track_is_predicted_exactly(name):
 
 @pytest.mark.parametrize("name", ["circle", "select"])
 def test_exact_circle_is_predicted_exactly(name):
+    """(The selector takes the circle when its curvature stands out of the noise it is told:
+    0.05 px here.)"""
     t = np.arange(9) * DT
-    p = make_predictor(name).fit(t, circle_track(t))
+    p = make_predictor(name, sigma_px=0.05).fit(t, circle_track(t))
     for T in (3.0, 9.0):
         assert np.allclose(p.predict(t[-1] + T)[0], circle_track(np.array([t[-1] + T]))[0], atol=1e-6)
 
@@ -112,4 +114,48 @@ def test_bad_tracks_raise_value_errors(name):
 
 def test_unknown_predictor():
     with pytest.raises(ValueError, match="choose from"):
-        make_predictor("imm")
+        make_predictor("particle")
+
+
+def _correlated(n, rng, common=3.0, fast=0.3, drift=0.6):
+    """A look's errors as the plant makes them (``p5 look-noise``): mostly common to the
+    look, a settle's drift, a small fast part; and their second moments."""
+    t = np.arange(n) * 17 / 60 - (n - 1) * 17 / 60
+    S = common ** 2 * np.ones((n, n)) + fast ** 2 * np.eye(n) + drift ** 2 * np.outer(t, t)
+    L = np.linalg.cholesky(S)
+    return t, S, lambda: np.column_stack([L @ rng.normal(size=n), L @ rng.normal(size=n)])
+
+
+def test_the_selector_keeps_lines_under_the_look_s_own_noise_and_finds_circles():
+    """Told the look's moments, the likelihood-ratio test at the chi-square's 0.1% point
+    keeps the line in about 999 looks of 1000 for Gaussian noise (the residual rule it
+    replaced took a circle whenever the fit's residuals fell by a fifth) and still finds
+    the circle."""
+    rng = np.random.default_rng(11)
+    t, S, noise = _correlated(8, rng)
+    told = [make_predictor("select", 0.3, noise=(S, S), select=(10.8, 25.0)).fit(t, linear_track(t) + noise())
+            .chosen.name for _ in range(300)]
+    assert told.count("cv") >= 297
+    circles = [make_predictor("select", 0.3, noise=(S, S), select=(10.8, 25.0))
+               .fit(t, circle_track(t, r=190.0, w=0.159) + noise()).chosen.name for _ in range(100)]
+    assert circles.count("circle") >= 95
+
+
+def test_the_imm_follows_a_line_and_a_circle_without_being_told_which():
+    rng = np.random.default_rng(12)
+    t, S, noise = _correlated(8, rng)
+    imm = dict(accel_std=0.5, turn_std=0.01, switch=0.05, start_cv=0.95, turn_prior_std=0.05)
+
+    def rms(name, track, T=3.0):
+        truth = track(np.array([T]))[0]
+        e = [make_predictor(name, 0.3, noise=(S, S), imm=imm).fit(t, track(t) + noise()).predict(T)[0] - truth
+             for _ in range(60)]
+        return math.sqrt(np.mean(np.sum(np.square(e), axis=1)))
+
+    def circle(tt):
+        return circle_track(tt, r=190.0, w=0.159)
+
+    assert rms("imm", linear_track) < 1.5 * rms("cv", linear_track)
+    assert rms("imm", circle) < 0.5 * rms("cv", circle)
+    p = make_predictor("imm", 0.3, noise=(S, S), imm=imm).fit(t, circle(t) + noise())
+    assert p.mu[1] > 0.9  # the turn's probability after a circle's look

@@ -43,7 +43,7 @@ def _se_std(x: pd.Series, n_q: int) -> float:
 
 def test_reference_run_is_committed_and_complete():
     for name in ("static-imaging", "repeatability", "timing", "intercept-linear", "intercept-circular", "kalman",
-                 "compare-estimators", "shape-bias", "laser-depth", "servo", "grasp"):
+                 "look-noise", "compare-estimators", "shape-bias", "laser-depth", "servo", "grasp"):
         for f in ("trials.csv", "summary.csv", "comparison.csv", "manifest.json"):
             assert (REFERENCE / name / f).exists(), (name, f)
     assert (REFERENCE / "REPORT.md").exists()
@@ -240,6 +240,28 @@ def test_grasp_speed_sweep_reference():
         assert half["feedforward"] > half["paper"], tg
 
 
+def test_no_committed_predictor_beats_its_bound_beyond_its_interval():
+    """The committed compare-estimators: in every cell whose look identifies the models,
+    no predictor's RMS lies below its bound beyond the RMS's interval (family-wise 95%
+    over the cells: Bonferroni), for the prediction's own error and, where every final
+    snap measured its trial, the final error; the truth branch is its own bound; and the
+    white-noise bound it replaced overstated the look's noise (it is larger)."""
+    from p5cli.estimation.gls import rms_interval
+
+    t = pd.read_csv(REFERENCE / "compare-estimators" / "estimators.csv", keep_default_na=False, na_values=[""])
+    pred = t[(t.estimator != "truth") & (t.bound_note == "") & t.bound_pred.notna()]
+    assert len(pred) >= 0.8 * (t.estimator != "truth").sum()
+    level = 1 - 0.05 / len(pred)
+    for r in pred.itertuples():
+        assert rms_interval(r.pred_rms, int(r.pred_trials), level)[1] >= r.bound_pred, (r.estimator, r.motion, r.horizon, r.images)
+        if not np.isnan(r.efficiency):
+            assert rms_interval(r.rms_err, int(r.ok), level)[1] >= r.bound, (r.estimator, r.motion, r.horizon,
+                                                                              r.images, "final")
+    truth = t[t.estimator == "truth"]
+    assert (truth.pred_rms == 0).all() and np.allclose(truth.efficiency, 1)
+    assert (pred.bound_white > pred.bound_pred).mean() > 0.5
+
+
 def test_quick_grasp_runs_every_phase(quick_results):
     t = _read(quick_results, "grasp", "trials.csv")
     assert set(t.target) == {"static", "linear", "circular", "bar"}
@@ -252,7 +274,7 @@ def test_quick_grasp_runs_every_phase(quick_results):
 #: The columns that identify a trial (or a measurement) in each experiment's trials.csv.
 TRIAL_KEYS = {"static-imaging": ["row", "measurement", "method"], "repeatability": ["trial"], "timing": ["run"],
               "intercept-linear": ["row", "trial"], "intercept-circular": ["row", "trial"],
-              "compare-estimators": ["estimator", "images", "row", "trial"],
+              "compare-estimators": ["estimator", "images", "row", "trial"], "look-noise": ["look", "burst", "image"],
               "shape-bias": ["shape", "measurement", "method"], "laser-depth": ["surface", "x_cm"],
               "servo": ["target", "law", "speed", "t_s"], "grasp": ["target", "trial"], "kalman": ["k"]}
 #: Wall-clock columns: this machine's time, not the simulation's.

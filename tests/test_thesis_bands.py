@@ -101,6 +101,6 @@ def test_a_change_to_the_plant_or_the_timing_fails_a_thesis_check(change, tmp_pa
     assert failed, f"{change}: every thesis band still holds"
     if change == "final snap 3 frames late":  # and the trial itself sees it: the snap is not at the predicted time
         t = pd.read_csv(root / "intercept-linear" / "trials.csv")
-        measured = t[t.status.isin(["ok", "late"])]
-        assert len(measured) and (measured.status == "late").all()
+        measured = t[t.status == "ok"]
+        assert len(measured) and measured.late.all()
         assert ((measured.t_final_s - measured.t3_s - measured.horizon) > 1.0 / load_spec().camera.fps).all()

@@ -17,34 +17,12 @@ import math
 
 import numpy as np
 
+from .base import _check, Predictor
+from .gls import cholesky, gls_fit, gls_variance, joint_variance, polynomial
 from .kalman import GeneralKalman
 from .thesis import thesis_predict
 
-PREDICTORS = ("thesis", "thesis-text", "cv", "ca", "circle", "select")
-
-
-class Predictor:
-    name = "?"
-
-    def fit(self, t, z) -> "Predictor":
-        raise NotImplementedError
-
-    def predict(self, t_query: float) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError
-
-
-def _check(t, z, n_min: int, name: str):
-    t = np.asarray(t, dtype=float).reshape(-1)
-    z = np.asarray(z, dtype=float)
-    if z.shape != (len(t), 2):
-        raise ValueError(f"{name}: z must be (N, 2) centres for N times, got {z.shape} for {len(t)} times")
-    if len(t) < n_min:
-        raise ValueError(f"{name}: needs at least {n_min} images, got {len(t)}")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(z))):
-        raise ValueError(f"{name}: times and centres must be finite")
-    if np.any(np.diff(t) <= 0):
-        raise ValueError(f"{name}: image times must increase strictly")
-    return t, z
+PREDICTORS = ("thesis", "thesis-text", "cv", "ca", "circle", "select", "imm")
 
 
 class ThesisPredictor(Predictor):
@@ -194,37 +172,146 @@ class CircleFit(Predictor):
         return xy, G @ self.cov_p @ G.T
 
 
-class Selector(Predictor):
-    """The thesis's adaptive scheme (ch. V): run several models and trust the one that
-    explains the recent images best.  "Best" is the Bayesian information criterion of each
-    model's fit to the images, 2N ln(RSS / 2N) + k ln(2N) with k its parameter count, so
-    a model with more parameters must earn them (a raw smallest-residual rule picks the
-    circle on every noisy straight line).  Fewer than ``min_images``: constant velocity."""
+def look_noise(noise, sigma_px: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The look's (Sx, Sy) noise matrices, px^2: ``noise`` when given (a look's measured
+    second moments, ``p5 look-noise``), else white of ``sigma_px``."""
+    if noise is None:
+        return sigma_px ** 2 * np.eye(n), sigma_px ** 2 * np.eye(n)
+    Sx, Sy = (np.asarray(S, dtype=float) for S in noise)
+    if Sx.shape != (n, n) or Sy.shape != (n, n):
+        raise ValueError(f"the look's noise matrices are {Sx.shape} and {Sy.shape}, not ({n}, {n}) for {n} images")
+    return Sx, Sy
 
-    name = "select"
-    PARAMS = {"cv": 4, "ca": 6, "circle": 5}
 
-    def __init__(self, models, min_images: int = 5):
-        self.models, self.min_images = list(models), int(min_images)
+class GLSLine(Predictor):
+    """Constant velocity by generalised least squares per axis under the look's noise (Sx,
+    Sy): the best linear unbiased line (``gls``); ``chi2``: its fit's chi-square."""
+
+    name = "cv"
+
+    def __init__(self, sigma_px: float = 1.0, noise=None):
+        self.sigma, self.noise = float(sigma_px), noise
 
     def fit(self, t, z):
         t, z = _check(t, z, 2, self.name)
-        self.scores = {}
-        n = 2 * len(t)
+        self.S = look_noise(self.noise, self.sigma, len(t))
+        X = polynomial(t, 1)
+        fits = [gls_fit(X, z[:, a], self.S[a]) for a in range(2)]
+        self.b = [b for b, _ in fits]
+        self.chi2 = sum(c for _, c in fits)
+        self.X = X
+        return self
+
+    def predict(self, t_query):
+        g = polynomial([t_query], 1)[0]
+        xy = np.array([g @ b for b in self.b])
+        return xy, np.diag([gls_variance(self.X, S, g) for S in self.S])
+
+
+class GLSCircle(Predictor):
+    """Uniform circular motion by generalised least squares under the look's noise:
+    ``CircleFit``'s start, then Gauss-Newton on the whitened residuals of both axes;
+    ``chi2``: the fit's chi-square.  ``straight``: the look is too straight for a circle
+    (``CircleFit`` would predict a line), so there is no circle to compare."""
+
+    name = "circle"
+
+    def __init__(self, sigma_px: float = 1.0, noise=None):
+        self.sigma, self.noise = float(sigma_px), noise
+
+    def fit(self, t, z):
+        t, z = _check(t, z, 3, self.name)
+        self.S = look_noise(self.noise, self.sigma, len(t))
+        start = CircleFit(self.sigma).fit(t, z)
+        self.straight = start.linear is not None
+        if self.straight:
+            self.chi2 = math.nan
+            return self
+        self.t0 = start.t0
+        tt = t - self.t0
+        Lx, Ly = cholesky(self.S[0]), cholesky(self.S[1])
+        n = len(t)
+
+        def whitened(p):
+            r = (z - _circle_model(p, tt)).T
+            J = circle_jacobian(p, tt)
+            return (np.r_[np.linalg.solve(Lx, r[0]), np.linalg.solve(Ly, r[1])],
+                    np.vstack([np.linalg.solve(Lx, J[:n]), np.linalg.solve(Ly, J[n:])]))
+
+        p = start.p.copy()
+        for _ in range(30):
+            r, J = whitened(p)
+            step, *_ = np.linalg.lstsq(J, r, rcond=None)
+            p = p + step
+            if np.linalg.norm(step) < 1e-10:
+                break
+        self.p = p
+        r, _ = whitened(p)
+        self.chi2 = float(r @ r)
+        self.tt = tt
+        return self
+
+    def predict(self, t_query):
+        tq = np.array([t_query - self.t0])
+        G = circle_jacobian(self.p, tq)
+        return _circle_model(self.p, tq)[0], joint_variance(circle_jacobian(self.p, self.tt), *self.S, G)
+
+
+class Selector(Predictor):
+    """The thesis's adaptive scheme (ch. V): run several models and trust the one the look
+    supports.  A line unless the circle explains the look far better under the look's own
+    noise: the likelihood ratio chi2_line - chi2_circle of their generalised least-squares
+    fits (``GLSLine``, ``GLSCircle``; noise ``noise``, the look's measured (Sx, Sy), else
+    white of ``sigma_px``) beyond ``threshold``.  For Gaussian noise a line's ratio would be
+    chi-square of one degree of freedom (the circle's one parameter more, its curvature);
+    the plant's centres have heavier tails, so the threshold is set where lines' and
+    circles' ratios part on a training set (intercept.toml), and one gross image is left
+    out first (``_gated``).  A residual rule with the
+    noise estimated from the fit (BIC on the residual sum of squares) takes the circle
+    whenever the residuals fall by a fifth, on many straight lines.  Fewer than
+    ``min_images``, or a look too straight for a circle: the line.  ``ratio``: the look's
+    likelihood ratio (NaN when no circle was fitted)."""
+
+    name = "select"
+
+    def __init__(self, sigma_px: float = 1.0, noise=None, threshold: float = 6.63, min_images: int = 5,
+                 gate: float = 25.0):
+        self.sigma, self.noise, self.threshold, self.min_images = float(sigma_px), noise, float(threshold), \
+            int(min_images)
+        self.gate = float(gate)
+
+    def _gated(self, t, z):
+        """The look without its worst image when leaving that image out lowers the line's
+        chi-square by more than ``gate`` (a gross centre error, which a Gaussian likelihood
+        would read as curvature); ``dropped``: its index, or None."""
+        self.dropped = None
+        n = len(t)
+        Sx, Sy = look_noise(self.noise, self.sigma, n)
+        if n < self.min_images + 1:
+            return t, z, (Sx, Sy)
+        full = GLSLine(self.sigma, (Sx, Sy)).fit(t, z).chi2
+        drops = []
+        for i in range(n):
+            k = np.arange(n) != i
+            drops.append(full - GLSLine(self.sigma, (Sx[np.ix_(k, k)], Sy[np.ix_(k, k)])).fit(t[k], z[k]).chi2)
+        i = int(np.argmax(drops))
+        if drops[i] <= self.gate:
+            return t, z, (Sx, Sy)
+        self.dropped = i
+        k = np.arange(n) != i
+        return t[k], z[k], (Sx[np.ix_(k, k)], Sy[np.ix_(k, k)])
+
+    def fit(self, t, z):
+        t, z = _check(t, z, 2, self.name)
+        t, z, noise = self._gated(t, z)
+        self.chosen = GLSLine(self.sigma, noise).fit(t, z)
+        self.ratio = math.nan
         if len(t) >= self.min_images:
-            for m in self.models:
-                try:
-                    m.fit(t, z)
-                except (ValueError, np.linalg.LinAlgError):
-                    continue
-                rss = sum(float(np.sum((m.predict(tk)[0] - zk) ** 2)) for tk, zk in zip(t, z))
-                self.scores[m.name] = n * math.log(max(rss, 1e-12) / n) + self.PARAMS.get(m.name, 4) * math.log(n)
-        if self.scores:
-            best = min(self.scores, key=self.scores.get)
-            self.chosen = next(m for m in self.models if m.name == best)
-        else:
-            self.chosen = next((m for m in self.models if m.name == "cv"), self.models[0])
-        self.chosen.fit(t, z)
+            circle = GLSCircle(self.sigma, noise).fit(t, z)
+            if not circle.straight:
+                self.ratio = self.chosen.chi2 - circle.chi2
+                if self.ratio > self.threshold:
+                    self.chosen = circle
         return self
 
     def predict(self, t_query):
@@ -232,8 +319,11 @@ class Selector(Predictor):
 
 
 def make_predictor(name: str, sigma_px: float = 1.0, dt_s: float = 0.25, accel_std: float = 0.0,
-                   jerk_std: float = 0.0) -> Predictor:
-    """A predictor by name (``PREDICTORS``); ``dt_s`` is the thesis estimator's nominal dT."""
+                   jerk_std: float = 0.0, noise=None, select=(6.63, 25.0), imm=None) -> Predictor:
+    """A predictor by name (``PREDICTORS``); ``dt_s`` is the thesis estimator's nominal dT;
+    ``noise``: the look's measured (Sx, Sy) second moments, px^2 (the selector's and the
+    IMM's; white ``sigma_px`` without them); ``select``: the selector's (threshold, gate);
+    ``imm``: the IMM's keyword settings (``imm.IMMPredictor``)."""
     if name == "thesis":
         return ThesisPredictor("listing", dt_s)
     if name == "thesis-text":
@@ -245,5 +335,9 @@ def make_predictor(name: str, sigma_px: float = 1.0, dt_s: float = 0.25, accel_s
     if name == "circle":
         return CircleFit(sigma_px)
     if name == "select":
-        return Selector([KalmanCV(sigma_px, accel_std), CircleFit(sigma_px)])
+        return Selector(sigma_px, noise, select[0], gate=select[1])
+    if name == "imm":
+        from .imm import IMMPredictor
+
+        return IMMPredictor(sigma_px, noise, **(imm or {}))
     raise ValueError(f"unknown estimator {name!r}; choose from {', '.join(PREDICTORS)}")

@@ -9,12 +9,12 @@ counts and REPORT.md's sections come from this registry alone.
 
 from __future__ import annotations
 
-from . import compare_estimators, grasp, intercept, kalman, laser_depth, repeatability, servo, shape_bias
-from . import static_imaging, timing
+from . import compare_estimators, grasp, intercept, kalman, laser_depth, look_noise, repeatability, servo
+from . import shape_bias, static_imaging, timing
 
 EXPERIMENTS = {e.name: e for e in (
     static_imaging.EXPERIMENT, repeatability.EXPERIMENT, intercept.LINEAR, intercept.CIRCULAR, timing.EXPERIMENT,
-    kalman.EXPERIMENT, compare_estimators.EXPERIMENT, shape_bias.EXPERIMENT, laser_depth.EXPERIMENT,
+    kalman.EXPERIMENT, look_noise.EXPERIMENT, compare_estimators.EXPERIMENT, shape_bias.EXPERIMENT, laser_depth.EXPERIMENT,
     servo.EXPERIMENT, grasp.EXPERIMENT, grasp.SWEEP)}
 
 

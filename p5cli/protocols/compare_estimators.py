@@ -1,24 +1,46 @@
 """Every predictor on the Table 4.2 trial (thesis ch. V's future work): estimator x motion
-x horizon x look, beside the Cramer-Rao bound for white centre noise.
+x horizon x look, beside the bound of what any predictor of the models considered can do
+under the noise the plant makes.
 
 Every estimator sees the same trials: a trial's seed derives from (seed, row name,
 trial index) alone, so the first trials of each cell are the same trials as Table 4.2's,
-and differences between rows are the estimators'.
+and differences between rows are the estimators'.  The estimator ``truth`` sends the arm
+to where the object truly is at T: its error is what no predictor removes (the arm's
+positioning, the final snap's own centre, the calibration's laser pixel).
+
+The bound (``p5cli.estimation.bounds``): per cell, the smallest over the model families
+(constant velocity, constant acceleration, uniform circle) of the best linear unbiased
+prediction's mean square error, with the noise measured in the cell's own looks: each
+record's per-image errors against the calibrated pixel of the object's true place
+(INTEGER centres for the thesis's estimator, fractional for the others) and the truth
+branch's final error of the same trial.  ``bound_pred`` bounds the prediction's own error
+|pred - true| (full-frame px, every trial with a prediction, so no trial whose final snap
+lost the disk drops out of it); ``bound`` the table's final error (kriging: the arm's and
+the final snap's own error, less what the look shares of it), whose RMS is over the
+trials the final snap measured.  A circle is in the bound only where the look identifies
+its rate (standard error under half the rate): three images do not, and there a
+predictor that mixes a line and a circle may beat every single family (``bound_note``).
+The selector and the IMM are told the still looks' moments of ``p5 look-noise``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from ..estimation.bounds import crlb_circular, crlb_linear
+from ..estimation.bounds import crlb_circular, crlb_linear, FAMILIES, look_bound, prediction_only, rate_identified
+from ..estimation.gls import rms_interval
 from ..experiment import Context, Experiment, Input, Outcome
 from ..lazy import lazy_module
+from ..runner import UsageError
 from ..settings import SettingsError, load_settings
-from .intercept import ESTIMATORS, MOTIONS, BranchTask, LookSettings, branch_trial, in_view_start_box_cm, look_tasks
+from .intercept import (ESTIMATORS, MOTIONS, ORACLE, BranchTask, LookSettings, branch_trial, in_view_start_box_cm,
+                        look_tasks)
 from .kalman import measurement_sigma_px
+from .look_noise import noise_matrices
 
 pd = lazy_module("pandas", __name__, "pd")
 
@@ -43,38 +65,92 @@ class CompareSettings:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
 
 
-def short_term_sigma_px(allan: pd.DataFrame, tau_s: float, zoom: int) -> float:
-    """The static run's Allan deviation at averaging time ``tau_s`` (log-log interpolation,
-    mean over Table 4.1's runs and axes: the cross-hairs centres, as the estimator sees
-    them), in full-frame px: the frame-to-frame part of the scatter."""
-    if "series" in allan.columns:
-        allan = allan[allan.series == "table"]
-    a = allan.groupby("tau_s").allan_dev_px.mean()
-    tau = float(np.clip(tau_s, a.index.min(), a.index.max()))
-    return float(zoom * np.exp(np.interp(np.log(tau), np.log(a.index.to_numpy()), np.log(a.to_numpy()))))
+def centre_kind(estimator: str) -> str:
+    """The centres an estimator takes: the listing's INTEGER ones (the thesis's estimator
+    as it ran), else the fractional ones."""
+    return "integer" if estimator == "thesis" else "fractional"
 
 
-def estimator_table(trials: pd.DataFrame, spec, sigma: float, allan: pd.DataFrame) -> pd.DataFrame:
-    """Mean and RMS error magnitude per (estimator, motion, horizon, look), with the
-    Cramer-Rao RMS bound for white centre noise of ``sigma`` and of the short-term sigma."""
+def _image_times(g: pd.DataFrame, images: int) -> np.ndarray:
+    """The look's image times relative to the last image, s (the trials' own spacing)."""
+    spacing = float(((g.t3_s - g.t1_s) / max(images - 1, 1)).median())
+    return np.arange(images) * spacing - (images - 1) * spacing
+
+
+def look_moments(truth: pd.DataFrame, kind: str) -> tuple[tuple, tuple, int]:
+    """The noise of a cell's looks from its truth trials (every estimator of a trial saw the
+    same look): per axis (S, k, s_ff) with S = E[e e^T] of the look images' errors (``kind``
+    centres, the records' ``look_err*``), k = E[e e_f] and s_ff = E[e_f^2] with e_f the
+    truth branch's final error (px, px^2), over the trials with every image found and the
+    final snap measured; and how many those are."""
+    suffix = "_int" if kind == "integer" else ""
+    ok = truth[truth.status == "ok"]
+    noise, n = [], 0
+    for axis in "xy":
+        e = np.array([np.array(v.split(), dtype=float) for v in ok[f"look_err{suffix}_{axis}"]])
+        ef = ok[f"err_{axis}"].to_numpy(dtype=float)
+        keep = np.all(np.isfinite(e), axis=1) & np.isfinite(ef) if len(e) else np.zeros(0, bool)
+        e, ef = e[keep], ef[keep]
+        n = len(e)
+        m = max(n, 1)
+        noise.append((e.T @ e / m, e.T @ ef / m, float(ef @ ef / m)))
+    return noise[0], noise[1], n
+
+
+def estimator_table(trials: pd.DataFrame, spec, sigma: float) -> pd.DataFrame:
+    """Per (estimator, motion, horizon, look): the final error's mean and RMS over the
+    measured trials, the prediction's own RMS error over every trial with a prediction,
+    their bounds (``bound_pred``, ``bound``: the module's docstring) from the cell's own
+    looks and truth trials, the efficiencies (RMS / bound) with their 95% intervals
+    (chi-square on the trials' count), and the white-noise Cramer-Rao bound of Table 4.1's
+    sigma beside them (``bound_white``)."""
     r_px = float(spec.targets.circle_radius_cm) * float(spec.camera.px_per_cm_full)
     w = 2 * np.pi * float(spec.targets.circle_rpm) / 60.0
-    lines = []
     keys = ["estimator", "motion_name", "horizon", "images", "interval_s"]
+    lines, bounds = [], {}
     for (est, motion, T, images, interval), g in trials.groupby(keys, sort=False):
         ok = g[g.status == "ok"]
-        spacing = float(((g.t3_s - g.t1_s) / max(images - 1, 1)).median())
-        t_img = np.arange(images) * spacing - (images - 1) * spacing
-        sigma_short = short_term_sigma_px(allan, spacing, int(spec.camera.zoom))
-        crlb = (lambda s_px: crlb_circular(t_img, T, s_px, r_px, w)) if motion == "circular" else \
-            (lambda s_px: crlb_linear(t_img, T, s_px))
-        bound, bound_short = crlb(sigma), crlb(sigma_short)
-        rms = float(np.sqrt(np.mean(ok.err ** 2))) if len(ok) else np.nan
+        t_img = _image_times(g, int(images))
+        kind = centre_kind(est)
+        key = (motion, T, int(images), float(interval), kind)
+        if key not in bounds:
+            cell = trials[(trials.estimator == ORACLE) & (trials.motion_name == motion) & (trials.horizon == T)
+                          & (trials.images == images) & (trials.interval_s == interval)]
+            nx, ny, n_moments = look_moments(cell, kind)
+            circle = motion != "circular" or rate_identified(t_img, nx[0], ny[0], r_px, w)
+            fams = FAMILIES if circle else tuple(f for f in FAMILIES if f != "circle")
+            if n_moments > int(images):  # the moments of a look need more trials than images
+                bounds[key] = (look_bound(motion, t_img, T, prediction_only(nx[0]), prediction_only(ny[0]), r_px, w,
+                                          fams),
+                               look_bound(motion, t_img, T, nx, ny, r_px, w, fams), circle, n_moments)
+            else:
+                bounds[key] = None, None, circle, n_moments
+        bp, bf, circle, n_moments = bounds[key]
+        pred = np.hypot(g.pred_x - g.true_x, g.pred_y - g.true_y).dropna()
+        pred_rms = float(np.sqrt(np.mean(pred ** 2))) if len(pred) else math.nan
+        rms = float(np.sqrt(np.mean(ok.err ** 2))) if len(ok) else math.nan
+        bound_pred = math.sqrt(bp["mse"]) if bp else math.nan
+        bound = math.sqrt(max(bf["mse"], 0.0)) if bf else math.nan
+        if est == ORACLE:
+            bound_pred, bound = 0.0, rms  # what no predictor removes: the truth's own error
+        white = crlb_circular(t_img, T, sigma, r_px, w) if motion == "circular" else crlb_linear(t_img, T, sigma)
+        censored = len(ok) < len(g)
+        eff = rms / bound if not censored and bound > 0 else math.nan
+        eff_lo, eff_hi = (v / bound for v in rms_interval(rms, len(ok))) if eff == eff else (math.nan,) * 2
+        peff = pred_rms / bound_pred if bound_pred > 0 else math.nan
+        p_lo, p_hi = (v / bound_pred for v in rms_interval(pred_rms, len(pred))) if peff == peff else (math.nan,) * 2
+        note = "" if circle else "the look does not identify a circle's rate: no single family bounds a mixed predictor"
         lines.append({"estimator": est, "motion": motion, "horizon": T, "images": int(images), "interval": interval,
-                      "trials": len(g), "mean_err": float(ok.err.mean()) if len(ok) else np.nan, "rms_err": rms,
-                      "bound": bound, "efficiency": rms / bound, "ok": len(ok), "lost": int((g.status == "lost").sum()),
-                      "look_s": round(spacing * (images - 1), 4), "sigma_short_px": sigma_short,
-                      "bound_short": bound_short, "efficiency_short": rms / bound_short})
+                      "trials": len(g), "mean_err": float(ok.err.mean()) if len(ok) else math.nan, "rms_err": rms,
+                      "bound": bound, "efficiency": eff, "efficiency_low": eff_lo, "efficiency_high": eff_hi,
+                      "pred_rms": pred_rms, "pred_trials": len(pred), "bound_pred": bound_pred,
+                      "pred_efficiency": peff,
+                      "pred_efficiency_low": p_lo, "pred_efficiency_high": p_hi,
+                      "bound_family": bf["family"] if bf and est != ORACLE else "",
+                      "bound_bias2": bf["bias2"] if bf else math.nan, "bound_note": note, "moments_from": n_moments,
+                      "ok": len(ok), "lost": int((g.status == "lost").sum()),
+                      "unreachable": int((g.status == "unreachable").sum()),
+                      "look_s": round(float(-t_img[0]), 4), "centres": kind, "bound_white": white})
     return pd.DataFrame(lines)
 
 
@@ -82,37 +158,58 @@ class CompareEstimators(Experiment):
     name = "compare-estimators"
     title = "Beyond the thesis: predictors compared (full-frame px, |error| per trial)"
     help = ("Every predictor on the Table 4.2 trial: estimator x motion x horizon, with the thesis's three images "
-            "and a 2 s look, beside the Cramer-Rao bound (estimators.csv).")
+            "and a 2 s look, beside the bound of what a predictor can do under the look's measured noise "
+            "(estimators.csv).")
     settings_class = CompareSettings
     settings_name = "compare-estimators"
     calibration = True
     count = "trials"
-    count_help = "Trials per cell (default 16)."
+    count_help = "Trials per cell (default 32)."
     quick = {"trials": 1}
     plots = ("estimators.png",)
-    inputs = (Input("--static", "static-imaging", ("summary.csv", "allan.csv"),
-                    "Folder of a `p5 static-imaging` run (sigma for the bound)."),)
-    units = ("full-frame px; err = |object centre minus laser spot| per trial; bound: Cramer-Rao RMS bound for white "
-             "centre noise of measurement_sigma_px (Table 4.1's scatter); bound_short: the same for sigma_short_px, "
-             "the static run's Allan deviation at the image spacing (the scatter's fast part; the slow part is "
-             "common to a look)")
+    inputs = (Input("--static", "static-imaging", ("summary.csv",),
+                    "Folder of a `p5 static-imaging` run (Table 4.1's sigma, for the white-noise bound beside)."),
+              Input("--look-noise", "look-noise", ("covariance.csv",),
+                    "Folder of a `p5 look-noise` run (the noise inside each look: the bound's, the selector's and "
+                    "the IMM's)."))
+    units = ("full-frame px; err = |object centre minus laser spot| in the final snap, over the trials it measured; "
+             "pred = |predicted minus true px| (the calibrated pixel of the object's true place at T), over every "
+             "trial with a prediction; bound_pred: the best model family's generalised least-squares RMS under the "
+             "look's measured noise (p5 look-noise); floor: the truth estimator's mean square final error (px^2); "
+             "bound = sqrt(bound_pred^2 + floor); efficiency = RMS / bound with its 95% interval (NaN where a final "
+             "snap lost the disk: that RMS leaves the largest errors out); bound_white: the Cramer-Rao bound for "
+             "white noise of Table 4.1's sigma, the bound used before the look's noise was measured")
     why_label = "Why it matters"
 
     def default_settings(self, path=None, spec=None):
         return replace(super().default_settings(path, spec), look=load_settings(
             LookSettings, "intercept", fixed=spec.settings_for("intercept") if spec is not None else None))
 
+    def check(self, ctx: Context) -> None:
+        """The look-noise run holds every look of these settings (else a usage error naming them)."""
+        cov = pd.read_csv(ctx.input("look-noise") / "covariance.csv")
+        for images, interval in ctx.settings.looks:
+            try:
+                noise_matrices(cov, int(images), float(interval), "fractional")
+            except KeyError as exc:
+                raise UsageError(f"{ctx.input('look-noise')}: {exc.args[0]}; run p5 look-noise with these looks",
+                                 "--look-noise") from None
+
     def tasks(self, ctx: Context):
         """One task per look (images, interval) x motion x horizon x trial, carrying every
         estimator that takes that look (the thesis's only the three images): the look is
-        simulated and rendered once and each estimator's trial branches from it."""
+        simulated and rendered once and each estimator's trial branches from it; the
+        selector and the IMM are given the look's measured noise (fractional centres)."""
         s = ctx.settings
+        cov = pd.read_csv(ctx.input("look-noise") / "covariance.csv")
         tasks = []
         for images, interval in s.looks:
             ests = tuple(e for e in s.estimators if not (e.startswith("thesis") and int(images) != 3))
             if not ests:
                 continue
-            look = replace(s.look, estimator=ests[0], images=int(images), interval_s=float(interval))
+            noise = tuple(tuple(map(tuple, S.tolist()))
+                          for S in noise_matrices(cov, int(images), float(interval), "fractional"))
+            look = replace(s.look, estimator=ests[0], images=int(images), interval_s=float(interval), noise_px2=noise)
             # a longer look starts nearer home where the field would not hold it from the full box (the
             # thesis's three images keep the Table 4.2 box, so their trials are the interception's)
             look = replace(look, start_box_cm=min(look.start_box_cm, in_view_start_box_cm(ctx.spec, look)))
@@ -124,8 +221,8 @@ class CompareEstimators(Experiment):
 
     def summarise(self, ctx, records):
         s = ctx.settings
-        static = ctx.input("static-imaging")
-        sigma = measurement_sigma_px(pd.read_csv(static / "summary.csv"), int(ctx.spec.camera.zoom))
+        sigma = measurement_sigma_px(pd.read_csv(ctx.input("static-imaging") / "summary.csv"),
+                                     int(ctx.spec.camera.zoom))
         # the rows in estimator, look, motion, horizon, trial order
         looks = {(int(i), float(dt)): k for k, (i, dt) in enumerate(s.looks)}
         order = {"estimator": {e: k for k, e in enumerate(s.estimators)},
@@ -137,7 +234,7 @@ class CompareEstimators(Experiment):
         trials = pd.DataFrame(flat)
         trials["motion_name"] = [f"{m}-{a}" if a else m for m, a in zip(trials.motion, trials.axis.fillna(""))]
         trials["err"] = np.hypot(trials.err_x, trials.err_y)
-        table = estimator_table(trials, ctx.spec, sigma, pd.read_csv(static / "allan.csv"))
+        table = estimator_table(trials, ctx.spec, sigma)
         summary = table.assign(row=[f"{r.estimator} {r.motion} T={r.horizon:g} n={r.images}"
                                     for r in table.itertuples()])
         return Outcome(trials.drop(columns=["motion_name"]), summary, float(trials.sim_s.sum()),
@@ -155,12 +252,12 @@ class CompareEstimators(Experiment):
             for j, motion in enumerate(motions):
                 ax = axes[i][j]
                 g = table[(table.images == lk.images) & (table.motion == motion)]
-                for est, h in g.groupby("estimator", sort=False):
-                    ax.semilogy(h.horizon, h.mean_err, marker="o", label=est)
-                b = g.groupby("horizon").bound.first()
-                ax.semilogy(b.index, b.values, "k--", label="Cramer-Rao bound (RMS)")
+                for est, h in g[g.estimator != ORACLE].groupby("estimator", sort=False):
+                    ax.semilogy(h.horizon, h.pred_rms, marker="o", label=est)
+                b = g[g.centres == "fractional"].groupby("horizon").bound_pred.first()
+                ax.semilogy(b.index, b.values, "k--", label="bound (the look's measured noise)")
                 ax.set(title=f"{motion}, {lk.images} images over {lk.look_s:.2f} s", xlabel="T (s)",
-                       ylabel="mean |error| (full-frame px)")
+                       ylabel="RMS |predicted - true| (full-frame px)")
                 ax.legend(fontsize=7)
         save(fig, out / "estimators.png")
 

@@ -26,11 +26,11 @@ from .look import (check_change_threshold, check_in_view, circular_displacement_
                    in_view_start_box_cm, linear_displacement_px, look_duration_s, row_name, snap_spacing_s)
 from .settings import (AXES, check_estimator, check_horizons, check_images, check_interval, check_latency, ESTIMATORS,
                        horizon_error, IMAGES_RANGE, LookSettings, LOOPS, MAX_HORIZON_S, MAX_INTERVAL_S,
-                       MAX_LATENCY_S, MOTIONS)
+                       MAX_LATENCY_S, MOTIONS, ORACLE)
 from .table import plot_table_42, summarise_table, SUMMARY_COLUMNS
 from .trial import (_intercept, _loop, branch_trial, BranchTask, calculate, centre_px, draw_motion,
-                    intercept_trial, listing_path, look_and_move, look_differences, look_task, look_tasks,
-                    LookTask, row_chain, row_or_trial, row_tasks, RowTask)
+                    intercept_trial, listing_path, look_and_move, look_differences, look_images, look_task,
+                    look_tasks, LookTask, row_chain, row_or_trial, row_tasks, RowTask, truth_calculation)
 
 pd = lazy_module("pandas", __name__, "pd")
 
@@ -90,17 +90,19 @@ class Intercept(Experiment):
         return comparison[comparison.quantity.str.startswith("mean_err")]
 
     def echo(self, summary) -> list[str]:
-        """A line for each row with trials outside the statistics, saying why."""
+        """A line for each row with trials outside the statistics, saying why, or late
+        ones inside them."""
         lines = []
         for r in summary.itertuples():
-            # a count column only some rows give (faults) is NaN on the others: none there
-            why = {k: int(v) if (v := getattr(r, k, 0)) == v else 0
-                   for k in ("lost", "unreachable", "late", "faults")}
-            if any(why.values()):
-                parts = ", ".join(f"{n} {k}" for k, n in why.items() if n)
-                late = (f" (late: the calculation and the move outlast T = {r.horizon:g} s)"
-                        if why["late"] else "")
-                lines.append(f"  {r.row}: {r.ok} of {r.trials} trials measured; {parts}{late}")
+            # a count column only some rows give (faults, late) is NaN on the others: none there
+            why = {k: int(v) if (v := getattr(r, k, 0)) == v else 0 for k in ("lost", "unreachable", "faults")}
+            late = int(v) if (v := getattr(r, "late", 0)) == v else 0
+            if any(why.values()) or late:
+                parts = [f"{n} {k}" for k, n in why.items() if n]
+                if late:
+                    parts.append(f"{late} of the measured late (the calculation and the move outlast "
+                                 f"T = {r.horizon:g} s; in the statistics)")
+                lines.append(f"  {r.row}: {r.ok} of {r.trials} trials measured; {', '.join(parts)}")
         return lines
 
 
@@ -124,5 +126,6 @@ __all__ = [
     "LookSettings", "LOOPS", "MAX_HORIZON_S", "MAX_INTERVAL_S", "MAX_LATENCY_S", "MOTIONS", "plot_table_42",
     "summarise_table", "SUMMARY_COLUMNS", "_intercept", "_loop", "branch_trial", "BranchTask", "calculate",
     "centre_px", "draw_motion", "intercept_trial", "listing_path", "look_and_move", "look_differences",
-    "look_task", "look_tasks", "LookTask", "row_chain", "row_or_trial", "row_tasks", "RowTask", "AXES", "Intercept", "LINEAR", "CIRCULAR"
+    "look_images", "look_task", "look_tasks", "LookTask", "ORACLE", "row_chain", "row_or_trial", "row_tasks", "RowTask",
+    "truth_calculation", "AXES", "Intercept", "LINEAR", "CIRCULAR"
 ]

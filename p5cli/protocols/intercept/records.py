@@ -22,7 +22,7 @@ class Calculation:
     pred_px: np.ndarray | None      # the predicted centre, full-frame centred px (None when a frame lost the disk)
     target_cm: np.ndarray | None    # the base point the pointer is aimed at, cm
     status: str                     # "ok", "lost" or "unreachable"
-    branch: str                     # "estimate", "catch-up" or "catch-up hold" ("" when lost)
+    branch: str                     # "estimate", "catch-up", "catch-up hold" or "truth" ("" when lost)
     pbuf: list | None               # the listing's INTEGER zoomed centres (None off the listing's path)
 
 
@@ -38,6 +38,8 @@ class LookOutcome:
     latency_s: float                # the sim time the calculation took, s
     pred_x: float                   # the predicted centre, full-frame centred px
     pred_y: float
+    true_x: float                   # the px the calibration maps onto the object's true place at t3 + horizon
+    true_y: float                   # (pred - true: the prediction's own error, measured even when the snap loses it)
     target_x_cm: float              # where the pointer is aimed, base cm
     target_y_cm: float
     hold: bool                      # the catch-up guard kept the arm where it was
@@ -50,6 +52,10 @@ class LookOutcome:
     d13_y: float
     prev_x_cm: float                # the listing's PREV the loop leaves: where the arm was sent, base cm
     prev_y_cm: float
+    look_err_x: str = ""            # each look image's centre minus the calibrated px of the object's true place
+    look_err_y: str = ""            # then, fractional centres (full-frame px, space-separated, first image first;
+    look_err_int_x: str = ""        # "nan" where the image lost the disk) and the listing's INTEGER ones: the noise
+    look_err_int_y: str = ""        # inside the look, against which compare-estimators' bound is computed
 
 
 @dataclass(frozen=True)
@@ -57,8 +63,10 @@ class InterceptRecord:
     """One trial's line of trials.csv (the fields are the columns, in order): its row and
     seed, the final error err = object centre minus the laser's calibrated pixel
     (full-frame px), the look's settings, ``LookOutcome``'s fields but the image times,
-    the final snap's time, the first image's, where the object ended and the trial's sim
-    seconds."""
+    the final snap's time, the first image's, where the object ended, the trial's sim
+    seconds and whether it was late (an ok trial whose calculation and move outlasted the
+    horizon: its error is measured, at a later time than predicted, and in the statistics,
+    as the thesis's program would have tabulated it)."""
 
     row: str
     trial: int
@@ -66,7 +74,7 @@ class InterceptRecord:
     motion: str
     axis: str
     horizon: float
-    status: str  # "ok", "lost", "unreachable" or "late" (the snap more than a frame after t3 + horizon)
+    status: str  # "ok" (an error measured), "lost" or "unreachable"
     err_x: float
     err_y: float
     estimator: str
@@ -78,6 +86,8 @@ class InterceptRecord:
     latency_s: float
     pred_x: float
     pred_y: float
+    true_x: float
+    true_y: float
     target_x_cm: float
     target_y_cm: float
     hold: bool
@@ -90,11 +100,16 @@ class InterceptRecord:
     d13_y: float
     prev_x_cm: float
     prev_y_cm: float
+    look_err_x: str
+    look_err_y: str
+    look_err_int_x: str
+    look_err_int_y: str
     t_final_s: float = field(default=NAN)
     t1_s: float = NAN
     object_x_cm: float = NAN
     object_y_cm: float = NAN
     sim_s: float = NAN
+    late: bool = False  # an ok trial whose final snap came more than a frame after t3 + horizon
 
 
 @dataclass(frozen=True)

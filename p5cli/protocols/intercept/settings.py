@@ -12,8 +12,12 @@ from ...settings import SettingsError, flag
 MOTIONS = ("linear-x", "linear-y", "circular")
 
 
-#: The predictors a look-then-move trial can use (``p5cli.estimation.predictors``).
-ESTIMATORS = PREDICTORS
+#: The estimator that is no predictor: the arm sent to where the object truly is at T
+#: (PyBullet's own position of it), so its error is what no predictor can remove (the
+#: arm's positioning, the final snap's centre, the calibration's laser pixel).
+ORACLE = "truth"
+#: The predictors a look-then-move trial can use (``p5cli.estimation.predictors``), and the oracle.
+ESTIMATORS = PREDICTORS + (ORACLE,)
 
 
 MAX_HORIZON_S = 60.0
@@ -65,8 +69,10 @@ class LookSettings:
              "wall time) or seconds", shown_range=(0, MAX_LATENCY_S), units="s")
     estimator: str = flag(name="--estimator", choices=tuple(ESTIMATORS),
                           help="thesis (default): the listing's arithmetic (which made Table 4.2); thesis-text: its "
-                               "equations; cv, ca: Kalman filters; circle: a circle fit; select: the better of cv "
-                               "and circle")
+                               "equations; cv, ca: Kalman filters; circle: a circle fit; select: a line unless the "
+                               "circle explains the look significantly better; imm: an interacting-multiple-model "
+                               "filter (constant velocity and a turn); truth: the arm sent to the object's true "
+                               "place at T (the error no predictor removes)")
     sigma_px: float
     settle_s: float
     start_box_cm: float
@@ -74,7 +80,8 @@ class LookSettings:
                                          units="s", shown_range=(0, MAX_HORIZON_S),
                                          help="Estimation time(s) T, the prediction's time after the third image, "
                                               "repeatable or comma-separated (default 3,5,7,9); a trial whose "
-                                              "calculation and move outlast T is 'late' (about 1 s on the arm)")
+                                              "calculation and move outlast T is flagged late (about 1 s on the arm; "
+                                              "its error stays in the statistics)")
     trials: int
     change_px: int                  # the listing's change test, INTEGER zoomed px (illegible in the scan; see the TOML)
     motions: tuple[str, ...] = flag(("linear-y", "linear-x"), name="--axis", choices=tuple(AXES), values=AXES,
@@ -82,6 +89,15 @@ class LookSettings:
                                                          "linear blocks)")
     loops: str = "chain"            # "chain": a row's loops in order on one plant, PREV carried (the thesis's run);
                                     # "independent": every trial on a plant of its own from home, PREV = home
+    select_ratio: float = 10.0      # the selector's likelihood-ratio threshold (the TOML gives the reason)
+    select_gate: float = 25.0       # the selector's gate for one gross image, chi-square drop
+    imm_accel_px_s2: float = 0.5    # the IMM's models' white acceleration, px/s^2 (the TOML gives the reasons)
+    imm_turn_std: float = 0.01      # the IMM's turn-rate random walk, rad/s per sqrt(s)
+    imm_switch: float = 0.05        # the IMM's probability per image of changing model
+    imm_start_cv: float = 0.95      # the IMM's prior probability of the straight line
+    imm_turn_prior_std: float = 0.05  # the IMM's prior standard deviation of the turn rate, rad/s
+    noise_px2: tuple | None = None  # the look's measured (Sx, Sy) noise matrices (p5 look-noise), px^2;
+                                    # None: white sigma_px (compare-estimators sets it, no file does)
 
     def __post_init__(self):
         # times and lengths as floats, once (a TOML or a sweep grid may give 1 for 1.0)
@@ -100,6 +116,13 @@ class LookSettings:
                 raise SettingsError(f"unknown motion {m!r}; choose from {', '.join(MOTIONS)}")
         if self.trials < 1:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
+        if not (self.select_ratio > 0 and self.select_gate > 0):
+            raise SettingsError(f"select_ratio and select_gate must be > 0, not {self.select_ratio}, {self.select_gate}")
+        if not (self.imm_accel_px_s2 > 0 and self.imm_turn_std > 0 and self.imm_turn_prior_std > 0
+                and 0 < self.imm_switch < 1 and 0 < self.imm_start_cv < 1):
+            raise SettingsError("imm_accel_px_s2, imm_turn_std and imm_turn_prior_std must be > 0 and imm_switch and "
+                                f"imm_start_cv in (0, 1), not {self.imm_accel_px_s2}, {self.imm_turn_std}, "
+                                f"{self.imm_turn_prior_std}, {self.imm_switch}, {self.imm_start_cv}")
         if self.loops not in LOOPS:
             raise SettingsError(f"loops must be one of {', '.join(LOOPS)}, not {self.loops!r}")
 

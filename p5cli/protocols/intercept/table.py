@@ -30,8 +30,9 @@ SUMMARY_COLUMNS = {
     "catch_up": "fraction of trials whose look took the listing's catch-up branch (an object called still)",
     "trials": "trials run", "ok": "trials with an error measured",
     "lost": "object not found in a frame", "unreachable": "target outside the arm's reach",
-    "late": "the calculation and the move outlasted the horizon, so the final snap came more than a frame after "
-            "the predicted time (its error is in trials.csv, outside the statistics; a column only when any is)",
+    "late": "ok trials whose calculation and move outlasted the horizon, so the final snap came more than a frame "
+            "after the predicted time (their errors are in the statistics, as the thesis's program would have "
+            "tabulated them; a column only when any is)",
 }
 
 
@@ -46,6 +47,10 @@ def event_free(trials: pd.DataFrame) -> pd.DataFrame:
     free = ok[(ok.d2_x == 0) & (ok.d2_y == 0)]
     err = free[["err_x", "err_y"]].abs().groupby(free.row, sort=False)
     return err.mean().rename(columns={"err_x": "mean_err_x", "err_y": "mean_err_y"}).assign(n=err.size())
+
+
+def _any_late(trials: pd.DataFrame) -> bool:
+    return "late" in trials and bool(trials.late.astype(bool).any())
 
 
 def summarise_table(trials: pd.DataFrame) -> pd.DataFrame:
@@ -72,7 +77,7 @@ def summarise_table(trials: pd.DataFrame) -> pd.DataFrame:
         line["catch_up"] = float(branch.astype(str).str.startswith("catch-up").mean()) if len(g) else math.nan
         line.update(trials=len(g), ok=len(ok), lost=int((g.status == "lost").sum()),
                     unreachable=int((g.status == "unreachable").sum()),
-                    **({"late": int((g.status == "late").sum())} if (trials.status == "late").any() else {}),
+                    **({"late": int(ok.late.astype(bool).sum())} if _any_late(trials) else {}),
                     **({"faults": int(g.status.str.startswith("fault:").sum())}
                        if g.status.str.startswith("fault:").any() else {}))
         lines.append(line)

@@ -22,7 +22,7 @@ from ...seeding import derive_seed
 from ...vision import crosshairs_centre, zoomed_to_centred
 from .look import check_change_threshold, check_in_view, row_name
 from .records import Calculation, ChainRecord, InterceptRecord, LookOutcome
-from .settings import LookSettings, MOTIONS
+from .settings import LookSettings, MOTIONS, ORACLE
 
 
 @dataclass(frozen=True)
@@ -110,7 +110,11 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
                 return Calculation(None, None, None, "lost", "", pbuf)
             obs.append(c)
         t = np.array([f.t_s for f in frames]) - frames[-1].t_s
-        predictor = make_predictor(look.estimator, sigma_px=look.sigma_px, dt_s=look.interval_s)
+        predictor = make_predictor(look.estimator, sigma_px=look.sigma_px, dt_s=look.interval_s,
+                                   noise=look.noise_px2, select=(look.select_ratio, look.select_gate),
+                                   imm={"accel_std": look.imm_accel_px_s2, "turn_std": look.imm_turn_std,
+                                        "switch": look.imm_switch, "start_cv": look.imm_start_cv,
+                                        "turn_prior_std": look.imm_turn_prior_std})
         pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
         target = cal.pointer_target(pred, T_base_link5)
     try:
@@ -118,6 +122,22 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
     except UnreachableError:
         return Calculation(None, pred, target, "unreachable", branch, pbuf)
     return Calculation(q, pred, target, "ok", branch, pbuf)
+
+
+def truth_calculation(target_motion, t_s: float, cal: Calibration, T_base_link5) -> Calculation:
+    """The oracle's calculation (estimator ``truth``): the link-5 target that puts the laser
+    spot where the object truly is at ``t_s`` (PyBullet's position of it, base cm), by the
+    calibration's laser pixel as every predictor's target is; the predicted px is the
+    calibrated pixel of that place.  What its trials miss by is what no predictor removes."""
+    xy = np.asarray(target_motion.xy_cm(t_s), dtype=float)
+    T = np.asarray(T_base_link5, dtype=float)
+    target = T[:2, 3] + xy - cal.table_point(cal.laser_px, T)
+    pred = cal.pixel_of(xy, T)
+    try:
+        q = working_joints(*target)
+    except UnreachableError:
+        return Calculation(None, pred, target, "unreachable", "truth", None)
+    return Calculation(q, pred, target, "ok", "truth", None)
 
 
 def look_images(plant: Plant, look: LookSettings, given: list | None = None) -> tuple[list, list]:
@@ -132,6 +152,21 @@ def look_images(plant: Plant, look: LookSettings, given: list | None = None) -> 
         frames.append(frame)
         clean.append(image)
     return frames, clean
+
+
+def look_errors(frames, cal: Calibration, T_base_link5, target_motion) -> dict:
+    """Each look image's centre minus the px the calibration maps onto the object's true
+    place at its exposure (full-frame px), fractional and the listing's INTEGER centres,
+    as ``LookOutcome``'s space-separated ``look_err_*`` strings ("nan" for a lost image)."""
+    out = {k: [] for k in ("look_err_x", "look_err_y", "look_err_int_x", "look_err_int_y")}
+    for f in frames:
+        true = cal.pixel_of(target_motion.xy_cm(f.t_s), T_base_link5)
+        for suffix, integer in (("", False), ("_int", True)):
+            c = centre_px(f, integer=integer)
+            e = (math.nan, math.nan) if c is None else (float(c[0] - true[0]), float(c[1] - true[1]))
+            out[f"look_err{suffix}_x"].append(e[0])
+            out[f"look_err{suffix}_y"].append(e[1])
+    return {k: " ".join(f"{v:.4f}" for v in vals) for k, vals in out.items()}
 
 
 def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None,
@@ -152,7 +187,8 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     t3 = frames[-1].t_s
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
-    calc = calculate(frames, cal, T05, task, prev_xy_cm)
+    calc = (truth_calculation(target_motion, t3 + task.horizon_s, cal, T05) if look.estimator == ORACLE
+            else calculate(frames, cal, T05, task, prev_xy_cm))
     calc_wall_s = time.perf_counter() - t_wall
     d = look_differences(frames if calc.pbuf is None else None, calc.pbuf)
     latency = calc_wall_s if look.latency_s == "measured" else float(look.latency_s)
@@ -165,15 +201,17 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     else:
         direction = math.nan
     pred, target = calc.pred_px, calc.target_cm
+    true = cal.pixel_of(target_motion.xy_cm(t3 + task.horizon_s), T05)
     prev = T05[:2, 3] if prev_xy_cm is None else np.asarray(prev_xy_cm, dtype=float)
     out = LookOutcome(
         status=calc.status, direction_px=direction, t_images_s=[round(f.t_s, 6) for f in frames], t3_s=t3,
         calc_wall_s=calc_wall_s, latency_s=latency,
         pred_x=pred[0] if pred is not None else math.nan, pred_y=pred[1] if pred is not None else math.nan,
+        true_x=float(true[0]), true_y=float(true[1]),
         target_x_cm=target[0] if target is not None else math.nan,
         target_y_cm=target[1] if target is not None else math.nan,
         hold=False, move_s=math.nan, settled=False, branch=calc.branch, **d,
-        prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]))
+        prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]), **look_errors(frames, cal, T05, target_motion))
     if calc.status != "ok":
         return out, seen
     out.prev_x_cm, out.prev_y_cm = float(target[0]), float(target[1])  # UPDATE PREV VALUES: where the arm is sent
@@ -303,7 +341,7 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
     rng = np.random.default_rng([task.seed, 1])
     t0 = plant.now
     out, seen = look_and_move(task, plant, rng, look_frames, prev_xy_cm)
-    status, err, t_final = out.status, (math.nan, math.nan), math.nan
+    status, err, t_final, late = out.status, (math.nan, math.nan), math.nan, False
     if status == "ok":
         plant.step(max(0.0, out.t3_s + task.horizon_s - plant.now))
         frame = plant.snap()
@@ -313,8 +351,8 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
         else:
             err = tuple(c - cal.laser_px)
         t_final = frame.t_s
-        if status == "ok" and t_final - (out.t3_s + task.horizon_s) > 1.0 / plant.spec.camera.fps:
-            status = "late"  # the calculation and the move outlasted the horizon: the snap is not at the predicted time
+        # the calculation and the move outlasted the horizon: the snap is not at the predicted time
+        late = status == "ok" and t_final - (out.t3_s + task.horizon_s) > 1.0 / plant.spec.camera.fps
     ox, oy = plant.object_xy()
     row = Table42Row.of(task.motion, task.horizon_s)
     moved = {k: v for k, v in vars(out).items() if k not in ("status", "t_images_s")}
@@ -322,7 +360,7 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
         row=task.row, trial=task.trial, seed=task.seed, motion=row.motion, axis=row.axis or "",
         horizon=task.horizon_s, status=status, err_x=err[0], err_y=err[1], estimator=look.estimator,
         images=look.images, interval_s=look.interval_s, **moved, t_final_s=t_final,
-        t1_s=out.t_images_s[0], object_x_cm=ox, object_y_cm=oy, sim_s=plant.now - t0), seen
+        t1_s=out.t_images_s[0], object_x_cm=ox, object_y_cm=oy, sim_s=plant.now - t0, late=late), seen
 
 
 def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,

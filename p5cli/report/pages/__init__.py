@@ -10,6 +10,6 @@ below, the words about a run above.
 
 from .base import PAGES, Page, page, page_for
 from . import (compare_estimators, grasp, intercept, kalman, laser_depth,  # each registers its page
-               repeatability, servo, shape_bias, static_imaging, timing)
+               look_noise, repeatability, servo, shape_bias, static_imaging, timing)
 
 __all__ = ["PAGES", "Page", "page", "page_for"]

@@ -5,39 +5,90 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 from ...lazy import lazy_module
 from ...protocols.compare_estimators import CompareEstimators
-from ..format import fmt
+from ...protocols.intercept import ORACLE
+from ..format import fmt, num
 from .base import Page, page
 
 pd = lazy_module("pandas", __name__, "pd")
+
+#: The fixed models a selector or the IMM chooses among (their best is what they are held to).
+FIXED = ("cv", "ca", "circle")
+
+
+def _cells(t: pd.DataFrame) -> pd.DataFrame:
+    return t.assign(col=[f"{r.motion} T={r.horizon:g} n={r.images}" for r in t.itertuples()])
 
 
 @page(CompareEstimators)
 class CompareEstimatorsPage(Page):
     def body(self, exp, folder: Path, root: Path) -> str:
-        t = pd.read_csv(folder / "estimators.csv")
-        t = t.assign(col=[f"{r.motion} T={r.horizon:g} n={r.images}" for r in t.itertuples()])
+        t = _cells(pd.read_csv(folder / "estimators.csv"))
         cols = list(dict.fromkeys(t.col))
         lines = ["| estimator | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
         for est, g in t.groupby("estimator", sort=False):
             g = g.set_index("col")
             lines.append(f"| {est} | " + " | ".join(
-                f"{fmt(g.at[c, 'mean_err'])} ({fmt(g.at[c, 'efficiency'])})" if c in g.index else ""
+                f"{fmt(g.at[c, 'pred_rms'])} ({fmt(g.at[c, 'pred_efficiency'])})" if c in g.index else ""
                 for c in cols) + " |")
-        b = t.groupby("col", sort=False).agg(bound=("bound", "first"), short=("bound_short", "first"))
-        lines.append("| bound (bound_short) | " + " | ".join(
-            f"{fmt(b.at[c, 'bound'])} ({fmt(b.at[c, 'short'])})" for c in cols) + " |")
-        return "Mean |error| (efficiency = RMS error / bound):\n\n" + "\n".join(lines) + "\n"
+        b = t[t.centres == "fractional"].groupby("col", sort=False).agg(
+            bound=("bound_pred", "first"), family=("bound_family", "first"), white=("bound_white", "first"))
+        lines.append("| bound (family) | " + " | ".join(f"{fmt(b.at[c, 'bound'])} ({b.at[c, 'family']})"
+                                                       for c in cols) + " |")
+        lines.append("| white-noise bound | " + " | ".join(fmt(b.at[c, "white"]) for c in cols) + " |")
+        return ("RMS |predicted - true| (full-frame px; in brackets the efficiency, RMS / bound; the thesis's "
+                "estimator is held to the bound of its INTEGER centres):\n\n" + "\n".join(lines) + "\n")
 
     def why(self, exp, folder: Path, root: Path) -> str:
-        t = pd.read_csv(folder / "estimators.csv")
-        below = t[t.efficiency < 1]
-        best = t.loc[t.groupby(["motion", "horizon", "images"]).mean_err.idxmin()]
-        wins = best.estimator.value_counts()
-        return (f"Not a thesis table: every predictor on the same trials beside the Cramer-Rao bound for white "
-                f"centre noise. The lowest mean error in a cell goes to "
-                f"{', '.join(f'{e} ({n})' for e, n in wins.items())} of {len(best)} cells. {len(below)} of "
-                f"{len(t)} cells have an efficiency below 1 against `bound`: there the scatter is not white, its "
-                f"slow part being common to a look (bound_short uses the fast part alone).")
+        t = _cells(pd.read_csv(folder / "estimators.csv"))
+        pred = t[t.estimator != ORACLE]
+        valid = pred[pred.bound_note.isna() | (pred.bound_note == "")]
+        beaten = valid[valid.pred_efficiency_high < 1]
+        final = valid[valid.efficiency.notna()]
+        final_beaten = final[final.efficiency_high < 1]
+        fixed = pred[pred.estimator.isin(FIXED)]
+        best_fixed = fixed.groupby("col").pred_rms.min()
+        best = pred.groupby("col").pred_efficiency.min()
+        parts = [
+            "Not a thesis table: every predictor on the same trials, with the bound of what a predictor of the "
+            "models considered (a line, a parabola, a circle) can do under the noise the plant makes, measured "
+            "in the looks themselves: each look image's error against the calibrated pixel of the object's true "
+            "place, and the final error of the same trial with the arm sent to that place (`truth`). The white-"
+            f"noise bound of Table 4.1's scatter is {_span(t.bound_white / t.bound_pred.where(t.bound_pred > 0))} "
+            "times this one: most of a look's error is common to its images (where the settle left the arm), "
+            "which moves a prediction once rather than every velocity estimate.",
+            f"The prediction's own error: {len(beaten)} of {len(valid)} cells with a bound beat it beyond their "
+            f"95% interval{_which(beaten)}; the best predictor of a cell is within {num(best.max())} times the "
+            f"bound ({_span(best)} over the {len(best)} cells). The final error (RMS over the trials the final "
+            f"snap measured, against the bound with the arm's and the snap's own error, what their look shares "
+            f"of it taken off): {len(final_beaten)} of {len(final)} cells beat it beyond their interval"
+            f"{_which(final_beaten)}; {len(pred) - len(pred[pred.efficiency.notna()])} cells have a final snap that "
+            "lost the disk, where the RMS of the rest leaves the largest errors out and no efficiency is given.",
+        ]
+        notes = pred[~pred.index.isin(valid.index)]
+        if len(notes):
+            lost = notes[notes.pred_efficiency < 1]
+            parts.append(f"In the {notes.col.nunique()} cells of a 3-image look of the circle the look does not "
+                         "identify a circle's rate, so the bound there is the line's and the parabola's; "
+                         f"{len(lost)} predictor(s) beat it ({_which(lost, lead='')}): a circle fit that falls "
+                         "back to a line when its radius is implausible mixes the families, which no single "
+                         "family's bound bounds.")
+        for name in ("select", "imm"):
+            g = pred[pred.estimator == name].set_index("col")
+            if len(g):
+                ratio = g.pred_rms / best_fixed.reindex(g.index)
+                parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio)} times "
+                             f"(worst {ratio.idxmax()}).")
+        return " ".join(parts)
+
+
+def _span(v) -> str:
+    v = pd.Series(v).dropna()
+    return "n/a" if v.empty else f"{num(v.min())} to {num(v.max())}"
+
+
+def _which(rows: pd.DataFrame, lead: str = ": ") -> str:
+    if rows.empty:
+        return ""
+    return lead + ", ".join(f"{r.estimator} {r.col} ({num(r.pred_efficiency)})" for r in rows.itertuples())

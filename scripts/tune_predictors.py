@@ -1,0 +1,95 @@
+"""The fixed training set the selector's level and the IMM's settings were chosen on
+(intercept.toml): synthetic lines and circles of the plant's own speeds, radius and rate,
+each look's errors drawn from a look-noise run's measured errors of moving looks
+(``p5 look-noise``), a fixed seed.  Prints, per look, horizon and motion, the RMS prediction error of the fixed
+models, the selector and the IMM at each IMM setting of the grid, beside the best fixed
+model.  compare-estimators' trials, never seen here, are the judge.
+
+    .venv/bin/python scripts/tune_predictors.py [LOOK_NOISE_DIR] [--looks N] [--grid]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from p5cli.estimation.predictors import make_predictor
+from p5cli.plant import load_spec
+from p5cli.protocols.intercept import LookSettings
+from p5cli.protocols.look_noise import covariance_table, errors, noise_matrices
+from p5cli.settings import load_settings
+
+MOTIONS = ("linear-x", "linear-y", "circular")
+
+
+def track(motion: str, t, v: float, r: float, w: float, phase: float, sign: float) -> np.ndarray:
+    """Full-frame px of a line through 0 at ``v`` px/s or a circle of radius ``r``, rate ``w``."""
+    t = np.asarray(t, dtype=float)
+    if motion == "linear-x":
+        return np.column_stack([sign * v * t, 0 * t])
+    if motion == "linear-y":
+        return np.column_stack([0 * t, sign * v * t])
+    return np.column_stack([r * np.cos(phase + w * t), r * np.sin(phase + w * t)])
+
+
+def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, T: float, names, looks: int, seed: int = 0,
+             **kwargs) -> dict:
+    """RMS |predicted - true| per motion and predictor over ``looks`` synthetic looks."""
+    spec = load_spec()
+    v = spec.targets.linear_speed_px_s
+    r = spec.targets.circle_radius_cm * spec.camera.px_per_cm_full
+    w = 2 * math.pi * spec.targets.circle_rpm / 60
+    ex, ey = (errors(trials, images, 0.25, "fractional", a) for a in "xy")
+    g = trials[trials.images == images]
+    first = g[(g.motion == g.motion.iloc[0]) & (g.burst == g.burst.min())]
+    t = first.sort_values("image").t_s.to_numpy()
+    S = noise_matrices(cov, images, 0.25, "fractional")
+    rng = np.random.default_rng(seed)
+    out = {}
+    for motion in MOTIONS:
+        sq = {n: [] for n in names}
+        for _ in range(looks):
+            b, phase, sign = rng.integers(len(ex)), rng.uniform(0, 2 * math.pi), rng.choice([-1.0, 1.0])
+            z = track(motion, t, v, r, w, phase, sign) + np.column_stack([ex[b], ey[b]])
+            truth = track(motion, [T], v, r, w, phase, sign)[0]
+            for n in names:
+                xy, _ = make_predictor(n, 0.9, 0.25, noise=S, **kwargs).fit(t, z).predict(T)
+                sq[n].append(float(np.sum((xy - truth) ** 2)))
+        out[motion] = {n: math.sqrt(np.mean(v)) for n, v in sq.items()}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("folder", nargs="?", default="results/look-noise", help="a p5 look-noise run")
+    ap.add_argument("--looks", type=int, default=80, help="synthetic looks per motion (default 80)")
+    ap.add_argument("--grid", action="store_true", help="also the IMM's grid of settings")
+    args = ap.parse_args()
+    trials = pd.read_csv(Path(args.folder) / "trials.csv")
+    shapes = trials[["images", "interval_s"]].drop_duplicates().itertuples(index=False)
+    cov = covariance_table(trials, [(int(i), float(dt)) for i, dt in shapes])
+    look = load_settings(LookSettings, "intercept")
+    imm = {"accel_std": look.imm_accel_px_s2, "turn_std": look.imm_turn_std, "switch": look.imm_switch,
+           "start_cv": look.imm_start_cv, "turn_prior_std": look.imm_turn_prior_std}
+    for images, T in ((3, 3.0), (3, 9.0), (8, 3.0), (8, 9.0)):
+        names = ["cv", "ca", "circle", "imm"] + (["select"] if images >= 5 else [])
+        res = evaluate(trials, cov, images, T, names, args.looks, select=(look.select_ratio, look.select_gate), imm=imm)
+        for motion, d in res.items():
+            best = min(d[n] for n in ("cv", "ca", "circle"))
+            print(f"{images} images T={T:g} {motion:<9} " + " ".join(f"{n} {d[n]:6.1f}" for n in names)
+                  + f"  (imm / best fixed {d['imm'] / best:.2f})")
+        if args.grid:
+            for acc, start, prior in itertools.product((0.1, 0.5, 2.0), (0.5, 0.8, 0.95), (0.05, 0.2)):
+                grid = dict(imm, accel_std=acc, start_cv=start, turn_prior_std=prior)
+                d = evaluate(trials, cov, images, T, ["imm"], args.looks, imm=grid)
+                worst = max(d[m]["imm"] / min(res[m][n] for n in ("cv", "ca", "circle")) for m in MOTIONS)
+                print(f"   imm accel {acc:g} start_cv {start:g} turn prior {prior:g}: worst / best fixed {worst:.2f}")
+
+
+if __name__ == "__main__":
+    main()
