@@ -36,8 +36,8 @@ from ..estimation.gls import rms_interval
 from ..experiment import Context, Experiment, Input, Outcome
 from ..lazy import lazy_module
 from ..runner import UsageError
-from ..settings import SettingsError, load_settings
-from .intercept import (ESTIMATORS, MOTIONS, ORACLE, BranchTask, LookSettings, branch_trial, in_view_start_box_cm,
+from ..settings import SettingsError
+from .intercept import (ESTIMATORS, MOTIONS, ORACLE, BranchTask, LookSettings, branch_trial, intercept_look, look_of,
                         look_tasks)
 from .kalman import measurement_sigma_px
 from .look_noise import noise_matrices
@@ -182,8 +182,7 @@ class CompareEstimators(Experiment):
     why_label = "Why it matters"
 
     def default_settings(self, path=None, spec=None):
-        return replace(super().default_settings(path, spec), look=load_settings(
-            LookSettings, "intercept", fixed=spec.settings_for("intercept") if spec is not None else None))
+        return replace(super().default_settings(path, spec), look=intercept_look(spec))
 
     def check(self, ctx: Context) -> None:
         """The look-noise run holds every look of these settings (else a usage error naming them)."""
@@ -209,10 +208,7 @@ class CompareEstimators(Experiment):
                 continue
             noise = tuple(tuple(map(tuple, S.tolist()))
                           for S in noise_matrices(cov, int(images), float(interval), "fractional"))
-            look = replace(s.look, estimator=ests[0], images=int(images), interval_s=float(interval), noise_px2=noise)
-            # a longer look starts nearer home where the field would not hold it from the full box (the
-            # thesis's three images keep the Table 4.2 box, so their trials are the interception's)
-            look = replace(look, start_box_cm=min(look.start_box_cm, in_view_start_box_cm(ctx.spec, look)))
+            look = look_of(s.look, ctx.spec, images, interval, estimator=ests[0], noise_px2=noise)
             tasks += [BranchTask(t, ests) for t in look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions,
                                                                s.horizons_s, s.trials)]
         return tasks

@@ -15,13 +15,12 @@ place at the image's exposure (what a predictor would have to output to hit it, 
 calibration's own error is in it).  Both centres the predictors take are measured: the
 listing's INTEGER zoomed one (the thesis's estimator) and the fractional one (every other).
 
-A still disk is the look's noise with the centre's quantisation frozen: its place on the
-pixel grid and the scan lines that cut it stay put, so their error is common to the look.
-A moving disk crosses them image by image, and the same error becomes frame to frame:
-``summary.csv`` shows both, and covariance.csv pools the moving motions (what a predictor
-meets), the second moments E[e_i e_j] about zero (px^2) per look and centre over the
-looks with every image found: the matrices the selector and the IMM of
-``p5 compare-estimators`` are told (its bound takes the same moments from its own
+``summary.csv`` gives the noise per look, centre and motion (a still disk's beside a
+moving one's: the same but for rare gross centre errors, a frame whose centre is off by
+tens of px, which the moving looks of 8 images carry); covariance.csv pools the moving
+motions (what a predictor meets), the second moments E[e_i e_j] about zero (px^2) per
+look and centre over the looks with every image found: the matrices the selector and the
+IMM of ``p5 compare-estimators`` are told (its bound takes the same moments from its own
 trials' looks).
 """
 
@@ -40,8 +39,8 @@ from ..kinematics import fk, home_joints
 from ..lazy import lazy_module
 from ..plant import Plant, PlantSpec, Static
 from ..seeding import derive_seed
-from ..settings import SettingsError, load_settings
-from .intercept import LookSettings, centre_px, draw_motion, in_view_start_box_cm, look_images
+from ..settings import SettingsError
+from .intercept import centre_px, draw_motion, intercept_look, look_images, look_of, LookSettings
 
 pd = lazy_module("pandas", __name__, "pd")
 
@@ -217,15 +216,13 @@ class LookNoise(Experiment):
     why_label = "Why it matters"
 
     def default_settings(self, path=None, spec=None):
-        return replace(super().default_settings(path, spec), look=load_settings(
-            LookSettings, "intercept", fixed=spec.settings_for("intercept") if spec is not None else None))
+        return replace(super().default_settings(path, spec), look=intercept_look(spec))
 
     def tasks(self, ctx: Context):
         s = ctx.settings
         tasks = []
         for images, interval in s.looks:
-            look = replace(s.look, estimator="cv", images=int(images), interval_s=float(interval))
-            look = replace(look, start_box_cm=min(look.start_box_cm, in_view_start_box_cm(ctx.spec, look)))
+            look = look_of(s.look, ctx.spec, images, interval, estimator="cv")
             tasks += [NoiseLook(ctx.spec, ctx.calibration, look, m, b,
                                 derive_seed(ctx.seed, self.name, look_label(images, interval), m, b))
                       for m in s.motions for b in range(s.bursts)]

@@ -4,6 +4,7 @@ and the displacements the listing's change test compares (thesis ch. IV p. 72-75
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from ...names import Table42Row
 from ...plant import PlantSpec
@@ -34,6 +35,15 @@ def in_view_start_box_cm(spec: PlantSpec, look: LookSettings) -> float:
     view for the whole of ``look``, rounded down to a mm: a longer look must start nearer home."""
     v = spec.targets.linear_speed_px_s / spec.camera.px_per_cm_full
     return max(math.floor(10 * (field_room_cm(spec) - v * look_duration_s(spec, look))) / 10, 0.0)
+
+
+def look_of(look: LookSettings, spec: PlantSpec, images: int, interval_s: float, **changes) -> LookSettings:
+    """``look`` with ``images`` snaps ``interval_s`` apart (and ``changes``), its start box cut
+    to what keeps a linear motion in view for the whole look: a longer look starts nearer
+    home (the thesis's three images keep the Table 4.2 box, so their trials are the
+    interception's)."""
+    look = replace(look, images=int(images), interval_s=float(interval_s), **changes)
+    return replace(look, start_box_cm=min(look.start_box_cm, in_view_start_box_cm(spec, look)))
 
 
 def check_in_view(spec: PlantSpec, look: LookSettings, motions) -> None:

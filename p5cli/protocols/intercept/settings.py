@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...estimation.predictors import PREDICTORS
-from ...settings import SettingsError, flag
+from ...settings import SettingsError, flag, load_settings
 
 
 #: Table 4.2's target motions (linear along base x or y, the circle): the one definition.
@@ -125,6 +125,13 @@ class LookSettings:
                                 f"{self.imm_turn_prior_std}, {self.imm_switch}, {self.imm_start_cv}")
         if self.loops not in LOOPS:
             raise SettingsError(f"loops must be one of {', '.join(LOOPS)}, not {self.loops!r}")
+
+
+def intercept_look(spec=None) -> LookSettings:
+    """intercept.toml's look settings, with the keys plant ``spec``'s ``[settings.intercept]``
+    fixes: the trial settings of the experiments that take a look of their own
+    (compare-estimators, look-noise)."""
+    return load_settings(LookSettings, "intercept", fixed=spec.settings_for("intercept") if spec is not None else None)
 
 
 #: How a row's trials run (LookSettings.loops).

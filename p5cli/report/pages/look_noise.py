@@ -6,11 +6,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...lazy import lazy_module
-from ...protocols.look_noise import LookNoise
+from ...protocols.look_noise import errors, LookNoise
 from ..format import num, table
 from .base import Page, page
 
+np = lazy_module("numpy", __name__, "np")
 pd = lazy_module("pandas", __name__, "pd")
+
+#: A jump between consecutive images' errors this large is a gross centre error, px.
+GROSS_PX = 5.0
 
 
 @page(LookNoise)
@@ -31,12 +35,17 @@ class LookNoisePage(Page):
                 f"the moving disk), and the frame-to-frame part is {num(moving.fast_x.min())} to "
                 f"{num(moving.fast_x.max())} px in x, {num(moving.fast_y.min())} to {num(moving.fast_y.max())} px "
                 "in y.")
-        if "still" in f.index.get_level_values("motion"):
-            still = f.xs("still", level="motion")
-            text += (f" A still disk's frame-to-frame part is {num(still.fast_x.min())} to {num(still.fast_x.max())} "
-                     "px in x: its place on the pixel grid and the scan lines that cut it stay put, so the centre's "
-                     "quantisation error is common to the look; a moving disk crosses them image by image and the "
-                     "same error becomes frame to frame, which is why the moments the predictors are told come "
-                     "from moving looks.")
+        trials = pd.read_csv(folder / "trials.csv")
+        jumps = []
+        for images, interval in s[["images", "interval_s"]].drop_duplicates().itertuples(index=False):
+            motions = tuple(dict.fromkeys(trials.motion))
+            d = np.abs(np.concatenate([np.diff(errors(trials, images, interval, "fractional", a, motions), axis=1)
+                                       for a in "xy"], axis=1))  # a look's row: its x jumps, then its y jumps
+            jumps.append((int(images), float((d > GROSS_PX).any(axis=1).mean()) if d.size else 0.0,
+                          float(d.max()) if d.size else 0.0))
+        text += " Looks with a gross centre error (consecutive images " + f"{GROSS_PX:g}" + " px or more apart): " + \
+            "; ".join(f"{num(100 * share)}% of {n}-image looks (largest jump {num(top)} px)" for n, share, top in jumps) \
+            + (": rare, but they set the frame-to-frame part of a look's moments, and a Gaussian likelihood reads "
+               "them as curvature (the selector's gate leaves one out).")
         return text + (" The selector and the IMM of compare-estimators are told the moving looks' moments; its "
                        "bound uses the same moments measured in its own trials' looks.")
