@@ -1,6 +1,7 @@
 """REPORT.md's words and blocks: numbers in text, the plant as TOML, the studies' table."""
 
 import math
+import re
 import shutil
 import tomllib
 from pathlib import Path
@@ -55,4 +56,4 @@ def test_the_report_of_the_committed_run_has_its_studies_table_and_valid_plant(t
         line = next(x for x in table.splitlines() if x.startswith(f"| {study} |"))
         assert "current" in line or "**stale**" in line
     prose = [x for x in text.splitlines() if not x.startswith("|")]  # tables keep 4 significant digits
-    assert not any("1 times" in x or "e+0" in x for x in prose)
+    assert not any(re.search(r"(?<![\d.])1 times", x) or "e+0" in x for x in prose)

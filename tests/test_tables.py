@@ -249,7 +249,7 @@ def test_no_committed_predictor_beats_its_bound_beyond_its_interval():
     from p5cli.estimation.gls import rms_interval
 
     t = pd.read_csv(REFERENCE / "compare-estimators" / "estimators.csv", keep_default_na=False, na_values=[""])
-    pred = t[(t.estimator != "truth") & (t.bound_note == "") & t.bound_pred.notna()]
+    pred = t[(t.estimator != "truth") & (t.bound_note.fillna("") == "") & t.bound_pred.notna()]
     assert len(pred) >= 0.8 * (t.estimator != "truth").sum()
     level = 1 - 0.05 / len(pred)
     for r in pred.itertuples():
@@ -274,7 +274,7 @@ def test_quick_grasp_runs_every_phase(quick_results):
 #: The columns that identify a trial (or a measurement) in each experiment's trials.csv.
 TRIAL_KEYS = {"static-imaging": ["row", "measurement", "method"], "repeatability": ["trial"], "timing": ["run"],
               "intercept-linear": ["row", "trial"], "intercept-circular": ["row", "trial"],
-              "compare-estimators": ["estimator", "images", "row", "trial"], "look-noise": ["look", "burst", "image"],
+              "compare-estimators": ["estimator", "images", "row", "trial"], "look-noise": ["look", "motion", "burst", "image"],
               "shape-bias": ["shape", "measurement", "method"], "laser-depth": ["surface", "x_cm"],
               "servo": ["target", "law", "speed", "t_s"], "grasp": ["target", "trial"], "kalman": ["k"]}
 #: Wall-clock columns: this machine's time, not the simulation's.
@@ -289,6 +289,9 @@ def test_quick_run_repeats_the_committed_trials(quick_results, name):
     keys = TRIAL_KEYS[name]
     q = _read(quick_results, name, "trials.csv")
     r = _read(REFERENCE, name, "trials.csv")
+    if name == "compare-estimators":  # select and imm are told the look-noise run's moments, which a quick
+        told = ["select", "imm"]      # reproduction measures from fewer looks: their trials differ by design
+        q, r = q[~q.estimator.isin(told)], r[~r.estimator.isin(told)]
     assert list(q.columns) == list(r.columns)
     m = q.merge(r, on=keys, how="left", suffixes=("", "_ref"), indicator=True)
     assert (m._merge == "both").all(), f"{(m._merge != 'both').sum()} quick trials are not in the reference"

@@ -68,12 +68,13 @@ class CompareEstimatorsPage(Page):
         ]
         notes = pred[~pred.index.isin(valid.index)]
         if len(notes):
-            lost = notes[notes.pred_efficiency < 1]
+            below = notes[notes.pred_efficiency < 1]
+            beyond = notes[notes.pred_efficiency_high < 1]
             parts.append(f"In the {notes.col.nunique()} cells of a 3-image look of the circle the look does not "
-                         "identify a circle's rate, so the bound there is the line's and the parabola's; "
-                         f"{len(lost)} predictor(s) beat it ({_which(lost, lead='')}): a circle fit that falls "
-                         "back to a line when its radius is implausible mixes the families, which no single "
-                         "family's bound bounds.")
+                         "identify a circle's rate, so the bound there is the line's and the parabola's (a circle "
+                         "fit that falls back to a line when its radius is implausible mixes the families, which no "
+                         f"single family's bound bounds): {len(below)} of {len(notes)} predictors lie below it, "
+                         f"{len(beyond)} beyond their interval{_which(beyond)}.")
         for name in ("select", "imm"):
             g = pred[pred.estimator == name].set_index("col")
             if len(g):
