@@ -72,13 +72,13 @@ def main() -> None:
     args = ap.parse_args()
     trials = pd.read_csv(Path(args.folder) / "trials.csv")
     shapes = trials[["images", "interval_s"]].drop_duplicates().itertuples(index=False)
-    cov = covariance_table(trials, [(int(i), float(dt)) for i, dt in shapes])
     look = load_settings(LookSettings, "intercept")
+    cov = covariance_table(trials, [(int(i), float(dt)) for i, dt in shapes], look.gross_px)
     imm = {"accel_std": look.imm_accel_px_s2, "turn_std": look.imm_turn_std, "switch": look.imm_switch,
            "start_cv": look.imm_start_cv, "turn_prior_std": look.imm_turn_prior_std}
     for images, T in ((3, 3.0), (3, 9.0), (8, 3.0), (8, 9.0)):
         names = ["cv", "ca", "circle", "imm"] + (["select"] if images >= 5 else [])
-        res = evaluate(trials, cov, images, T, names, args.looks, select=(look.select_ratio, look.select_gate), imm=imm)
+        res = evaluate(trials, cov, images, T, names, args.looks, select=look.select_ratio, gate=look.gate_chi2, imm=imm)
         for motion, d in res.items():
             best = min(d[n] for n in ("cv", "ca", "circle"))
             print(f"{images} images T={T:g} {motion:<9} " + " ".join(f"{n} {d[n]:6.1f}" for n in names)
@@ -86,7 +86,7 @@ def main() -> None:
         if args.grid:
             for acc, start, prior in itertools.product((0.1, 0.5, 2.0), (0.5, 0.8, 0.95), (0.05, 0.2)):
                 grid = dict(imm, accel_std=acc, start_cv=start, turn_prior_std=prior)
-                d = evaluate(trials, cov, images, T, ["imm"], args.looks, imm=grid)
+                d = evaluate(trials, cov, images, T, ["imm"], args.looks, gate=look.gate_chi2, imm=grid)
                 worst = max(d[m]["imm"] / min(res[m][n] for n in ("cv", "ca", "circle")) for m in MOTIONS)
                 print(f"   imm accel {acc:g} start_cv {start:g} turn prior {prior:g}: worst / best fixed {worst:.2f}")
 

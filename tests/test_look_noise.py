@@ -10,7 +10,11 @@ from click.testing import CliRunner
 from p5cli.calibration import load_calibration
 from p5cli.cli import cli
 from p5cli.kinematics import fk, home_joints
+from p5cli.protocols.intercept import LookSettings
 from p5cli.protocols.look_noise import covariance_table, errors, noise_matrices, summarise_noise
+from p5cli.settings import load_settings
+
+GROSS = load_settings(LookSettings, "intercept").gross_px
 
 
 def test_the_calibration_s_inverse_maps_back(spec, calibration_file):
@@ -53,14 +57,15 @@ def test_a_look_measures_each_image_against_the_disk_s_true_pixel(still):
 def test_the_moments_are_those_of_the_errors(still):
     trials = pd.read_csv(still / "trials.csv")
     cov = pd.read_csv(still / "covariance.csv")
-    assert np.allclose(cov.moment_px2, covariance_table(trials, [(3, 0.25), (8, 0.25)]).moment_px2)
+    assert np.allclose(cov.moment_px2, covariance_table(trials, [(3, 0.25), (8, 0.25)], GROSS).moment_px2)
     Sx, Sy = noise_matrices(cov, 8, 0.25, "fractional")
-    e = errors(trials, 8, 0.25, "fractional", "x")  # the moving looks, pooled
-    assert len(e) == 18 and Sx.shape == (8, 8) and np.allclose(Sx, e.T @ e / len(e)) and np.allclose(Sy, Sy.T)
-    s = summarise_noise(trials, [(3, 0.25), (8, 0.25)]).set_index("row")
+    e = errors(trials, 8, 0.25, "fractional", "x", gross_px=GROSS)  # the moving looks without a gross image, pooled
+    s = summarise_noise(trials, [(3, 0.25), (8, 0.25)], GROSS).set_index("row")
     line = s.loc["fractional 8 images 0.25 s moving"]
+    assert len(e) == line.looks == 18 - line.gross_looks and Sx.shape == (8, 8)
+    assert np.allclose(Sx, e.T @ e / len(e)) and np.allclose(Sy, Sy.T)
     assert line.rms_x == pytest.approx(np.sqrt(np.mean(np.diag(Sx))))
-    assert line.common_x >= 0 and line.fast_x >= 0 and line.looks == 18
-    assert s.loc["fractional 8 images 0.25 s still"].looks == 6
+    assert line.common_x >= 0 and line.fast_x >= 0
+    assert s.loc["fractional 8 images 0.25 s still"].looks + s.loc["fractional 8 images 0.25 s still"].gross_looks == 6
     with pytest.raises(KeyError, match="it holds"):
         noise_matrices(cov, 5, 0.25, "fractional")

@@ -133,10 +133,10 @@ def test_the_selector_keeps_lines_under_the_look_s_own_noise_and_finds_circles()
     the circle."""
     rng = np.random.default_rng(11)
     t, S, noise = _correlated(8, rng)
-    told = [make_predictor("select", 0.3, noise=(S, S), select=(10.8, 25.0)).fit(t, linear_track(t) + noise())
+    told = [make_predictor("select", 0.3, noise=(S, S), select=10.8).fit(t, linear_track(t) + noise())
             .chosen.name for _ in range(300)]
     assert told.count("cv") >= 297
-    circles = [make_predictor("select", 0.3, noise=(S, S), select=(10.8, 25.0))
+    circles = [make_predictor("select", 0.3, noise=(S, S), select=10.8)
                .fit(t, circle_track(t, r=190.0, w=0.159) + noise()).chosen.name for _ in range(100)]
     assert circles.count("circle") >= 95
 

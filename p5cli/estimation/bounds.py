@@ -25,6 +25,10 @@ line on the circle) adds the bias of its weights on the noise-free track, averag
 the circle's phase, which the trials draw uniformly.  A look's bound is the smallest over
 the families.  Noise per axis is ``(S, k, s_ff)``.
 
+The plant's rare gross images (``gate``) are left out by ``oracle_bound``: the bound of a
+predictor told which images are gross, which a predictor that must find them itself can
+approach but not pass; the moments are then those of the looks without one.
+
 ``crlb_linear`` and ``crlb_circular`` are the white-noise special case (S = sigma^2 I,
 k = 0), the bound this project used before the noise inside a look was measured.
 """
@@ -99,6 +103,29 @@ def look_bound(motion: str, t_s, T_s: float, nx, ny, radius_px: float = 0.0, ome
     best = None
     for f in families:
         mse, bias2 = family_error(f, motion, t_s, T_s, nx, ny, radius_px, omega_rad_s)
+        if best is None or mse < best["mse"]:
+            best = {"family": f, "mse": mse, "bias2": bias2}
+    return best
+
+
+def oracle_bound(motion: str, t_s, T_s: float, nx, ny, patterns: dict, radius_px: float = 0.0,
+                 omega_rad_s: float = 0.0, families=FAMILIES) -> dict:
+    """``look_bound`` for an oracle that knows each look's gross images (``gate.gross_images``)
+    and leaves them out: ``patterns`` maps the tuple of image indices left out to the share
+    of looks that lose them (``()``: the whole look), the noises ``nx``, ``ny`` are those
+    of the looks without a gross image, and a family's mean square is its sub-looks'
+    mean squares averaged with those shares; the smallest over ``families``."""
+    t = np.asarray(t_s, dtype=float).reshape(-1)
+    total = sum(patterns.values())
+    best = None
+    for f in families:
+        mse = bias2 = 0.0
+        for out, share in patterns.items():
+            keep = np.setdiff1d(np.arange(len(t)), np.asarray(out, dtype=int))
+            sub = [(np.asarray(S)[np.ix_(keep, keep)], np.asarray(k)[keep], sff) for S, k, sff in (nx, ny)]
+            m, b = family_error(f, motion, t[keep], T_s, sub[0], sub[1], radius_px, omega_rad_s)
+            mse += share / total * m
+            bias2 += share / total * b
         if best is None or mse < best["mse"]:
             best = {"family": f, "mse": mse, "bias2": bias2}
     return best

@@ -77,14 +77,6 @@ def gls_variance(X, S, g) -> float:
     return float(g @ np.linalg.pinv(Xw.T @ Xw) @ g)
 
 
-def gls_bias(X, S, g, truth, truth_at_query: float) -> float:
-    """The generalised least-squares prediction's error on noise-free ``truth`` (the
-    motion seen at the images, (n,)): g^T b(truth) - truth_at_query, px.  Zero when the
-    model holds the motion; otherwise what no amount of fitting removes from that model."""
-    b, _ = gls_fit(X, truth, S)
-    return float(np.asarray(g, dtype=float) @ b - truth_at_query)
-
-
 def kriging_weights(X, S, k, g) -> np.ndarray:
     """The weights a of the best linear unbiased prediction (universal kriging) of a
     quantity whose error is e_f - a^T e, with e the look's noise (second moments S, (n, n)),

@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from .base import _check, Predictor
+from .gate import screen
 from .gls import cholesky, gls_fit, gls_variance, joint_variance, polynomial
 from .kalman import GeneralKalman
 from .thesis import thesis_predict
@@ -264,9 +265,9 @@ class Selector(Predictor):
     fits (``GLSLine``, ``GLSCircle``; noise ``noise``, the look's measured (Sx, Sy), else
     white of ``sigma_px``) beyond ``threshold``.  For Gaussian noise a line's ratio would be
     chi-square of one degree of freedom (the circle's one parameter more, its curvature);
-    the plant's centres have heavier tails, so the threshold is set where lines' and
-    circles' ratios part on a training set (intercept.toml), and one gross image is left
-    out first (``_gated``).  A residual rule with the
+    the threshold is set where lines' and circles' ratios part on a training set
+    (intercept.toml).  A gross image is left out before (``Gated``, as for every fitted
+    predictor): a Gaussian likelihood would read it as curvature.  A residual rule with the
     noise estimated from the fit (BIC on the residual sum of squares) takes the circle
     whenever the residuals fall by a fifth, on many straight lines.  Fewer than
     ``min_images``, or a look too straight for a circle: the line.  ``ratio``: the look's
@@ -274,36 +275,13 @@ class Selector(Predictor):
 
     name = "select"
 
-    def __init__(self, sigma_px: float = 1.0, noise=None, threshold: float = 6.63, min_images: int = 5,
-                 gate: float = 25.0):
+    def __init__(self, sigma_px: float = 1.0, noise=None, threshold: float = 6.63, min_images: int = 5):
         self.sigma, self.noise, self.threshold, self.min_images = float(sigma_px), noise, float(threshold), \
             int(min_images)
-        self.gate = float(gate)
-
-    def _gated(self, t, z):
-        """The look without its worst image when leaving that image out lowers the line's
-        chi-square by more than ``gate`` (a gross centre error, which a Gaussian likelihood
-        would read as curvature); ``dropped``: its index, or None."""
-        self.dropped = None
-        n = len(t)
-        Sx, Sy = look_noise(self.noise, self.sigma, n)
-        if n < self.min_images + 1:
-            return t, z, (Sx, Sy)
-        full = GLSLine(self.sigma, (Sx, Sy)).fit(t, z).chi2
-        drops = []
-        for i in range(n):
-            k = np.arange(n) != i
-            drops.append(full - GLSLine(self.sigma, (Sx[np.ix_(k, k)], Sy[np.ix_(k, k)])).fit(t[k], z[k]).chi2)
-        i = int(np.argmax(drops))
-        if drops[i] <= self.gate:
-            return t, z, (Sx, Sy)
-        self.dropped = i
-        k = np.arange(n) != i
-        return t[k], z[k], (Sx[np.ix_(k, k)], Sy[np.ix_(k, k)])
 
     def fit(self, t, z):
         t, z = _check(t, z, 2, self.name)
-        t, z, noise = self._gated(t, z)
+        noise = look_noise(self.noise, self.sigma, len(t))
         self.chosen = GLSLine(self.sigma, noise).fit(t, z)
         self.ratio = math.nan
         if len(t) >= self.min_images:
@@ -318,12 +296,54 @@ class Selector(Predictor):
         return self.chosen.predict(t_query)
 
 
+class Gated(Predictor):
+    """A fitted predictor behind a validation gate: the look's one gross image (``gate.screen``:
+    leaving it out lowers a parabola's chi-square under the look's noise by more than
+    ``gate``) is left out and the predictor, made for the rest of the look by ``make``
+    (``make(noise)`` with the rest's (Sx, Sy)), fits the rest.  ``dropped``: the index left
+    out, or None.  A look too short to tell (``gate.MIN_IMAGES``) is fitted whole."""
+
+    def __init__(self, make, sigma_px: float = 1.0, noise=None, gate: float = 25.0):
+        self.make, self.sigma, self.noise, self.gate = make, float(sigma_px), noise, float(gate)
+        self.inner = make(noise)
+        self.name = self.inner.name
+
+    def fit(self, t, z):
+        t, z = _check(t, z, 2, self.name)
+        S = look_noise(self.noise, self.sigma, len(t))
+        self.dropped = screen(t, z, S, self.gate)
+        if self.dropped is None:
+            self.inner = self.make(self.noise)
+        else:
+            keep = np.arange(len(t)) != self.dropped
+            sub = tuple(np.asarray(M)[np.ix_(keep, keep)] for M in S)
+            self.inner = self.make(sub if self.noise is not None else None)
+            t, z = t[keep], z[keep]
+        self.inner.fit(t, z)
+        return self
+
+    def predict(self, t_query):
+        return self.inner.predict(t_query)
+
+
+#: The predictors that fit a look (and so stand behind the gate when one is asked for).
+GATED = ("cv", "ca", "circle", "select", "imm")
+
+
 def make_predictor(name: str, sigma_px: float = 1.0, dt_s: float = 0.25, accel_std: float = 0.0,
-                   jerk_std: float = 0.0, noise=None, select=(6.63, 25.0), imm=None) -> Predictor:
+                   jerk_std: float = 0.0, noise=None, select: float = 6.63, imm=None,
+                   gate: float | None = None) -> Predictor:
     """A predictor by name (``PREDICTORS``); ``dt_s`` is the thesis estimator's nominal dT;
-    ``noise``: the look's measured (Sx, Sy) second moments, px^2 (the selector's and the
-    IMM's; white ``sigma_px`` without them); ``select``: the selector's (threshold, gate);
-    ``imm``: the IMM's keyword settings (``imm.IMMPredictor``)."""
+    ``noise``: the look's measured (Sx, Sy) second moments, px^2 (the selector's, the IMM's
+    and the gate's; white ``sigma_px`` without them); ``select``: the selector's
+    likelihood-ratio threshold; ``imm``: the IMM's keyword settings (``imm.IMMPredictor``);
+    ``gate``: the validation gate's chi-square drop (``Gated``) in front of every fitted
+    predictor (``GATED``), None for none."""
+    if name not in PREDICTORS:
+        raise ValueError(f"unknown estimator {name!r}; choose from {', '.join(PREDICTORS)}")
+    if gate is not None and name in GATED:
+        return Gated(lambda n: make_predictor(name, sigma_px, dt_s, accel_std, jerk_std, n, select, imm),
+                     sigma_px, noise, gate)
     if name == "thesis":
         return ThesisPredictor("listing", dt_s)
     if name == "thesis-text":
@@ -335,9 +355,7 @@ def make_predictor(name: str, sigma_px: float = 1.0, dt_s: float = 0.25, accel_s
     if name == "circle":
         return CircleFit(sigma_px)
     if name == "select":
-        return Selector(sigma_px, noise, select[0], gate=select[1])
-    if name == "imm":
-        from .imm import IMMPredictor
+        return Selector(sigma_px, noise, select)
+    from .imm import IMMPredictor
 
-        return IMMPredictor(sigma_px, noise, **(imm or {}))
-    raise ValueError(f"unknown estimator {name!r}; choose from {', '.join(PREDICTORS)}")
+    return IMMPredictor(sigma_px, noise, **(imm or {}))

@@ -186,6 +186,9 @@ class CamacDrive:
         self._v = [0.0] * 5  # the CAMAC's velocity command, rad/s
         self.integral = np.zeros(5)
         self.settled = True
+        # the physics steps at which a hold correction began (a held joint out of its tolerance
+        # driven back): what ``p5 look-noise`` reads a gross image's cause from
+        self.correction_starts: list[int] = []
         # the tick and the per-step loop run on Python floats (the same IEEE arithmetic, in the same
         # order, as numpy's on the arrays, without its per-call cost on five numbers) and call
         # PyBullet directly with the client's id
@@ -379,7 +382,10 @@ class CamacDrive:
         geared = self.geared
         drives = states[7:] if geared else states[:5]  # the encoders and tachometers: rotors or links
         if step_index % self.tick_steps == 0:
+            was = self._correcting
             self._camac_tick([s[0] for s in drives])
+            if self._correcting and not was:
+                self.correction_starts.append(step_index)
             if self.faults is not None:
                 j = self.faults.stalled_joint(step_index, self.dt)
                 if j is not None:

@@ -31,7 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..estimation.bounds import crlb_circular, crlb_linear, FAMILIES, look_bound, prediction_only, rate_identified
+from ..estimation.bounds import crlb_circular, crlb_linear, FAMILIES, oracle_bound, prediction_only, rate_identified
+from ..estimation.gate import gross_images, MIN_IMAGES
 from ..estimation.gls import rms_interval
 from ..experiment import Context, Experiment, Input, Outcome
 from ..lazy import lazy_module
@@ -77,27 +78,39 @@ def _image_times(g: pd.DataFrame, images: int) -> np.ndarray:
     return np.arange(images) * spacing - (images - 1) * spacing
 
 
-def look_moments(truth: pd.DataFrame, kind: str) -> tuple[tuple, tuple, int]:
+def look_moments(truth: pd.DataFrame, kind: str, gross_px: float) -> tuple[tuple, tuple, int, dict]:
     """The noise of a cell's looks from its truth trials (every estimator of a trial saw the
-    same look): per axis (S, k, s_ff) with S = E[e e^T] of the look images' errors (``kind``
-    centres, the records' ``look_err*``), k = E[e e_f] and s_ff = E[e_f^2] with e_f the
-    truth branch's final error (px, px^2), over the trials with every image found and the
-    final snap measured; and how many those are."""
+    same look), over the trials with every image found and the final snap measured: per
+    axis (S, k, s_ff) with S = E[e e^T] of the look images' errors (``kind`` centres, the
+    records' ``look_err*``), k = E[e e_f] and s_ff = E[e_f^2] with e_f the truth branch's
+    final error (px, px^2), over those trials whose look holds no gross image
+    (``gate.gross_images`` beyond ``gross_px``; none in a look shorter than the gate's
+    ``MIN_IMAGES``, where no predictor could tell one), and how many those are; and how many
+    trials lose which images as gross (tuple of indices -> count; ``()`` the whole look)."""
     suffix = "_int" if kind == "integer" else ""
     ok = truth[truth.status == "ok"]
-    noise, n = [], 0
-    for axis in "xy":
-        e = np.array([np.array(v.split(), dtype=float) for v in ok[f"look_err{suffix}_{axis}"]])
-        ef = ok[f"err_{axis}"].to_numpy(dtype=float)
-        keep = np.all(np.isfinite(e), axis=1) & np.isfinite(ef) if len(e) else np.zeros(0, bool)
-        e, ef = e[keep], ef[keep]
-        n = len(e)
-        m = max(n, 1)
-        noise.append((e.T @ e / m, e.T @ ef / m, float(ef @ ef / m)))
-    return noise[0], noise[1], n
+    e = {a: np.array([np.array(v.split(), dtype=float) for v in ok[f"look_err{suffix}_{a}"]]) for a in "xy"}
+    ef = {a: ok[f"err_{a}"].to_numpy(dtype=float) for a in "xy"}
+    if not len(ok):
+        return (np.zeros((0, 0)), np.zeros(0), 0.0), (np.zeros((0, 0)), np.zeros(0), 0.0), 0, {}
+    keep = np.all(np.isfinite(e["x"]) & np.isfinite(e["y"]), axis=1) & np.isfinite(ef["x"]) & np.isfinite(ef["y"])
+    gross = gross_images(e["x"][keep], e["y"][keep], gross_px)
+    if gross.shape[1] < MIN_IMAGES:  # a look too short for a gate to find one: the oracle keeps it whole
+        gross[:] = False
+    patterns: dict = {}
+    for row in gross:
+        out = tuple(int(i) for i in np.flatnonzero(row))
+        patterns[out] = patterns.get(out, 0) + 1
+    clean = ~gross.any(axis=1)
+    noise = []
+    for a in "xy":
+        ea, fa = e[a][keep][clean], ef[a][keep][clean]
+        m = max(len(ea), 1)
+        noise.append((ea.T @ ea / m, ea.T @ fa / m, float(fa @ fa / m)))
+    return noise[0], noise[1], int(clean.sum()), patterns
 
 
-def estimator_table(trials: pd.DataFrame, spec, sigma: float) -> pd.DataFrame:
+def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float) -> pd.DataFrame:
     """Per (estimator, motion, horizon, look): the final error's mean and RMS over the
     measured trials, the prediction's own RMS error over every trial with a prediction,
     their bounds (``bound_pred``, ``bound``: the module's docstring) from the cell's own
@@ -116,16 +129,18 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float) -> pd.DataFrame:
         if key not in bounds:
             cell = trials[(trials.estimator == ORACLE) & (trials.motion_name == motion) & (trials.horizon == T)
                           & (trials.images == images) & (trials.interval_s == interval)]
-            nx, ny, n_moments = look_moments(cell, kind)
-            circle = motion != "circular" or rate_identified(t_img, nx[0], ny[0], r_px, w)
+            nx, ny, n_moments, patterns = look_moments(cell, kind, gross_px)
+            circle = n_moments > int(images) and (motion != "circular"
+                                                  or rate_identified(t_img, nx[0], ny[0], r_px, w))
             fams = FAMILIES if circle else tuple(f for f in FAMILIES if f != "circle")
             if n_moments > int(images):  # the moments of a look need more trials than images
-                bounds[key] = (look_bound(motion, t_img, T, prediction_only(nx[0]), prediction_only(ny[0]), r_px, w,
-                                          fams),
-                               look_bound(motion, t_img, T, nx, ny, r_px, w, fams), circle, n_moments)
+                bounds[key] = (oracle_bound(motion, t_img, T, prediction_only(nx[0]), prediction_only(ny[0]), patterns,
+                                            r_px, w, fams),
+                               oracle_bound(motion, t_img, T, nx, ny, patterns, r_px, w, fams), circle, n_moments,
+                               sum(n for out, n in patterns.items() if out))
             else:
-                bounds[key] = None, None, circle, n_moments
-        bp, bf, circle, n_moments = bounds[key]
+                bounds[key] = None, None, circle, n_moments, 0
+        bp, bf, circle, n_moments, n_gross = bounds[key]
         pred = np.hypot(g.pred_x - g.true_x, g.pred_y - g.true_y).dropna()
         pred_rms = float(np.sqrt(np.mean(pred ** 2))) if len(pred) else math.nan
         rms = float(np.sqrt(np.mean(ok.err ** 2))) if len(ok) else math.nan
@@ -148,6 +163,7 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float) -> pd.DataFrame:
                       "pred_efficiency_low": p_lo, "pred_efficiency_high": p_hi,
                       "bound_family": bf["family"] if bf and est != ORACLE else "",
                       "bound_bias2": bf["bias2"] if bf else math.nan, "bound_note": note, "moments_from": n_moments,
+                      "gross_looks": n_gross,
                       "ok": len(ok), "lost": int((g.status == "lost").sum()),
                       "unreachable": int((g.status == "unreachable").sum()),
                       "look_s": round(float(-t_img[0]), 4), "centres": kind, "bound_white": white})
@@ -230,7 +246,7 @@ class CompareEstimators(Experiment):
         trials = pd.DataFrame(flat)
         trials["motion_name"] = [f"{m}-{a}" if a else m for m, a in zip(trials.motion, trials.axis.fillna(""))]
         trials["err"] = np.hypot(trials.err_x, trials.err_y)
-        table = estimator_table(trials, ctx.spec, sigma)
+        table = estimator_table(trials, ctx.spec, sigma, ctx.settings.look.gross_px)
         summary = table.assign(row=[f"{r.estimator} {r.motion} T={r.horizon:g} n={r.images}"
                                     for r in table.itertuples()])
         return Outcome(trials.drop(columns=["motion_name"]), summary, float(trials.sim_s.sum()),

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..calibration import Calibration
+from ..estimation.gate import gross_images, MIN_IMAGES
 from ..estimation.gls import fast_variance
 from ..experiment import Context, Experiment, Outcome
 from ..kinematics import fk, home_joints
@@ -81,6 +82,20 @@ class NoiseLook:
     seed: int
 
 
+def since_correction(starts_s: np.ndarray, t_s: float) -> float:
+    """Sim s from the start of the drive's last hold correction (a held joint driven back
+    into its tolerance, ``CamacDrive.correction_starts``) to ``t_s``; NaN when none came
+    before it in this plant's life."""
+    before = starts_s[starts_s <= t_s + 1e-9]
+    return round(float(t_s - before.max()), 6) if len(before) else math.nan
+
+
+#: A gross image counts as a hold correction's when its exposure came within this long of
+#: a correction's start: the mount's ring (plant.toml [mount]: ~20 Hz, damping ratio 0.06)
+#: decays by e in 1 / (2 pi f zeta) ~ 0.14 s, to a tenth in ~0.3 s.
+RING_S = 0.3
+
+
 def look_label(images: int, interval_s: float) -> str:
     """A look's name in the files: "3 images 0.25 s"."""
     return f"{int(images)} images {float(interval_s):g} s"
@@ -104,13 +119,15 @@ def noise_look(task: NoiseLook) -> dict:
             target = draw_motion(spec, task.motion, rng, look.start_box_cm, plant.now)
         plant.place_object(target)
         frames, _ = look_images(plant, look)
+        starts = np.array(plant.drive.correction_starts, dtype=float) * plant.dt
         for k, f in enumerate(frames):
             x, y = target.xy_cm(f.t_s)
             true_px = cal.pixel_of((x, y), T05)
             row = {"look": look_label(look.images, look.interval_s), "images": look.images,
                    "interval_s": look.interval_s, "motion": task.motion, "burst": task.burst, "seed": task.seed,
                    "image": k, "t_s": round(f.t_s - frames[-1].t_s, 6), "object_x_cm": x, "object_y_cm": y,
-                   "true_x": float(true_px[0]), "true_y": float(true_px[1])}
+                   "true_x": float(true_px[0]), "true_y": float(true_px[1]),
+                   "since_correction_s": since_correction(starts, f.t_s)}
             for kind in CENTRES:
                 c = centre_px(f, integer=kind == "integer")
                 row[f"{kind}_x"], row[f"{kind}_y"] = (float(c[0]), float(c[1])) if c is not None else (math.nan,) * 2
@@ -124,24 +141,47 @@ MOVING = ("linear-x", "linear-y", "circular")
 
 
 def errors(trials: pd.DataFrame, images: int, interval_s: float, kind: str, axis: str,
-           motions=MOVING) -> np.ndarray:
+           motions=MOVING, gross_px: float | None = None) -> np.ndarray:
     """The (looks, images) errors (px) of one look, centre and axis, over the looks of
-    ``motions`` with every image found."""
+    ``motions`` with every image found; with ``gross_px``, only the looks without a gross
+    image (``gate.gross_images``, either axis) where the look is long enough for the
+    predictors' gate to leave one out (``gate.MIN_IMAGES``; a shorter look keeps them)."""
     g = trials[(trials.images == images) & np.isclose(trials.interval_s, interval_s) & trials.motion.isin(motions)]
     whole = g.groupby(["motion", "burst"]).status.transform(lambda s: (s == "ok").all())
     g = g[whole.astype(bool)].sort_values(["motion", "burst", "image"])
-    e = (g[f"{kind}_{axis}"] - g[f"true_{axis}"]).to_numpy()
-    return e.reshape(-1, int(images))
+    e = {a: (g[f"{kind}_{a}"] - g[f"true_{a}"]).to_numpy().reshape(-1, int(images)) for a in "xy"}
+    if gross_px is not None and int(images) >= MIN_IMAGES:
+        return e[axis][~gross_images(e["x"], e["y"], gross_px).any(axis=1)]
+    return e[axis]
 
 
-def covariance_table(trials: pd.DataFrame, looks) -> pd.DataFrame:
-    """Long form of the second moments of the moving looks: look, images, interval_s,
-    centre, axis, i, j, moment_px2 (E[e_i e_j] about zero), looks (how many made it)."""
+def gross_counts(trials: pd.DataFrame, images: int, interval_s: float, kind: str, motions, gross_px: float) -> dict:
+    """How many of the looks (every image found) hold a gross image, how many gross images
+    they hold, the largest departure from its look's median error (px), and how many of
+    the gross images were exposed within ``RING_S`` of a hold correction's start."""
+    g = trials[(trials.images == images) & np.isclose(trials.interval_s, interval_s) & trials.motion.isin(motions)]
+    whole = g.groupby(["motion", "burst"]).status.transform(lambda s: (s == "ok").all())
+    g = g[whole.astype(bool)].sort_values(["motion", "burst", "image"])
+    ex, ey = ((g[f"{kind}_{a}"] - g[f"true_{a}"]).to_numpy().reshape(-1, int(images)) for a in "xy")
+    flags = gross_images(ex, ey, gross_px)
+    dev = np.maximum(np.abs(ex - np.median(ex, axis=1, keepdims=True)),
+                     np.abs(ey - np.median(ey, axis=1, keepdims=True))) if ex.size else np.zeros((0, 0))
+    since = g.since_correction_s.to_numpy(dtype=float).reshape(-1, int(images))
+    with np.errstate(invalid="ignore"):
+        jolted = int(np.sum(flags & (since <= RING_S)))
+    return {"gross_looks": int(flags.any(axis=1).sum()), "gross_images": int(flags.sum()),
+            "gross_max_px": float(dev[flags].max()) if flags.any() else 0.0, "gross_after_correction": jolted}
+
+
+def covariance_table(trials: pd.DataFrame, looks, gross_px: float) -> pd.DataFrame:
+    """Long form of the second moments of the moving looks without a gross image: look,
+    images, interval_s, centre, axis, i, j, moment_px2 (E[e_i e_j] about zero), looks (how
+    many made it)."""
     lines = []
     for images, interval in looks:
         for kind in CENTRES:
             for axis in "xy":
-                e = errors(trials, images, interval, kind, axis)
+                e = errors(trials, images, interval, kind, axis, gross_px=gross_px)
                 S = e.T @ e / max(len(e), 1)
                 for i in range(int(images)):
                     for j in range(int(images)):
@@ -167,22 +207,23 @@ def noise_matrices(cov: pd.DataFrame, images: int, interval_s: float, kind: str)
     return out[0], out[1]
 
 
-def summarise_noise(trials: pd.DataFrame, looks) -> pd.DataFrame:
-    """Per centre, look and motion (and the moving ones pooled, covariance.csv's): the looks
-    used, the RMS error of an image, the part common to the look (RMS of each look's mean
-    error), the fast part (``fast_variance``'s root), the correlation of the first and last
-    images' errors and the mean drift from the first image to the last (px)."""
+def summarise_noise(trials: pd.DataFrame, looks, gross_px: float) -> pd.DataFrame:
+    """Per centre, look and motion (and the moving ones pooled, covariance.csv's): how many
+    looks hold a gross image (``gross_counts``), and over the looks without one (``looks``)
+    the RMS error of an image, the part common to the look (RMS of each look's mean error),
+    the fast part (``fast_variance``'s root), the correlation of the first and last images'
+    errors and the mean drift from the first image to the last (px)."""
     groups = [(m, (m,)) for m in dict.fromkeys(trials.motion)] + [("moving", MOVING)]
     lines = []
     for images, interval in looks:
         for kind in CENTRES:
             for name, motions in groups:
-                e = {axis: errors(trials, images, interval, kind, axis, motions) for axis in "xy"}
+                e = {axis: errors(trials, images, interval, kind, axis, motions, gross_px) for axis in "xy"}
                 if not len(e["x"]):
                     continue
                 line = {"row": f"{kind} {look_label(images, interval)} {name}", "look": look_label(images, interval),
                         "images": int(images), "interval_s": float(interval), "centre": kind, "motion": name,
-                        "looks": len(e["x"])}
+                        "looks": len(e["x"]), **gross_counts(trials, images, interval, kind, motions, gross_px)}
                 for axis in "xy":
                     ea = e[axis]
                     S = ea.T @ ea / len(ea)
@@ -232,9 +273,9 @@ class LookNoise(Experiment):
 
     def summarise(self, ctx, records):
         trials = pd.DataFrame([r for rec in records for r in rec["rows"]])
-        looks = ctx.settings.looks
-        return Outcome(trials, summarise_noise(trials, looks), float(sum(r["sim_s"] for r in records)),
-                       files={"covariance.csv": covariance_table(trials, looks)})
+        looks, gross = ctx.settings.looks, ctx.settings.look.gross_px
+        return Outcome(trials, summarise_noise(trials, looks, gross), float(sum(r["sim_s"] for r in records)),
+                       files={"covariance.csv": covariance_table(trials, looks, gross)})
 
     def plot(self, ctx, outcome, out: Path) -> None:
         from ..plots import pyplot, save

@@ -90,10 +90,12 @@ class LookSettings:
     loops: str = "chain"            # "chain": a row's loops in order on one plant, PREV carried (the thesis's run);
                                     # "independent": every trial on a plant of its own from home, PREV = home
     select_ratio: float = 10.0      # the selector's likelihood-ratio threshold (the TOML gives the reason)
-    select_gate: float = 25.0       # the selector's gate for one gross image, chi-square drop
+    gate_chi2: float = 25.0         # every fitted predictor's validation gate for one gross image, chi-square drop
+    gross_px: float = 3.0           # an image whose error departs from its look's median by more is gross (the
+                                    # noise's measurement and the bound's oracle; the TOML gives the reason)
     imm_accel_px_s2: float = 0.5    # the IMM's models' white acceleration, px/s^2 (the TOML gives the reasons)
     imm_turn_std: float = 0.01      # the IMM's turn-rate random walk, rad/s per sqrt(s)
-    imm_switch: float = 0.05        # the IMM's probability per image of changing model
+    imm_switch: float = 0.01        # the IMM's probability per image of changing model
     imm_start_cv: float = 0.95      # the IMM's prior probability of the straight line
     imm_turn_prior_std: float = 0.05  # the IMM's prior standard deviation of the turn rate, rad/s
     noise_px2: tuple | None = None  # the look's measured (Sx, Sy) noise matrices (p5 look-noise), px^2;
@@ -116,8 +118,9 @@ class LookSettings:
                 raise SettingsError(f"unknown motion {m!r}; choose from {', '.join(MOTIONS)}")
         if self.trials < 1:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
-        if not (self.select_ratio > 0 and self.select_gate > 0):
-            raise SettingsError(f"select_ratio and select_gate must be > 0, not {self.select_ratio}, {self.select_gate}")
+        if not (self.select_ratio > 0 and self.gate_chi2 > 0 and self.gross_px > 0):
+            raise SettingsError(f"select_ratio, gate_chi2 and gross_px must be > 0, not {self.select_ratio}, "
+                                f"{self.gate_chi2}, {self.gross_px}")
         if not (self.imm_accel_px_s2 > 0 and self.imm_turn_std > 0 and self.imm_turn_prior_std > 0
                 and 0 < self.imm_switch < 1 and 0 < self.imm_start_cv < 1):
             raise SettingsError("imm_accel_px_s2, imm_turn_std and imm_turn_prior_std must be > 0 and imm_switch and "

@@ -111,7 +111,7 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
             obs.append(c)
         t = np.array([f.t_s for f in frames]) - frames[-1].t_s
         predictor = make_predictor(look.estimator, sigma_px=look.sigma_px, dt_s=look.interval_s,
-                                   noise=look.noise_px2, select=(look.select_ratio, look.select_gate),
+                                   noise=look.noise_px2, select=look.select_ratio, gate=look.gate_chi2,
                                    imm={"accel_std": look.imm_accel_px_s2, "turn_std": look.imm_turn_std,
                                         "switch": look.imm_switch, "start_cv": look.imm_start_cv,
                                         "turn_prior_std": look.imm_turn_prior_std})
