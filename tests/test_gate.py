@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from p5cli.estimation.bounds import look_bound, oracle_bound, prediction_only
-from p5cli.estimation.gate import gross_images, screen
+from p5cli.estimation.gate import departures, gross_images, screen
 from p5cli.estimation.predictors import make_predictor
 
 SPACING = 17 / 60
@@ -19,11 +19,16 @@ def _look(n=8, common=3.0, fast=0.3):
     return t, S, np.linalg.cholesky(S)
 
 
-def test_gross_images_depart_from_their_look_s_median_whatever_its_common_error():
-    ex = np.array([[5.0, 5.1, 4.9, 5.0], [-9.0, -9.2, 20.0, -9.1], [0.0, np.nan, 0.1, 0.2]])
-    ey = np.array([[0.0, 0.0, 0.0, 4.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+def test_a_gross_image_is_off_the_line_of_its_look_s_others_and_a_drift_is_not():
+    ramp = np.linspace(-3.0, 3.5, 8)  # the arm drifting through the look: 6.5 px, no gross image
+    ex = np.array([5.0 + 0.1 * np.sin(np.arange(8)), ramp, -9.0 + ramp / 4, np.r_[0.0, np.nan, np.zeros(6)]])
+    ex[2, 5] += 20.0  # a jolt in the third look's sixth image
+    ey = np.zeros_like(ex)
+    ey[0, 7] = 4.0  # ... and in the first look's last, in y
     g = gross_images(ex, ey, 3.0)
-    assert g.tolist() == [[False, False, False, True], [False, False, True, False], [False] * 4]
+    assert g.sum(axis=1).tolist() == [1, 0, 1, 0]  # a lost image (NaN): no verdict on that look
+    assert g[0, 7] and g[2, 5]
+    assert departures(ex[1:2]) == pytest.approx(np.zeros((1, 8)), abs=1e-9)
 
 
 def track(t, kind):

@@ -8,10 +8,11 @@ tenth of a second or two; an image exposed in that ring sees the disk off by up 
 px, along the axis the jolt tilts the camera, while the images before and after are not.
 ``p5 look-noise`` measures how often (``gross`` in its summary).
 
-- ``gross_images`` (the oracle's, on measured errors against the truth): an image whose
-  error departs from its look's median error by more than ``limit_px`` on either axis.
-  The part common to a look shifts every image alike and the fast part is a fraction of a
-  px, so a few px marks a gross image whatever the look's common error.
+- ``gross_images`` (the oracle's, on measured errors against the truth): the image whose
+  error departs most from the line through its look's other images' errors, when it
+  departs by more than ``limit_px`` on either axis.  The part common to a look shifts every
+  image alike, the arm's drift through the look is a ramp, and the fast part is a fraction
+  of a px, so a few px off that line marks a gross image.
 - ``screen`` (a predictor's, on the centres alone): the image whose leaving out lowers the
   chi-square of a parabola per axis (generalised least squares under the look's noise) by
   more than ``gate``, when the look has enough images to tell (``min_images``).  A
@@ -34,17 +35,40 @@ SCREEN_ORDER = 2
 MIN_IMAGES = 6
 
 
+def departures(e) -> np.ndarray:
+    """(looks, images): each image's error ``e`` (looks, images; px) minus the straight line
+    through its look's other images' errors fitted by least squares on the image index (a
+    look's images are evenly spaced), px.  A drift of the arm during the look (a ramp, or
+    a gently bent one) lies on such a line; a jolt of one image does not."""
+    e = np.asarray(e, dtype=float)
+    looks, n = e.shape
+    out = np.zeros_like(e)
+    if n < 3:
+        return out
+    idx = np.arange(n, dtype=float)
+    for i in range(n):
+        keep = idx != i
+        X = np.column_stack([np.ones(n - 1), idx[keep]])
+        coef, *_ = np.linalg.lstsq(X, e[:, keep].T, rcond=None)  # (2, looks)
+        out[:, i] = e[:, i] - (coef[0] + coef[1] * i)
+    return out
+
+
 def gross_images(ex, ey, limit_px: float) -> np.ndarray:
-    """(looks, images) bool: the images of each look (errors ``ex``, ``ey``: (looks,
-    images), px; NaN for a lost image, never gross) whose error departs from the look's
-    median error by more than ``limit_px`` on either axis."""
-    out = np.zeros(np.shape(ex), dtype=bool)
-    for e in (np.asarray(ex, dtype=float), np.asarray(ey, dtype=float)):
-        if e.size == 0:
-            continue
-        med = np.nanmedian(e, axis=1, keepdims=True) if e.shape[1] else e
-        with np.errstate(invalid="ignore"):
-            out |= np.abs(e - med) > limit_px
+    """(looks, images) bool: in each look (errors ``ex``, ``ey``: (looks, images), px) the
+    one image that departs most from the line through the others' errors (``departures``,
+    the larger of the two axes'), when that departure is more than ``limit_px``.  One at
+    most a look (hold corrections are seconds apart); a look with a lost image (NaN) or
+    fewer than 3 images has none."""
+    ex, ey = np.asarray(ex, dtype=float), np.asarray(ey, dtype=float)
+    out = np.zeros(ex.shape, dtype=bool)
+    if ex.ndim != 2 or ex.shape[1] < 3 or ex.shape[0] == 0:
+        return out
+    whole = np.all(np.isfinite(ex) & np.isfinite(ey), axis=1)
+    d = np.maximum(np.abs(departures(np.nan_to_num(ex))), np.abs(departures(np.nan_to_num(ey))))
+    worst = np.argmax(d, axis=1)
+    rows = np.flatnonzero(whole & (d[np.arange(len(d)), worst] > limit_px))
+    out[rows, worst[rows]] = True
     return out
 
 

@@ -122,6 +122,14 @@ def joint_variance(J, Sx, Sy, G) -> np.ndarray:
     return G @ np.linalg.pinv(F) @ G.T
 
 
+def second_moments(e, f=None) -> np.ndarray:
+    """E[e e^T] about zero over the rows of ``e`` (looks, images), px^2 (an empty e gives
+    zeros); with ``f`` (looks,) or (looks, q), E[e f^T] instead."""
+    e = np.asarray(e, dtype=float)
+    f = e if f is None else np.asarray(f, dtype=float)
+    return e.T @ f / max(len(e), 1)
+
+
 def fast_variance(S) -> float:
     """The frame-to-frame part of a look's noise of second moments S, px^2: half the mean
     square of consecutive images' error differences (what a white-noise filter should be

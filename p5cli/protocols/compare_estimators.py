@@ -33,7 +33,7 @@ import numpy as np
 
 from ..estimation.bounds import crlb_circular, crlb_linear, FAMILIES, oracle_bound, prediction_only, rate_identified
 from ..estimation.gate import gross_images, MIN_IMAGES
-from ..estimation.gls import rms_interval
+from ..estimation.gls import rms_interval, second_moments
 from ..experiment import Context, Experiment, Input, Outcome
 from ..lazy import lazy_module
 from ..runner import UsageError
@@ -105,8 +105,7 @@ def look_moments(truth: pd.DataFrame, kind: str, gross_px: float) -> tuple[tuple
     noise = []
     for a in "xy":
         ea, fa = e[a][keep][clean], ef[a][keep][clean]
-        m = max(len(ea), 1)
-        noise.append((ea.T @ ea / m, ea.T @ fa / m, float(fa @ fa / m)))
+        noise.append((second_moments(ea), second_moments(ea, fa), float(second_moments(fa[:, None])[0, 0])))
     return noise[0], noise[1], int(clean.sum()), patterns
 
 

@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from ..calibration import Calibration
-from ..estimation.gate import gross_images, MIN_IMAGES
-from ..estimation.gls import fast_variance
+from ..estimation.gate import departures, gross_images, MIN_IMAGES
+from ..estimation.gls import fast_variance, second_moments
 from ..experiment import Context, Experiment, Outcome
 from ..kinematics import fk, home_joints
 from ..lazy import lazy_module
@@ -157,15 +157,15 @@ def errors(trials: pd.DataFrame, images: int, interval_s: float, kind: str, axis
 
 def gross_counts(trials: pd.DataFrame, images: int, interval_s: float, kind: str, motions, gross_px: float) -> dict:
     """How many of the looks (every image found) hold a gross image, how many gross images
-    they hold, the largest departure from its look's median error (px), and how many of
+    they hold, the largest departure from the line through its look's other images' errors
+    (``gate.departures``, px), and how many of
     the gross images were exposed within ``RING_S`` of a hold correction's start."""
     g = trials[(trials.images == images) & np.isclose(trials.interval_s, interval_s) & trials.motion.isin(motions)]
     whole = g.groupby(["motion", "burst"]).status.transform(lambda s: (s == "ok").all())
     g = g[whole.astype(bool)].sort_values(["motion", "burst", "image"])
     ex, ey = ((g[f"{kind}_{a}"] - g[f"true_{a}"]).to_numpy().reshape(-1, int(images)) for a in "xy")
     flags = gross_images(ex, ey, gross_px)
-    dev = np.maximum(np.abs(ex - np.median(ex, axis=1, keepdims=True)),
-                     np.abs(ey - np.median(ey, axis=1, keepdims=True))) if ex.size else np.zeros((0, 0))
+    dev = np.maximum(np.abs(departures(ex)), np.abs(departures(ey))) if ex.size else np.zeros((0, 0))
     since = g.since_correction_s.to_numpy(dtype=float).reshape(-1, int(images))
     with np.errstate(invalid="ignore"):
         jolted = int(np.sum(flags & (since <= RING_S)))
@@ -182,7 +182,7 @@ def covariance_table(trials: pd.DataFrame, looks, gross_px: float) -> pd.DataFra
         for kind in CENTRES:
             for axis in "xy":
                 e = errors(trials, images, interval, kind, axis, gross_px=gross_px)
-                S = e.T @ e / max(len(e), 1)
+                S = second_moments(e)
                 for i in range(int(images)):
                     for j in range(int(images)):
                         lines.append({"look": look_label(images, interval), "images": int(images),
@@ -226,7 +226,7 @@ def summarise_noise(trials: pd.DataFrame, looks, gross_px: float) -> pd.DataFram
                         "looks": len(e["x"]), **gross_counts(trials, images, interval, kind, motions, gross_px)}
                 for axis in "xy":
                     ea = e[axis]
-                    S = ea.T @ ea / len(ea)
+                    S = second_moments(ea)
                     first, last = ea[:, 0], ea[:, -1]
                     corr = float(np.corrcoef(first, last)[0, 1]) if len(ea) > 2 and first.std() > 0 and \
                         last.std() > 0 else math.nan

@@ -24,6 +24,8 @@ class Calculation:
     status: str                     # "ok", "lost" or "unreachable"
     branch: str                     # "estimate", "catch-up", "catch-up hold" or "truth" ("" when lost)
     pbuf: list | None               # the listing's INTEGER zoomed centres (None off the listing's path)
+    found: list | None = None       # the fractional full-frame px centres it found, None per lost image (None on the
+                                    # listing's path, which finds only its INTEGER ones)
 
 
 @dataclass

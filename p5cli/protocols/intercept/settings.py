@@ -91,7 +91,7 @@ class LookSettings:
                                     # "independent": every trial on a plant of its own from home, PREV = home
     select_ratio: float = 10.0      # the selector's likelihood-ratio threshold (the TOML gives the reason)
     gate_chi2: float = 25.0         # every fitted predictor's validation gate for one gross image, chi-square drop
-    gross_px: float = 3.0           # an image whose error departs from its look's median by more is gross (the
+    gross_px: float = 3.0           # an image off the line through its look's other images' errors by more is gross (the
                                     # noise's measurement and the bound's oracle; the TOML gives the reason)
     imm_accel_px_s2: float = 0.5    # the IMM's models' white acceleration, px/s^2 (the TOML gives the reasons)
     imm_turn_std: float = 0.01      # the IMM's turn-rate random walk, rad/s per sqrt(s)

@@ -89,7 +89,7 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
     the arm already is: it stays); pbuf the listing's INTEGER centres (None off the
     listing's path): a ``Calculation``."""
     look = task.settings
-    pbuf = None
+    pbuf = obs = None
     if listing_path(task):
         pbuf = [crosshairs_centre(f.binary, integer=True) for f in frames]
         if any(c is None for c in pbuf):
@@ -103,12 +103,9 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
             target, _prev = catch_up(target, prev)
             branch = "catch-up hold" if np.array_equal(target, here) else "catch-up"
     else:
-        branch, obs = "estimate", []
-        for f in frames:
-            c = centre_px(f)
-            if c is None:
-                return Calculation(None, None, None, "lost", "", pbuf)
-            obs.append(c)
+        branch, obs = "estimate", [centre_px(f) for f in frames]
+        if any(c is None for c in obs):
+            return Calculation(None, None, None, "lost", "", pbuf, obs)
         t = np.array([f.t_s for f in frames]) - frames[-1].t_s
         predictor = make_predictor(look.estimator, sigma_px=look.sigma_px, dt_s=look.interval_s,
                                    noise=look.noise_px2, select=look.select_ratio, gate=look.gate_chi2,
@@ -120,8 +117,8 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
     try:
         q = working_joints(*target)
     except UnreachableError:
-        return Calculation(None, pred, target, "unreachable", branch, pbuf)
-    return Calculation(q, pred, target, "ok", branch, pbuf)
+        return Calculation(None, pred, target, "unreachable", branch, pbuf, obs)
+    return Calculation(q, pred, target, "ok", branch, pbuf, obs)
 
 
 def truth_calculation(target_motion, t_s: float, cal: Calibration, T_base_link5) -> Calculation:
@@ -154,15 +151,27 @@ def look_images(plant: Plant, look: LookSettings, given: list | None = None) -> 
     return frames, clean
 
 
-def look_errors(frames, cal: Calibration, T_base_link5, target_motion) -> dict:
-    """Each look image's centre minus the px the calibration maps onto the object's true
-    place at its exposure (full-frame px), fractional and the listing's INTEGER centres,
-    as ``LookOutcome``'s space-separated ``look_err_*`` strings ("nan" for a lost image)."""
+def look_centres(frames, integer=None, fractional=None) -> tuple[list, list]:
+    """The look's centres of both kinds, each image's found once: the listing's INTEGER
+    zoomed ones (``integer``, the listing's pbuf when the calculation found them) and the
+    fractional full-frame px ones (``fractional``, when it found those); None per lost
+    image."""
+    if integer is None:
+        integer = [crosshairs_centre(f.binary, integer=True) for f in frames]
+    if fractional is None:
+        fractional = [centre_px(f) for f in frames]
+    return list(integer), list(fractional)
+
+
+def look_errors(frames, integer, fractional, cal: Calibration, T_base_link5, target_motion) -> dict:
+    """Each look image's centre (``look_centres``: INTEGER zoomed, fractional full-frame px)
+    minus the px the calibration maps onto the object's true place at its exposure
+    (full-frame px), fractional and the listing's INTEGER centres, as ``LookOutcome``'s
+    space-separated ``look_err_*`` strings ("nan" for a lost image)."""
     out = {k: [] for k in ("look_err_x", "look_err_y", "look_err_int_x", "look_err_int_y")}
-    for f in frames:
+    for f, ci, cf in zip(frames, integer, fractional):
         true = cal.pixel_of(target_motion.xy_cm(f.t_s), T_base_link5)
-        for suffix, integer in (("", False), ("_int", True)):
-            c = centre_px(f, integer=integer)
+        for suffix, c in (("", cf), ("_int", None if ci is None else zoomed_to_centred(np.array(ci, dtype=float)))):
             e = (math.nan, math.nan) if c is None else (float(c[0] - true[0]), float(c[1] - true[1]))
             out[f"look_err{suffix}_x"].append(e[0])
             out[f"look_err{suffix}_y"].append(e[1])
@@ -190,7 +199,8 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     calc = (truth_calculation(target_motion, t3 + task.horizon_s, cal, T05) if look.estimator == ORACLE
             else calculate(frames, cal, T05, task, prev_xy_cm))
     calc_wall_s = time.perf_counter() - t_wall
-    d = look_differences(frames if calc.pbuf is None else None, calc.pbuf)
+    integer, fractional = look_centres(frames, calc.pbuf, calc.found)
+    d = look_differences(integer)
     latency = calc_wall_s if look.latency_s == "measured" else float(look.latency_s)
     plant.step(latency)
     # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
@@ -211,7 +221,7 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
         target_x_cm=target[0] if target is not None else math.nan,
         target_y_cm=target[1] if target is not None else math.nan,
         hold=False, move_s=math.nan, settled=False, branch=calc.branch, **d,
-        prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]), **look_errors(frames, cal, T05, target_motion))
+        prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]), **look_errors(frames, integer, fractional, cal, T05, target_motion))
     if calc.status != "ok":
         return out, seen
     out.prev_x_cm, out.prev_y_cm = float(target[0]), float(target[1])  # UPDATE PREV VALUES: where the arm is sent
@@ -223,15 +233,12 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     return out, seen
 
 
-def look_differences(frames, centres=None) -> dict:
-    """The look's INTEGER cross-hairs centres (zoomed px, the listing's) as the estimator
-    sees them: ``d2_x``, ``d2_y``, the second difference c_last - 2 c_mid + c_first of the
-    last three images (non-zero: an "event", which the thesis's estimator multiplies by
-    T/dT), and ``d13_x``, ``d13_y``, the displacement from the first image to the last;
-    NaN when a frame lost the disk.  ``centres``: those centres already found (the
-    listing's pbuf), else they are found in ``frames``."""
-    if centres is None:
-        centres = [crosshairs_centre(f.binary, integer=True) for f in frames[-3:]]
+def look_differences(centres) -> dict:
+    """The look's INTEGER cross-hairs centres (zoomed px, the listing's; ``look_centres``)
+    as the estimator sees them: ``d2_x``, ``d2_y``, the second difference
+    c_last - 2 c_mid + c_first of the last three images (non-zero: an "event", which the
+    thesis's estimator multiplies by T/dT), and ``d13_x``, ``d13_y``, the displacement from
+    the first image to the last; NaN when a frame lost the disk."""
     cs = list(centres)[-3:]
     if len(cs) < 3 or any(c is None for c in cs):
         return {"d2_x": math.nan, "d2_y": math.nan, "d13_x": math.nan, "d13_y": math.nan}

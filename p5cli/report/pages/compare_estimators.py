@@ -57,7 +57,8 @@ class CompareEstimatorsPage(Page):
             "place, and the final error of the same trial with the arm sent to that place (`truth`). The white-"
             f"noise bound of Table 4.1's scatter is {_span(t.bound_white / t.bound_pred.where(t.bound_pred > 0))} "
             "times this one: most of a look's error is common to its images (where the settle left the arm), "
-            "which moves a prediction once rather than every velocity estimate.",
+            "which moves a prediction once rather than every velocity estimate."
+            + _gross(t),
             f"The prediction's own error: {len(beaten)} of {len(valid)} cells with a bound beat it beyond their "
             f"95% interval{_which(beaten)}; the best predictor of a cell is within {num(best.max())} times the "
             f"bound ({_span(best)} over the {len(best)} cells). The final error (RMS over the trials the final "
@@ -82,6 +83,21 @@ class CompareEstimatorsPage(Page):
                 parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio)} times "
                              f"(worst {ratio.idxmax()}).")
         return " ".join(parts)
+
+
+def _gross(t: pd.DataFrame) -> str:
+    """What the bound's oracle left out: the trials whose look held a gross image."""
+    if "gross_looks" not in t:
+        return ""
+    g = t[(t.estimator == ORACLE) & (t.gross_looks > 0)]
+    if g.empty:
+        return (" No trial's look held a gross image (a jolt of the camera mount after a hold correction, "
+                "docs/experiments.md).")
+    return (f" {int(g.gross_looks.sum())} of the truth branch's {int(t[t.estimator == ORACLE].trials.sum())} looks "
+            "held a gross image (a jolt of the camera mount after a hold correction, docs/experiments.md: "
+            + ", ".join(f"{int(r.gross_looks)} in {r.col}" for r in g.itertuples())
+            + "); the bound is an oracle's that leaves them out, and every fitted predictor has a gate that "
+              "looks for one in a look of 6 images or more.")
 
 
 def _span(v) -> str:

@@ -41,11 +41,11 @@ class LookNoisePage(Page):
             parts.append(f"{int(line.gross_looks)} of {looks} moving {images}-image looks"
                          + (f" and {int(still.gross_looks)} of {int(still.looks + still.gross_looks)} still ones"
                             if still is not None else "")
-                         + (f" (largest {num(line.gross_max_px)} px off its look's median; "
+                         + (f" (largest {num(line.gross_max_px)} px off the line through its look's other images; "
                             f"{int(line.gross_after_correction)} of the moving looks' {int(line.gross_images)} gross "
                             "images exposed within 0.3 s of a hold correction's start)" if line.gross_looks else ""))
-        return text + (" Looks holding a gross image (one whose error departs from its look's median by more than "
-                       "intercept.toml's gross_px): " + "; ".join(parts) + ". The mechanism: a held joint that creeps "
+        return text + (" Looks holding a gross image (one whose error departs from the line through its look's other "
+                       "images' errors by more than intercept.toml's gross_px): " + "; ".join(parts) + ". The mechanism: a held joint that creeps "
                        "out of its tolerance is driven back at the ratio law's full speed, and the jolt rings the "
                        "compliant camera mount for a few tenths of a second (docs/experiments.md). Where a look has "
                        "6 images or more the predictors' gate leaves one out, the moments the selector and the IMM "
