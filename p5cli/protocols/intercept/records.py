@@ -58,6 +58,8 @@ class LookOutcome:
     look_err_y: str = ""            # then, fractional centres (full-frame px, space-separated, first image first;
     look_err_int_x: str = ""        # "nan" where the image lost the disk) and the listing's INTEGER ones: the noise
     look_err_int_y: str = ""        # inside the look, against which compare-estimators' bound is computed
+    look_correction: bool = False   # a hold correction of the drive began during the look (the CAMAC's own record:
+                                    # its jolt and step of the held pose are the look's gross errors, p5 look-noise)
 
 
 @dataclass(frozen=True)
@@ -66,9 +68,10 @@ class InterceptRecord:
     seed, the final error err = object centre minus the laser's calibrated pixel
     (full-frame px), the look's settings, ``LookOutcome``'s fields but the image times,
     the final snap's time, the first image's, where the object ended, the trial's sim
-    seconds and whether it was late (an ok trial whose calculation and move outlasted the
+    seconds, whether it was late (an ok trial whose calculation and move outlasted the
     horizon: its error is measured, at a later time than predicted, and in the statistics,
-    as the thesis's program would have tabulated it)."""
+    as the thesis's program would have tabulated it) and whether a hold correction of the
+    drive began during its look."""
 
     row: str
     trial: int
@@ -112,6 +115,7 @@ class InterceptRecord:
     object_y_cm: float = NAN
     sim_s: float = NAN
     late: bool = False  # an ok trial whose final snap came more than a frame after t3 + horizon
+    look_correction: bool = False  # a hold correction began during the look (``LookOutcome``)
 
 
 @dataclass(frozen=True)

@@ -192,8 +192,10 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
     plant.step(look.settle_s)
     target_motion = draw_motion(spec, task.motion, rng, look.start_box_cm, plant.now)
     plant.place_object(target_motion)
+    before = len(plant.drive.correction_starts)
     frames, seen = look_images(plant, look, look_frames)
     t3 = frames[-1].t_s
+    corrected = len(plant.drive.correction_starts) > before  # the CAMAC drove a held joint back during the look
     T05 = fk(q_home)  # the pose the program commanded
     t_wall = time.perf_counter()
     calc = (truth_calculation(target_motion, t3 + task.horizon_s, cal, T05) if look.estimator == ORACLE
@@ -221,7 +223,8 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
         target_x_cm=target[0] if target is not None else math.nan,
         target_y_cm=target[1] if target is not None else math.nan,
         hold=False, move_s=math.nan, settled=False, branch=calc.branch, **d,
-        prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]), **look_errors(frames, integer, fractional, cal, T05, target_motion))
+        prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]),
+        **look_errors(frames, integer, fractional, cal, T05, target_motion), look_correction=corrected)
     if calc.status != "ok":
         return out, seen
     out.prev_x_cm, out.prev_y_cm = float(target[0]), float(target[1])  # UPDATE PREV VALUES: where the arm is sent
