@@ -1,11 +1,13 @@
 """The fixed training set the selector's level and the IMM's settings were chosen on
 (intercept.toml): synthetic lines and circles of the plant's own speeds, radius and rate,
 each look's errors drawn from a look-noise run's measured errors of moving looks
-(``p5 look-noise``), a fixed seed.  Prints, per look, horizon and motion, the RMS prediction error of the fixed
+(``p5 look-noise``; gross images and all, as trials meet them), a fixed seed; the
+predictors told the moments of the looks without a gross image and gated as
+compare-estimators runs them.  Prints, per look, horizon and motion, the RMS prediction error of the fixed
 models, the selector and the IMM at each IMM setting of the grid, beside the best fixed
 model.  compare-estimators' trials, never seen here, are the judge.
 
-    .venv/bin/python scripts/tune_predictors.py [LOOK_NOISE_DIR] [--looks N] [--grid]
+    .venv/bin/python scripts/tune_predictors.py [LOOK_NOISE_DIR] [--looks N] [--seed S] [--grid imm|select|both]
 """
 
 from __future__ import annotations
@@ -64,11 +66,19 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, T: float, nam
     return out
 
 
+#: The IMM settings the grid ranges over (8-image looks, where its choice matters).
+GRID = {"accel_std": (0.1, 0.5, 2.0), "start_cv": (0.8, 0.95), "turn_prior_std": (0.05, 0.2), "switch": (0.01, 0.05)}
+#: The selector's likelihood-ratio thresholds the sweep ranges over.
+RATIOS = (6.0, 10.0, 14.0, 20.0, 25.0, 30.0, 40.0, 50.0)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folder", nargs="?", default="results/look-noise", help="a p5 look-noise run")
-    ap.add_argument("--looks", type=int, default=80, help="synthetic looks per motion (default 80)")
-    ap.add_argument("--grid", action="store_true", help="also the IMM's grid of settings")
+    ap.add_argument("--looks", type=int, default=200, help="synthetic looks per motion (default 200)")
+    ap.add_argument("--seed", type=int, default=5, help="the training set's seed (default 5)")
+    ap.add_argument("--grid", choices=("imm", "select", "both"), help="also the IMM's grid of settings, the "
+                    "selector's thresholds, or both")
     args = ap.parse_args()
     trials = pd.read_csv(Path(args.folder) / "trials.csv")
     shapes = trials[["images", "interval_s"]].drop_duplicates().itertuples(index=False)
@@ -76,19 +86,37 @@ def main() -> None:
     cov = covariance_table(trials, [(int(i), float(dt)) for i, dt in shapes], look.gross_px)
     imm = {"accel_std": look.imm_accel_px_s2, "turn_std": look.imm_turn_std, "switch": look.imm_switch,
            "start_cv": look.imm_start_cv, "turn_prior_std": look.imm_turn_prior_std}
+    fixed = {}
     for images, T in ((3, 3.0), (3, 9.0), (8, 3.0), (8, 9.0)):
         names = ["cv", "ca", "circle", "imm"] + (["select"] if images >= 5 else [])
-        res = evaluate(trials, cov, images, T, names, args.looks, select=look.select_ratio, gate=look.gate_chi2, imm=imm)
+        res = evaluate(trials, cov, images, T, names, args.looks, args.seed, select=look.select_ratio,
+                       gate=look.gate_chi2, imm=imm)
+        fixed[(images, T)] = {m: min(d[n] for n in ("cv", "ca", "circle")) for m, d in res.items()}
         for motion, d in res.items():
-            best = min(d[n] for n in ("cv", "ca", "circle"))
+            best = fixed[(images, T)][motion]
             print(f"{images} images T={T:g} {motion:<9} " + " ".join(f"{n} {d[n]:6.1f}" for n in names)
-                  + f"  (imm / best fixed {d['imm'] / best:.2f})")
-        if args.grid:
-            for acc, start, prior in itertools.product((0.1, 0.5, 2.0), (0.5, 0.8, 0.95), (0.05, 0.2)):
-                grid = dict(imm, accel_std=acc, start_cv=start, turn_prior_std=prior)
-                d = evaluate(trials, cov, images, T, ["imm"], args.looks, gate=look.gate_chi2, imm=grid)
-                worst = max(d[m]["imm"] / min(res[m][n] for n in ("cv", "ca", "circle")) for m in MOTIONS)
-                print(f"   imm accel {acc:g} start_cv {start:g} turn prior {prior:g}: worst / best fixed {worst:.2f}")
+                  + f"  (imm / best fixed {d['imm'] / best:.2f}"
+                  + (f", select / best fixed {d['select'] / best:.2f})" if "select" in d else ")"))
+    if not args.grid:
+        return
+    long_looks = [(8, 3.0), (8, 9.0)]
+
+    def ratios(name, **kwargs) -> list[float]:
+        out = []
+        for images, T in long_looks:
+            d = evaluate(trials, cov, images, T, [name], args.looks, args.seed, gate=look.gate_chi2, **kwargs)
+            out += [d[m][name] / fixed[(images, T)][m] for m in MOTIONS]
+        return out
+
+    print("/ best fixed at 8 images, T = 3 then 9 s, each: " + ", ".join(MOTIONS))
+    for values in itertools.product(*GRID.values()) if args.grid in ("imm", "both") else ():
+        setting = dict(zip(GRID, values))
+        r = ratios("imm", imm=dict(imm, **setting))
+        print("imm " + " ".join(f"{k} {v:g}" for k, v in setting.items()) + f": worst {max(r):.2f} ("
+              + " ".join(f"{v:.2f}" for v in r) + ")", flush=True)
+    for ratio in RATIOS if args.grid in ("select", "both") else ():
+        r = ratios("select", select=ratio)
+        print(f"select ratio {ratio:g}: worst {max(r):.2f} (" + " ".join(f"{v:.2f}" for v in r) + ")", flush=True)
 
 
 if __name__ == "__main__":

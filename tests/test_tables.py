@@ -262,6 +262,19 @@ def test_no_committed_predictor_beats_its_bound_beyond_its_interval():
     assert (pred.bound_white > pred.bound_pred).mean() > 0.5
 
 
+def test_committed_gross_images_follow_hold_corrections():
+    """The committed look-noise run: the gross images it counts are the mount's jolts after a
+    hold correction (most exposed within its ring of a correction's start), 8-image looks
+    hold some and 3-image looks none, and the moments covariance.csv gives are of the
+    looks without one (fewer looks than were taken where some held one)."""
+    s = pd.read_csv(REFERENCE / "look-noise" / "summary.csv").set_index("row")
+    long_, short = s.loc["fractional 8 images 0.25 s moving"], s.loc["fractional 3 images 0.25 s moving"]
+    assert long_.gross_images > 0 and long_.gross_after_correction >= 0.8 * long_.gross_images
+    assert short.gross_images == 0 and short.gross_max_px == 0
+    cov = pd.read_csv(REFERENCE / "look-noise" / "covariance.csv")
+    assert set(cov[(cov.images == 8) & (cov.centre == "fractional")].looks) == {long_.looks}
+
+
 def test_quick_grasp_runs_every_phase(quick_results):
     t = _read(quick_results, "grasp", "trials.csv")
     assert set(t.target) == {"static", "linear", "circular", "bar"}

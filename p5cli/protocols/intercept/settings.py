@@ -89,7 +89,7 @@ class LookSettings:
                                                          "linear blocks)")
     loops: str = "chain"            # "chain": a row's loops in order on one plant, PREV carried (the thesis's run);
                                     # "independent": every trial on a plant of its own from home, PREV = home
-    select_ratio: float = 10.0      # the selector's likelihood-ratio threshold (the TOML gives the reason)
+    select_ratio: float = 25.0      # the selector's likelihood-ratio threshold (the TOML gives the reason)
     gate_chi2: float = 25.0         # every fitted predictor's validation gate for one gross image, chi-square drop
     gross_px: float = 3.0           # an image off the line through its look's other images' errors by more is gross (the
                                     # noise's measurement and the bound's oracle; the TOML gives the reason)

@@ -11,6 +11,7 @@ from ...protocols.intercept import ORACLE
 from ..format import fmt, num
 from .base import Page, page
 
+np = lazy_module("numpy", __name__, "np")
 pd = lazy_module("pandas", __name__, "pd")
 
 #: The fixed models a selector or the IMM chooses among (their best is what they are held to).
@@ -76,13 +77,44 @@ class CompareEstimatorsPage(Page):
                          "fit that falls back to a line when its radius is implausible mixes the families, which no "
                          f"single family's bound bounds): {len(below)} of {len(notes)} predictors lie below it, "
                          f"{len(beyond)} beyond their interval{_which(beyond)}.")
+        trials = pd.read_csv(folder / "trials.csv") if (folder / "trials.csv").exists() else None
         for name in ("select", "imm"):
             g = pred[pred.estimator == name].set_index("col")
             if len(g):
                 ratio = g.pred_rms / best_fixed.reindex(g.index)
                 parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio)} times "
-                             f"(worst {ratio.idxmax()}).")
+                             f"(worst {ratio.idxmax()})." + _misses(name, ratio, fixed, trials))
         return " ".join(parts)
+
+
+def _misses(name: str, ratio: pd.Series, fixed: pd.DataFrame, trials) -> str:
+    """Where ``name`` is beyond 1.1 times the best fixed model: its worst trial in each such
+    cell (the largest excess of its miss over that model's in the same trial) and whether
+    a hold correction began during that trial's look."""
+    over = ratio[ratio > 1.1]
+    if trials is None or over.empty or "look_correction" not in trials:
+        return ""
+    trials = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y),
+                           motion_name=[f"{m}-{a}" if isinstance(a, str) and a else m
+                                        for m, a in zip(trials.motion, trials.axis)])
+    worst = []
+    for col in over.index:
+        best = fixed[fixed.col == col].sort_values("pred_rms").iloc[0]
+        cell = trials[(trials.motion_name == best.motion) & (trials.horizon == best.horizon)
+                      & (trials.images == best.images)]
+        p = cell.pivot_table(index="trial", columns="estimator", values="miss")
+        c = cell.drop_duplicates("trial").set_index("trial").look_correction
+        if name not in p or best.estimator not in p:
+            continue
+        k = (p[name] - p[best.estimator]).idxmax()
+        worst.append((col, float(p.at[k, name]), float(p.at[k, best.estimator]), bool(c.get(k, False))))
+    if not worst:
+        return ""
+    held = sum(w[3] for w in worst)
+    return (f" Beyond 1.1 in {len(worst)} cells; the worst trial of each ("
+            + "; ".join(f"{col}: {num(a)} px against {num(b)}" for col, a, b, _ in worst)
+            + f") had a hold correction begin during its look in {held} of {len(worst)} (a correction's jolt and "
+              "the step it gives the held pose bend a look's centres, docs/experiments.md).")
 
 
 def _gross(t: pd.DataFrame) -> str:
