@@ -3,6 +3,7 @@ from the run's files."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ...lazy import lazy_module
@@ -62,7 +63,7 @@ class CompareEstimatorsPage(Page):
             + _gross(t),
             f"The prediction's own error: {len(beaten)} of {len(valid)} cells with a bound beat it beyond their "
             f"95% interval{_which(beaten)}; the best predictor of a cell is within {num(best.max())} times the "
-            f"bound ({_span(best)} over the {len(best)} cells). The final error (RMS over the trials the final "
+            f"bound ({_span(best)} over the {len(best)} cells)." + _sampled(t, best, root) + " The final error (RMS over the trials the final "
             f"snap measured, against the bound with the arm's and the snap's own error, what their look shares "
             f"of it taken off): {len(final_beaten)} of {len(final)} cells beat it beyond their interval"
             f"{_which(final_beaten)}; {len(pred) - len(pred[pred.efficiency.notna()])} cells have a final snap that "
@@ -85,6 +86,36 @@ class CompareEstimatorsPage(Page):
                 parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio)} times "
                              f"(worst {ratio.idxmax()})." + _misses(name, ratio, fixed, trials))
         return " ".join(parts)
+
+
+def _sampled(t: pd.DataFrame, best: pd.Series, root: Path) -> str:
+    """For the cell whose best predictor is furthest from its bound, when it is a line: the
+    same family's bound under the look-noise run's moments (many looks, none of this
+    cell's), beside the cell's own (its few trials' moments, to which the kriging weights
+    are fitted, so the bound they give is low by the sample's own chance)."""
+    from ...estimation.bounds import look_bound, prediction_only
+    from ...protocols.look_noise import noise_matrices
+
+    col = best.idxmax()
+    cell = t[(t.col == col) & (t.centres == "fractional")]
+    cov_file = root / "look-noise" / "covariance.csv"
+    if cell.empty or not cov_file.exists() or not cell.motion.iloc[0].startswith("linear"):
+        return ""
+    r = cell.iloc[0]
+    try:
+        Sx, Sy = noise_matrices(pd.read_csv(cov_file), int(r.images), float(r.interval), "fractional")
+    except KeyError:
+        return ""
+    n = int(r.images)
+    t_img = np.arange(n) * (r.look_s / max(n - 1, 1)) - r.look_s
+    other = look_bound(r.motion, t_img, float(r.horizon), prediction_only(Sx), prediction_only(Sy),
+                       families=(r.bound_family,))
+    looks = int(pd.read_csv(cov_file).query("images == @n and centre == 'fractional'").looks.iloc[0])
+    return (f" Furthest is {col} ({num(best.max())}): its bound comes from the moments of its own "
+            f"{int(r.moments_from)} trials' looks ({n} x {n} of them), to which the bound's weights are fitted, and "
+            f"is low by that sample's chance; under the look-noise run's moments ({looks} looks) the same family's "
+            f"bound is {num(math.sqrt(other['mse']))} px, against which the best predictor's "
+            f"{num(best.max() * r.bound_pred)} px is {num(best.max() * r.bound_pred / math.sqrt(other['mse']))} times.")
 
 
 def _misses(name: str, ratio: pd.Series, fixed: pd.DataFrame, trials) -> str:
