@@ -303,8 +303,15 @@ def test_quick_run_repeats_the_committed_trials(quick_results, name):
     q = _read(quick_results, name, "trials.csv")
     r = _read(REFERENCE, name, "trials.csv")
     if name == "compare-estimators":  # select and imm are told the look-noise run's moments, which a quick
-        told = ["select", "imm"]      # reproduction measures from fewer looks: their trials differ by design
-        q, r = q[~q.estimator.isin(told)], r[~r.estimator.isin(told)]
+        # reproduction measures from fewer looks, and so is every fitted predictor's gate on a look long enough
+        # for it: those trials differ by design
+        from p5cli.estimation.gate import MIN_IMAGES
+        from p5cli.estimation.predictors import GATED
+
+        def told(t):
+            return t.estimator.isin(["select", "imm"]) | (t.estimator.isin(GATED) & (t.images >= MIN_IMAGES))
+
+        q, r = q[~told(q)], r[~told(r)]
     assert list(q.columns) == list(r.columns)
     m = q.merge(r, on=keys, how="left", suffixes=("", "_ref"), indicator=True)
     assert (m._merge == "both").all(), f"{(m._merge != 'both').sum()} quick trials are not in the reference"

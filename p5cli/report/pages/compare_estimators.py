@@ -63,7 +63,8 @@ class CompareEstimatorsPage(Page):
             + _gross(t),
             f"The prediction's own error: {len(beaten)} of {len(valid)} cells with a bound beat it beyond their "
             f"95% interval{_which(beaten)}; the best predictor of a cell is within {num(best.max())} times the "
-            f"bound ({_span(best)} over the {len(best)} cells)." + _sampled(t, best, root) + " The final error (RMS over the trials the final "
+            f"bound ({_span(best)} over the {len(best)} cells)." + _sampled(exp, t, best, root)
+            + " The final error (RMS over the trials the final "
             f"snap measured, against the bound with the arm's and the snap's own error, what their look shares "
             f"of it taken off): {len(final_beaten)} of {len(final)} cells beat it beyond their interval"
             f"{_which(final_beaten)}; {len(pred) - len(pred[pred.efficiency.notna()])} cells have a final snap that "
@@ -88,7 +89,7 @@ class CompareEstimatorsPage(Page):
         return " ".join(parts)
 
 
-def _sampled(t: pd.DataFrame, best: pd.Series, root: Path) -> str:
+def _sampled(exp, t: pd.DataFrame, best: pd.Series, root: Path) -> str:
     """For the cell whose best predictor is furthest from its bound, when it is a line: the
     same family's bound under the look-noise run's moments (many looks, none of this
     cell's), beside the cell's own (its few trials' moments, to which the kriging weights
@@ -96,9 +97,13 @@ def _sampled(t: pd.DataFrame, best: pd.Series, root: Path) -> str:
     from ...estimation.bounds import look_bound, prediction_only
     from ...protocols.look_noise import noise_matrices
 
+    best = best.dropna()
+    noise = next((i for i in exp.inputs if "covariance.csv" in i.files), None)  # the look-noise run it reads
+    if best.empty or noise is None:
+        return ""
     col = best.idxmax()
     cell = t[(t.col == col) & (t.centres == "fractional")]
-    cov_file = root / "look-noise" / "covariance.csv"
+    cov_file = root / noise.experiment / "covariance.csv"
     if cell.empty or not cov_file.exists() or not cell.motion.iloc[0].startswith("linear"):
         return ""
     r = cell.iloc[0]
@@ -135,9 +140,10 @@ def _misses(name: str, ratio: pd.Series, fixed: pd.DataFrame, trials) -> str:
                       & (trials.images == best.images)]
         p = cell.pivot_table(index="trial", columns="estimator", values="miss")
         c = cell.drop_duplicates("trial").set_index("trial").look_correction
-        if name not in p or best.estimator not in p:
+        excess = (p[name] - p[best.estimator]).dropna() if name in p and best.estimator in p else pd.Series()
+        if excess.empty:
             continue
-        k = (p[name] - p[best.estimator]).idxmax()
+        k = excess.idxmax()
         worst.append((col, float(p.at[k, name]), float(p.at[k, best.estimator]), bool(c.get(k, False))))
     if not worst:
         return ""
