@@ -69,3 +69,37 @@ def test_the_moments_are_those_of_the_errors(still):
     assert s.loc["fractional 8 images 0.25 s still"].looks + s.loc["fractional 8 images 0.25 s still"].gross_looks == 6
     with pytest.raises(KeyError, match="it holds"):
         noise_matrices(cov, 5, 0.25, "fractional")
+
+
+def test_the_committed_run_s_largest_gross_image_replays_as_a_hold_correction_s_jolt():
+    """The committed look-noise run's worst gross image, replayed from its seed on the run's
+    plant and calibration: the same centres come back, the drive began a hold correction
+    within the mount's ring before that image's exposure, and the images before it are on
+    their look's line (the centre finder is not at fault: the camera was tilted)."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from p5cli.estimation.gate import departures
+    from p5cli.experiment import Context
+    from p5cli.plant import load_spec
+    from p5cli.protocols import EXPERIMENTS
+    from p5cli.protocols.look_noise import RING_S, noise_look
+
+    ref = Path(__file__).resolve().parents[1] / "results"
+    trials = pd.read_csv(ref / "look-noise" / "trials.csv")
+    g = trials[trials.images == 8].assign(ex=lambda d: d.fractional_x - d.true_x)
+    dev = g.groupby(["motion", "burst"]).ex.apply(lambda e: np.abs(departures(e.to_numpy()[None])).max())
+    motion, burst = dev.idxmax()
+    look = g[(g.motion == motion) & (g.burst == burst)].sort_values("image")
+    exp = EXPERIMENTS["look-noise"]
+    spec = load_spec()
+    cal = load_calibration(ref / "calibration" / "calibration.json", spec)
+    ctx = Context(spec, 0, exp.default_settings(spec=spec), cal, {})
+    task = next(t for t in exp.tasks(ctx) if (t.motion, t.burst, t.look.images) == (motion, burst, 8))
+    rows = noise_look(replace(task, seed=int(look.seed.iloc[0])))["rows"]
+    again = pd.DataFrame(rows)
+    assert np.allclose(again.fractional_x, look.fractional_x) and np.allclose(again.fractional_y, look.fractional_y)
+    k = int(np.argmax(np.abs(departures(look.ex.to_numpy()[None]))[0]))
+    assert dev.max() > 10 and 0 <= again.since_correction_s.iloc[k] <= RING_S
+    before = look.ex.to_numpy()[:k]
+    assert len(before) < 3 or np.abs(departures(before[None])).max() < 1.5

@@ -275,6 +275,27 @@ def test_committed_gross_images_follow_hold_corrections():
     assert set(cov[(cov.images == 8) & (cov.centre == "fractional")].looks) == {long_.looks}
 
 
+def test_committed_trials_gross_looks_held_a_hold_correction():
+    """In the committed compare-estimators trials (held out from look-noise), every look with a
+    gross image (``gate.gross_images`` on the records' look errors, intercept.toml's gross_px)
+    is one during which the drive began a hold correction (``look_correction``, the CAMAC's own
+    record), and 3-image looks hold neither."""
+    from p5cli.estimation.gate import gross_images
+    from p5cli.protocols.intercept import LookSettings
+    from p5cli.settings import load_settings
+
+    t = pd.read_csv(REFERENCE / "compare-estimators" / "trials.csv")
+    truth = t[(t.estimator == "truth") & (t.status == "ok")]
+    gross_px = load_settings(LookSettings, "intercept").gross_px
+    for images, g in truth.groupby("images"):
+        ex, ey = ([np.array(v.split(), dtype=float) for v in g[f"look_err_{a}"]] for a in "xy")
+        gross = gross_images(np.array(ex), np.array(ey), gross_px).any(axis=1)
+        if images == 3:
+            assert not gross.any() and not g.look_correction.any()
+        else:
+            assert gross.sum() > 0 and (gross <= g.look_correction.to_numpy()).all()
+
+
 def test_quick_grasp_runs_every_phase(quick_results):
     t = _read(quick_results, "grasp", "trials.csv")
     assert set(t.target) == {"static", "linear", "circular", "bar"}
