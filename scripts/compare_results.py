@@ -5,8 +5,9 @@
 
 ``OLD`` and ``NEW`` are folders like results/ (e.g. a `git worktree` of the committed
 reference and a fresh `make reproduce`).  Prints one line per CSV: ``same``, ``same but
-wall-clock columns``, or the columns that differ with how many rows; exits 1 when any
-trials.csv differs beyond the wall clock.
+wall-clock columns``, or the columns that differ with how many rows, each with the columns
+NEW adds (compared on OLD's columns); exits 1 when any trials.csv differs beyond the wall
+clock or lost a column or a row.
 """
 
 from __future__ import annotations
@@ -30,19 +31,22 @@ def compare(old: Path, new: Path) -> tuple[list[str], bool]:
             ok = ok and f.name != "trials.csv"
             continue
         a, b = pd.read_csv(old / f), pd.read_csv(g)
-        if list(a.columns) != list(b.columns) or len(a) != len(b):
+        added = [c for c in b.columns if c not in a.columns]
+        if len(a) != len(b) or any(c not in b.columns for c in a.columns):
             lines.append(f"{f}: shape differs ({a.shape} vs {b.shape})")
             ok = ok and f.name != "trials.csv"
             continue
+        b = b[list(a.columns)]
+        plus = f" (and adds {', '.join(added)})" if added else ""
         differ = [c for c in a.columns if not a[c].equals(b[c])]
         beyond = [c for c in differ if c not in WALL_CLOCK]
         if not differ:
-            lines.append(f"{f}: same")
+            lines.append(f"{f}: same{plus}")
         elif not beyond:
-            lines.append(f"{f}: same but wall-clock columns ({', '.join(differ)})")
+            lines.append(f"{f}: same but wall-clock columns ({', '.join(differ)}){plus}")
         else:
             rows = int((a[beyond].ne(b[beyond]) & ~(a[beyond].isna() & b[beyond].isna())).any(axis=1).sum())
-            lines.append(f"{f}: differs in {', '.join(beyond)} ({rows} of {len(a)} rows)")
+            lines.append(f"{f}: differs in {', '.join(beyond)} ({rows} of {len(a)} rows){plus}")
             ok = ok and f.name != "trials.csv"
     return lines, ok
 
