@@ -23,7 +23,7 @@ import pandas as pd
 from p5cli.estimation.predictors import make_predictor
 from p5cli.plant import load_spec
 from p5cli.protocols.intercept import LookSettings
-from p5cli.protocols.look_noise import covariance_table, errors, noise_matrices
+from p5cli.protocols.look_noise import covariance_table, look_errors, noise_matrices
 from p5cli.settings import load_settings
 
 MOTIONS = ("linear-x", "linear-y", "circular")
@@ -46,7 +46,7 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, T: float, nam
     v = spec.targets.linear_speed_px_s
     r = spec.targets.circle_radius_cm * spec.camera.px_per_cm_full
     w = 2 * math.pi * spec.targets.circle_rpm / 60
-    ex, ey = (errors(trials, images, 0.25, "fractional", a) for a in "xy")
+    ex, ey = look_errors(trials, images, 0.25, "fractional")
     g = trials[trials.images == images]
     first = g[(g.motion == g.motion.iloc[0]) & (g.burst == g.burst.min())]
     t = first.sort_values("image").t_s.to_numpy()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from p5cli.estimation.bounds import look_bound, oracle_bound, prediction_only
-from p5cli.estimation.gate import departures, gross_images, screen
+from p5cli.estimation.gate import departures, gross_images, MIN_IMAGES, screen
 from p5cli.estimation.predictors import make_predictor
 
 SPACING = 17 / 60
@@ -29,6 +29,17 @@ def test_a_gross_image_is_off_the_line_of_its_look_s_others_and_a_drift_is_not()
     assert g.sum(axis=1).tolist() == [1, 0, 1, 0]  # a lost image (NaN): no verdict on that look
     assert g[0, 7] and g[2, 5]
     assert departures(ex[1:2]) == pytest.approx(np.zeros((1, 8)), abs=1e-9)
+
+
+def test_a_look_too_short_for_the_screen_holds_no_gross_image_of_the_oracle_s():
+    """A jolt in a 3-image look is counted as a departure, but neither the oracle nor the
+    noise the predictors are told leave it out: no screen could find it there."""
+    ex = np.array([[0.0, 9.0, 0.0]])
+    assert gross_images(ex, np.zeros_like(ex), 3.0).sum() == 1
+    assert not gross_images(ex, np.zeros_like(ex), 3.0, MIN_IMAGES).any()
+    long = np.zeros((1, MIN_IMAGES))
+    long[0, 2] = 9.0
+    assert gross_images(long, np.zeros_like(long), 3.0, MIN_IMAGES)[0, 2]
 
 
 def track(t, kind):

@@ -185,8 +185,11 @@ def test_compare_estimators(tmp_path, reduced, calibration_file):
     # the truth branch aims at the object's true place: no prediction error, its final error its own bound
     truth = table[table.estimator == "truth"]
     assert (truth.pred_rms == 0).all() and np.allclose(truth.bound, truth.rms_err)
-    # one trial per cell is too few for a look's moments: no bound, said by its count
-    assert (table.moments_from <= 1).all() and table[table.estimator != "truth"].bound_pred.isna().all()
+    # one trial per cell is too few for a look's own moments: no final bound, said by its count; the
+    # prediction's bound takes the look-noise run's moments, so it stands
+    others = table[table.estimator != "truth"]
+    assert (table.moments_from <= 1).all() and others.bound.isna().all() and others.bound_pred_own.isna().all()
+    assert (others.bound_pred > 0).all() and (others.bound_looks > 1).all()
     # the white-noise bound beside shrinks with the longer look and grows with T
     b = table.groupby(["motion", "horizon", "images"]).bound_white.first()
     assert b["linear-x", 9.0, 8] < b["linear-x", 9.0, 3] and b["linear-x", 3.0, 3] < b["linear-x", 9.0, 3]

@@ -11,7 +11,7 @@ from p5cli.calibration import load_calibration
 from p5cli.cli import cli
 from p5cli.kinematics import fk, home_joints
 from p5cli.protocols.intercept import LookSettings
-from p5cli.protocols.look_noise import covariance_table, errors, noise_matrices, summarise_noise
+from p5cli.protocols.look_noise import covariance_table, look_errors, noise_matrices, summarise_noise
 from p5cli.settings import load_settings
 
 GROSS = load_settings(LookSettings, "intercept").gross_px
@@ -59,7 +59,7 @@ def test_the_moments_are_those_of_the_errors(still):
     cov = pd.read_csv(still / "covariance.csv")
     assert np.allclose(cov.moment_px2, covariance_table(trials, [(3, 0.25), (8, 0.25)], GROSS).moment_px2)
     Sx, Sy = noise_matrices(cov, 8, 0.25, "fractional")
-    e = errors(trials, 8, 0.25, "fractional", "x", gross_px=GROSS)  # the moving looks without a gross image, pooled
+    e, _ = look_errors(trials, 8, 0.25, "fractional", gross_px=GROSS)  # the moving looks without a gross image, pooled
     s = summarise_noise(trials, [(3, 0.25), (8, 0.25)], GROSS).set_index("row")
     line = s.loc["fractional 8 images 0.25 s moving"]
     assert len(e) == line.looks == 18 - line.gross_looks and Sx.shape == (8, 8)

@@ -6,7 +6,8 @@ applied repetitively while the arm holds, plant.toml ``controller.hold``), and t
 rings the compliant camera mount (plant.toml [mount], ~20 Hz, lightly damped) for a
 tenth of a second or two; an image exposed in that ring sees the disk off by up to tens of
 px, along the axis the jolt tilts the camera, while the images before and after are not.
-``p5 look-noise`` measures how often (``gross`` in its summary).
+``p5 look-noise`` measures how often (its summary's ``gross_looks``, ``gross_images``,
+``gross_max_px`` and ``gross_after_correction``).
 
 - ``gross_images`` (the oracle's, on measured errors against the truth): the image whose
   error departs most from the line through its look's other images' errors, when it
@@ -54,15 +55,18 @@ def departures(e) -> np.ndarray:
     return out
 
 
-def gross_images(ex, ey, limit_px: float) -> np.ndarray:
+def gross_images(ex, ey, limit_px: float, min_images: int = 3) -> np.ndarray:
     """(looks, images) bool: in each look (errors ``ex``, ``ey``: (looks, images), px) the
     one image that departs most from the line through the others' errors (``departures``,
     the larger of the two axes'), when that departure is more than ``limit_px``.  One at
     most a look (hold corrections are seconds apart); a look with a lost image (NaN) or
-    fewer than 3 images has none."""
+    fewer than ``min_images`` images (at least 3) has none.  With ``min_images`` =
+    ``MIN_IMAGES`` these are the gross images of the looks a predictor's ``screen`` could
+    tell them in (the oracle's, and the noise the predictors are told); with the default,
+    every look's departures are counted (``p5 look-noise``'s summary)."""
     ex, ey = np.asarray(ex, dtype=float), np.asarray(ey, dtype=float)
     out = np.zeros(ex.shape, dtype=bool)
-    if ex.ndim != 2 or ex.shape[1] < 3 or ex.shape[0] == 0:
+    if ex.ndim != 2 or ex.shape[1] < max(3, int(min_images)) or ex.shape[0] == 0:
         return out
     whole = np.all(np.isfinite(ex) & np.isfinite(ey), axis=1)
     d = np.maximum(np.abs(departures(np.nan_to_num(ex))), np.abs(departures(np.nan_to_num(ey))))

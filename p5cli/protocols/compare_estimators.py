@@ -10,15 +10,19 @@ positioning, the final snap's own centre, the calibration's laser pixel).
 
 The bound (``p5cli.estimation.bounds``): per cell, the smallest over the model families
 (constant velocity, constant acceleration, uniform circle) of the best linear unbiased
-prediction's mean square error, with the noise measured in the cell's own looks: each
-record's per-image errors against the calibrated pixel of the object's true place
-(INTEGER centres for the thesis's estimator, fractional for the others) and the truth
-branch's final error of the same trial.  ``bound_pred`` bounds the prediction's own error
-|pred - true| (full-frame px, every trial with a prediction, so no trial whose final snap
-lost the disk drops out of it); ``bound`` the table's final error (kriging: the arm's and
-the final snap's own error, less what the look shares of it), whose RMS is over the
-trials the final snap measured.  A circle is in the bound only where the look identifies
-its rate (standard error under half the rate): three images do not, and there a
+prediction's mean square error under the noise the plant makes.  ``bound_pred`` bounds the
+prediction's own error |pred - true| (full-frame px, every trial with a prediction, so no
+trial whose final snap lost the disk drops out of it); its moments are the look's in
+``p5 look-noise`` (the per-image errors against the calibrated pixel of the disk's true
+place, INTEGER centres for the thesis's estimator and fractional for the others, over many
+moving looks of the same plant and none of these trials), so that the bound's weights are
+not fitted to the errors they are scored on.  ``bound_pred_own`` is the same bound from the
+cell's own looks, which is low by its sample's chance.  ``bound`` bounds the table's final
+error (kriging: the arm's and the final snap's own error, less what the look shares of it),
+whose RMS is over the trials the final snap measured; it needs the final error's moments
+joint with the look's, so they are the cell's own: each record's look errors and the truth
+branch's final error of the same trial.  A circle is in the bound only where the look
+identifies its rate (standard error under half the rate): three images do not, and there a
 predictor that mixes a line and a circle may beat every single family (``bound_note``).
 The selector and the IMM are told the still looks' moments of ``p5 look-noise``.
 """
@@ -94,9 +98,7 @@ def look_moments(truth: pd.DataFrame, kind: str, gross_px: float) -> tuple[tuple
     if not len(ok):
         return (np.zeros((0, 0)), np.zeros(0), 0.0), (np.zeros((0, 0)), np.zeros(0), 0.0), 0, {}
     keep = np.all(np.isfinite(e["x"]) & np.isfinite(e["y"]), axis=1) & np.isfinite(ef["x"]) & np.isfinite(ef["y"])
-    gross = gross_images(e["x"][keep], e["y"][keep], gross_px)
-    if gross.shape[1] < MIN_IMAGES:  # a look too short for a gate to find one: the oracle keeps it whole
-        gross[:] = False
+    gross = gross_images(e["x"][keep], e["y"][keep], gross_px, MIN_IMAGES)
     patterns: dict = {}
     for row in gross:
         out = tuple(int(i) for i in np.flatnonzero(row))
@@ -109,13 +111,19 @@ def look_moments(truth: pd.DataFrame, kind: str, gross_px: float) -> tuple[tuple
     return noise[0], noise[1], int(clean.sum()), patterns
 
 
-def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float) -> pd.DataFrame:
+def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float, cov=None) -> pd.DataFrame:
     """Per (estimator, motion, horizon, look): the final error's mean and RMS over the
     measured trials, the prediction's own RMS error over every trial with a prediction,
-    their bounds (``bound_pred``, ``bound``: the module's docstring) from the cell's own
-    looks and truth trials, the efficiencies (RMS / bound) with their 95% intervals
-    (chi-square on the trials' count), and the white-noise Cramer-Rao bound of Table 4.1's
-    sigma beside them (``bound_white``)."""
+    their bounds (``bound_pred``, ``bound``: the module's docstring), the efficiencies
+    (RMS / bound) with their 95% intervals (chi-square on the trials' count), and the
+    white-noise Cramer-Rao bound of Table 4.1's sigma beside them (``bound_white``).
+
+    ``bound_pred``'s moments are ``cov``'s (covariance.csv of ``p5 look-noise``: many looks
+    of the same plant, none of these trials), with the cell's own share of gross images
+    left out by the oracle; ``bound_pred_own`` is the same bound from the cell's own looks,
+    whose weights are fitted to the very errors they are scored on (so it is low by the
+    sample's chance, more so the more images a look has).  ``bound`` needs the final
+    error's moments joint with the look's, which only the cell's truth trials have."""
     r_px = float(spec.targets.circle_radius_cm) * float(spec.camera.px_per_cm_full)
     w = 2 * np.pi * float(spec.targets.circle_rpm) / 60.0
     keys = ["estimator", "motion_name", "horizon", "images", "interval_s"]
@@ -129,24 +137,32 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float) -
             cell = trials[(trials.estimator == ORACLE) & (trials.motion_name == motion) & (trials.horizon == T)
                           & (trials.images == images) & (trials.interval_s == interval)]
             nx, ny, n_moments, patterns = look_moments(cell, kind, gross_px)
-            circle = n_moments > int(images) and (motion != "circular"
-                                                  or rate_identified(t_img, nx[0], ny[0], r_px, w))
-            fams = FAMILIES if circle else tuple(f for f in FAMILIES if f != "circle")
-            if n_moments > int(images):  # the moments of a look need more trials than images
-                bounds[key] = (oracle_bound(motion, t_img, T, prediction_only(nx[0]), prediction_only(ny[0]), patterns,
-                                            r_px, w, fams),
-                               oracle_bound(motion, t_img, T, nx, ny, patterns, r_px, w, fams), circle, n_moments,
-                               sum(n for out, n in patterns.items() if out))
+            own = n_moments > int(images)  # the moments of a look need more trials than images
+            if cov is not None:
+                Sx, Sy = noise_matrices(cov, int(images), float(interval), kind)
+                looks = int(cov[(cov.images == int(images)) & np.isclose(cov.interval_s, float(interval))
+                                & (cov.centre == kind)].looks.iloc[0])
             else:
-                bounds[key] = None, None, circle, n_moments, 0
-        bp, bf, circle, n_moments, n_gross = bounds[key]
+                Sx, Sy, looks = (nx[0], ny[0], n_moments) if own else (None, None, 0)
+            circle = Sx is not None and (motion != "circular" or rate_identified(t_img, Sx, Sy, r_px, w))
+            fams = FAMILIES if circle else tuple(f for f in FAMILIES if f != "circle")
+            patterns = patterns or {(): 1}
+            pred = oracle_bound(motion, t_img, T, prediction_only(Sx), prediction_only(Sy), patterns, r_px, w,
+                                fams) if Sx is not None else None
+            pred_own = oracle_bound(motion, t_img, T, prediction_only(nx[0]), prediction_only(ny[0]), patterns,
+                                    r_px, w, fams) if own else None
+            final = oracle_bound(motion, t_img, T, nx, ny, patterns, r_px, w, fams) if own else None
+            bounds[key] = (pred, pred_own, final, circle, looks, n_moments,
+                           sum(n for out, n in patterns.items() if out) if own else 0)
+        bp, bp_own, bf, circle, looks, n_moments, n_gross = bounds[key]
         pred = np.hypot(g.pred_x - g.true_x, g.pred_y - g.true_y).dropna()
         pred_rms = float(np.sqrt(np.mean(pred ** 2))) if len(pred) else math.nan
         rms = float(np.sqrt(np.mean(ok.err ** 2))) if len(ok) else math.nan
         bound_pred = math.sqrt(bp["mse"]) if bp else math.nan
+        bound_pred_own = math.sqrt(bp_own["mse"]) if bp_own else math.nan
         bound = math.sqrt(max(bf["mse"], 0.0)) if bf else math.nan
         if est == ORACLE:
-            bound_pred, bound = 0.0, rms  # what no predictor removes: the truth's own error
+            bound_pred, bound_pred_own, bound = 0.0, 0.0, rms  # what no predictor removes: the truth's own error
         white = crlb_circular(t_img, T, sigma, r_px, w) if motion == "circular" else crlb_linear(t_img, T, sigma)
         censored = len(ok) < len(g)
         eff = rms / bound if not censored and bound > 0 else math.nan
@@ -160,12 +176,14 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float) -
                       "pred_rms": pred_rms, "pred_trials": len(pred), "bound_pred": bound_pred,
                       "pred_efficiency": peff,
                       "pred_efficiency_low": p_lo, "pred_efficiency_high": p_hi,
-                      "bound_family": bf["family"] if bf and est != ORACLE else "",
-                      "bound_bias2": bf["bias2"] if bf else math.nan, "bound_note": note, "moments_from": n_moments,
+                      "bound_family": (bp or {}).get("family", "") if est != ORACLE else "",
+                      "bound_bias2": bp["bias2"] if bp else math.nan, "bound_note": note, "moments_from": n_moments,
                       "gross_looks": n_gross,
                       "ok": len(ok), "lost": int((g.status == "lost").sum()),
                       "unreachable": int((g.status == "unreachable").sum()),
-                      "look_s": round(float(-t_img[0]), 4), "centres": kind, "bound_white": white})
+                      "look_s": round(float(-t_img[0]), 4), "centres": kind, "bound_white": white,
+                      "bound_pred_own": bound_pred_own, "bound_looks": looks,
+                      "bound_family_final": bf["family"] if bf and est != ORACLE else ""})
     return pd.DataFrame(lines)
 
 
@@ -190,10 +208,12 @@ class CompareEstimators(Experiment):
     units = ("full-frame px; err = |object centre minus laser spot| in the final snap, over the trials it measured; "
              "pred = |predicted minus true px| (the calibrated pixel of the object's true place at T), over every "
              "trial with a prediction; bound_pred: the best model family's generalised least-squares RMS under the "
-             "look's measured noise (p5 look-noise); floor: the truth estimator's mean square final error (px^2); "
-             "bound = sqrt(bound_pred^2 + floor); efficiency = RMS / bound with its 95% interval (NaN where a final "
-             "snap lost the disk: that RMS leaves the largest errors out); bound_white: the Cramer-Rao bound for "
-             "white noise of Table 4.1's sigma, the bound used before the look's noise was measured")
+             "look's measured noise (p5 look-noise's moments, bound_looks of them; bound_pred_own: from the cell's "
+             "own looks); bound: the final error's kriging bound from the cell's own looks and truth trials (the "
+             "arm's and the final snap's own error, less what the look shares of it); efficiency = RMS / bound with "
+             "its 95% interval (NaN where a final snap lost the disk: that RMS leaves the largest errors out); "
+             "bound_white: the Cramer-Rao bound for white noise of Table 4.1's sigma, the bound used before the "
+             "look's noise was measured")
     why_label = "Why it matters"
 
     def default_settings(self, path=None, spec=None):
@@ -245,7 +265,8 @@ class CompareEstimators(Experiment):
         trials = pd.DataFrame(flat)
         trials["motion_name"] = [f"{m}-{a}" if a else m for m, a in zip(trials.motion, trials.axis.fillna(""))]
         trials["err"] = np.hypot(trials.err_x, trials.err_y)
-        table = estimator_table(trials, ctx.spec, sigma, ctx.settings.look.gross_px)
+        table = estimator_table(trials, ctx.spec, sigma, ctx.settings.look.gross_px,
+                                pd.read_csv(ctx.input("look-noise") / "covariance.csv"))
         summary = table.assign(row=[f"{r.estimator} {r.motion} T={r.horizon:g} n={r.images}"
                                     for r in table.itertuples()])
         return Outcome(trials.drop(columns=["motion_name"]), summary, float(trials.sim_s.sum()),

@@ -140,30 +140,36 @@ def noise_look(task: NoiseLook) -> dict:
 MOVING = ("linear-x", "linear-y", "circular")
 
 
-def errors(trials: pd.DataFrame, images: int, interval_s: float, kind: str, axis: str,
-           motions=MOVING, gross_px: float | None = None) -> np.ndarray:
-    """The (looks, images) errors (px) of one look, centre and axis, over the looks of
-    ``motions`` with every image found; with ``gross_px``, only the looks without a gross
-    image (``gate.gross_images``, either axis) where the look is long enough for the
-    predictors' gate to leave one out (``gate.MIN_IMAGES``; a shorter look keeps them)."""
-    g = trials[(trials.images == images) & np.isclose(trials.interval_s, interval_s) & trials.motion.isin(motions)]
-    whole = g.groupby(["motion", "burst"]).status.transform(lambda s: (s == "ok").all())
-    g = g[whole.astype(bool)].sort_values(["motion", "burst", "image"])
-    e = {a: (g[f"{kind}_{a}"] - g[f"true_{a}"]).to_numpy().reshape(-1, int(images)) for a in "xy"}
-    if gross_px is not None and int(images) >= MIN_IMAGES:
-        return e[axis][~gross_images(e["x"], e["y"], gross_px).any(axis=1)]
-    return e[axis]
-
-
-def gross_counts(trials: pd.DataFrame, images: int, interval_s: float, kind: str, motions, gross_px: float) -> dict:
-    """How many of the looks (every image found) hold a gross image, how many gross images
-    they hold, the largest departure from the line through its look's other images' errors
-    (``gate.departures``, px), and how many of
-    the gross images were exposed within ``RING_S`` of a hold correction's start."""
+def _look_errors(trials: pd.DataFrame, images: int, interval_s: float, kind: str, motions):
+    """The looks of ``motions`` with every image found, in (motion, burst, image) order:
+    their rows and the (looks, images) errors (px) of ``kind`` centres on x and y."""
     g = trials[(trials.images == images) & np.isclose(trials.interval_s, interval_s) & trials.motion.isin(motions)]
     whole = g.groupby(["motion", "burst"]).status.transform(lambda s: (s == "ok").all())
     g = g[whole.astype(bool)].sort_values(["motion", "burst", "image"])
     ex, ey = ((g[f"{kind}_{a}"] - g[f"true_{a}"]).to_numpy().reshape(-1, int(images)) for a in "xy")
+    return g, ex, ey
+
+
+def look_errors(trials: pd.DataFrame, images: int, interval_s: float, kind: str, motions=MOVING,
+                gross_px: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The (looks, images) errors (px) of one look and centre on x and y, over the looks of
+    ``motions`` with every image found; with ``gross_px``, only the looks without a gross
+    image (``gate.gross_images`` with ``gate.MIN_IMAGES``: in a look too short for the
+    predictors' gate to leave one out, none is)."""
+    _, ex, ey = _look_errors(trials, images, interval_s, kind, motions)
+    if gross_px is None:
+        return ex, ey
+    clean = ~gross_images(ex, ey, gross_px, MIN_IMAGES).any(axis=1)
+    return ex[clean], ey[clean]
+
+
+def gross_counts(trials: pd.DataFrame, images: int, interval_s: float, kind: str, motions, gross_px: float) -> dict:
+    """How many of the looks (every image found) hold a gross image (``gate.gross_images``,
+    whatever the look's length), how many gross images they hold, the largest departure
+    from the line through its look's other images' errors (``gate.departures``, px), and
+    how many of the gross images were exposed within ``RING_S`` of a hold correction's
+    start."""
+    g, ex, ey = _look_errors(trials, images, interval_s, kind, motions)
     flags = gross_images(ex, ey, gross_px)
     dev = np.maximum(np.abs(departures(ex)), np.abs(departures(ey))) if ex.size else np.zeros((0, 0))
     since = g.since_correction_s.to_numpy(dtype=float).reshape(-1, int(images))
@@ -180,14 +186,14 @@ def covariance_table(trials: pd.DataFrame, looks, gross_px: float) -> pd.DataFra
     lines = []
     for images, interval in looks:
         for kind in CENTRES:
+            e = dict(zip("xy", look_errors(trials, images, interval, kind, gross_px=gross_px)))
             for axis in "xy":
-                e = errors(trials, images, interval, kind, axis, gross_px=gross_px)
-                S = second_moments(e)
+                S = second_moments(e[axis])
                 for i in range(int(images)):
                     for j in range(int(images)):
                         lines.append({"look": look_label(images, interval), "images": int(images),
                                       "interval_s": float(interval), "centre": kind, "axis": axis, "i": i, "j": j,
-                                      "moment_px2": float(S[i, j]), "looks": len(e)})
+                                      "moment_px2": float(S[i, j]), "looks": len(e[axis])})
     return pd.DataFrame(lines)
 
 
@@ -218,7 +224,7 @@ def summarise_noise(trials: pd.DataFrame, looks, gross_px: float) -> pd.DataFram
     for images, interval in looks:
         for kind in CENTRES:
             for name, motions in groups:
-                e = {axis: errors(trials, images, interval, kind, axis, motions, gross_px) for axis in "xy"}
+                e = dict(zip("xy", look_errors(trials, images, interval, kind, motions, gross_px)))
                 if not len(e["x"]):
                     continue
                 line = {"row": f"{kind} {look_label(images, interval)} {name}", "look": look_label(images, interval),

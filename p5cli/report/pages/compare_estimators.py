@@ -3,7 +3,6 @@ from the run's files."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from ...lazy import lazy_module
@@ -55,15 +54,17 @@ class CompareEstimatorsPage(Page):
         parts = [
             "Not a thesis table: every predictor on the same trials, with the bound of what a predictor of the "
             "models considered (a line, a parabola, a circle) can do under the noise the plant makes, measured "
-            "in the looks themselves: each look image's error against the calibrated pixel of the object's true "
-            "place, and the final error of the same trial with the arm sent to that place (`truth`). The white-"
+            f"by `p5 look-noise` ({_looks(t)} moving looks of the same plant and none of these trials: each "
+            "image's error against the calibrated pixel of the disk's true place). The final error's bound adds "
+            "the final error of the same trial with the arm sent to that place (`truth`), jointly with its look's "
+            "errors, so from the cell's own trials. The white-"
             f"noise bound of Table 4.1's scatter is {_span(t.bound_white / t.bound_pred.where(t.bound_pred > 0))} "
             "times this one: most of a look's error is common to its images (where the settle left the arm), "
             "which moves a prediction once rather than every velocity estimate."
             + _gross(t),
             f"The prediction's own error: {len(beaten)} of {len(valid)} cells with a bound beat it beyond their "
             f"95% interval{_which(beaten)}; the best predictor of a cell is within {num(best.max())} times the "
-            f"bound ({_span(best)} over the {len(best)} cells)." + _sampled(exp, t, best, root)
+            f"bound ({_span(best)} over the {len(best)} cells)." + _own(t)
             + " The final error (RMS over the trials the final "
             f"snap measured, against the bound with the arm's and the snap's own error, what their look shares "
             f"of it taken off): {len(final_beaten)} of {len(final)} cells beat it beyond their interval"
@@ -89,38 +90,26 @@ class CompareEstimatorsPage(Page):
         return " ".join(parts)
 
 
-def _sampled(exp, t: pd.DataFrame, best: pd.Series, root: Path) -> str:
-    """For the cell whose best predictor is furthest from its bound, when it is a line: the
-    same family's bound under the look-noise run's moments (many looks, none of this
-    cell's), beside the cell's own (its few trials' moments, to which the kriging weights
-    are fitted, so the bound they give is low by the sample's own chance)."""
-    from ...estimation.bounds import look_bound, prediction_only
-    from ...protocols.look_noise import noise_matrices
+def _looks(t: pd.DataFrame) -> str:
+    """How many look-noise looks the prediction bounds' moments come from."""
+    n = t.bound_looks[t.bound_looks > 0] if "bound_looks" in t else pd.Series(dtype=float)
+    return "n/a" if n.empty else (f"{int(n.min())}" if n.min() == n.max() else f"{int(n.min())} to {int(n.max())}")
 
-    best = best.dropna()
-    noise = next((i for i in exp.inputs if "covariance.csv" in i.files), None)  # the look-noise run it reads
-    if best.empty or noise is None:
+
+def _own(t: pd.DataFrame) -> str:
+    """The bound from each cell's own looks beside the one from the look-noise run's."""
+    if "bound_pred_own" not in t:
         return ""
-    col = best.idxmax()
-    cell = t[(t.col == col) & (t.centres == "fractional")]
-    cov_file = root / noise.experiment / "covariance.csv"
-    if cell.empty or not cov_file.exists() or not cell.motion.iloc[0].startswith("linear"):
+    b = t[(t.centres == "fractional") & (t.estimator != ORACLE)].groupby("col").first()
+    ratio = (b.bound_pred_own / b.bound_pred).dropna()
+    if ratio.empty:
         return ""
-    r = cell.iloc[0]
-    try:
-        Sx, Sy = noise_matrices(pd.read_csv(cov_file), int(r.images), float(r.interval), "fractional")
-    except KeyError:
-        return ""
-    n = int(r.images)
-    t_img = np.arange(n) * (r.look_s / max(n - 1, 1)) - r.look_s
-    other = look_bound(r.motion, t_img, float(r.horizon), prediction_only(Sx), prediction_only(Sy),
-                       families=(r.bound_family,))
-    looks = int(pd.read_csv(cov_file).query("images == @n and centre == 'fractional'").looks.iloc[0])
-    return (f" Furthest is {col} ({num(best.max())}): its bound comes from the moments of its own "
-            f"{int(r.moments_from)} trials' looks ({n} x {n} of them), to which the bound's weights are fitted, and "
-            f"is low by that sample's chance; under the look-noise run's moments ({looks} looks) the same family's "
-            f"bound is {num(math.sqrt(other['mse']))} px, against which the best predictor's "
-            f"{num(best.max() * r.bound_pred)} px is {num(best.max() * r.bound_pred / math.sqrt(other['mse']))} times.")
+    by = {n: ratio[b.images.reindex(ratio.index) == n] for n in sorted(b.images.unique())}
+    return (" The same bound from each cell's own trials' looks (`bound_pred_own`), whose weights are fitted to "
+            "the very errors they are scored on, is " + "; ".join(
+                f"{_span(r)} times it with {n} images (median {num(r.median())})" for n, r in by.items() if len(r))
+            + ": low by the sample's chance, more so the more moments a look has, which is why the bound takes "
+              "the look-noise run's moments.")
 
 
 def _misses(name: str, ratio: pd.Series, fixed: pd.DataFrame, trials) -> str:
