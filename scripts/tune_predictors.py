@@ -4,8 +4,9 @@ each look's errors drawn from a look-noise run's measured errors of moving looks
 (``p5 look-noise``; gross images and all, as trials meet them), a fixed seed; the
 predictors told the moments of the looks without a gross image and gated as
 compare-estimators runs them.  Prints, per look, horizon and motion, the RMS prediction error of the fixed
-models, the selector and the IMM at each IMM setting of the grid, beside the best fixed
-model.  compare-estimators' trials, never seen here, are the judge.
+models, the selector and the IMM, beside the best fixed model; with ``--grid``, the IMM's
+ratio to it at each setting of its grid (3- and 8-image looks) or the selector's at each
+threshold (8-image looks).  compare-estimators' trials, never seen here, are the judge.
 
     .venv/bin/python scripts/tune_predictors.py [LOOK_NOISE_DIR] [--looks N] [--seed S] [--grid imm|select|both]
 """
@@ -22,7 +23,7 @@ import pandas as pd
 
 from p5cli.estimation.predictors import make_predictor
 from p5cli.plant import load_spec
-from p5cli.protocols.intercept import LookSettings
+from p5cli.protocols.intercept import imm_settings, LookSettings
 from p5cli.protocols.look_noise import covariance_table, look_errors, noise_matrices
 from p5cli.settings import load_settings
 
@@ -66,8 +67,12 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, T: float, nam
     return out
 
 
-#: The IMM settings the grid ranges over (8-image looks, where its choice matters).
-GRID = {"accel_std": (0.1, 0.5, 2.0), "start_cv": (0.8, 0.95), "turn_prior_std": (0.05, 0.2), "switch": (0.01, 0.05)}
+#: The IMM settings the grid ranges over, each judged by its worst ratio to the best fixed
+#: model over the motions at 3 and 8 images, T = 3 and 9 s: the manoeuvre's acceleration,
+#: the line's and the turn's priors (the manoeuvre's the rest), the line's and the turn's
+#: acceleration, the turn rate's prior.
+GRID = {"manoeuvre_std": (5.0, 10.0, 20.0), "start": ((0.8, 0.1), (0.85, 0.05), (0.88, 0.02)), "accel_std": (0.5, 1.0),
+        "turn_prior_std": (0.1, 0.15)}
 #: The selector's likelihood-ratio thresholds the sweep ranges over.
 RATIOS = (6.0, 10.0, 14.0, 20.0, 25.0, 30.0, 40.0, 50.0)
 
@@ -84,8 +89,7 @@ def main() -> None:
     shapes = trials[["images", "interval_s"]].drop_duplicates().itertuples(index=False)
     look = load_settings(LookSettings, "intercept")
     cov = covariance_table(trials, [(int(i), float(dt)) for i, dt in shapes], look.gross_px)
-    imm = {"accel_std": look.imm_accel_px_s2, "turn_std": look.imm_turn_std, "switch": look.imm_switch,
-           "start_cv": look.imm_start_cv, "turn_prior_std": look.imm_turn_prior_std}
+    imm = imm_settings(look)
     fixed = {}
     for images, T in ((3, 3.0), (3, 9.0), (8, 3.0), (8, 9.0)):
         names = ["cv", "ca", "circle", "imm"] + (["select"] if images >= 5 else [])
@@ -99,18 +103,20 @@ def main() -> None:
                   + (f", select / best fixed {d['select'] / best:.2f})" if "select" in d else ")"))
     if not args.grid:
         return
-    long_looks = [(8, 3.0), (8, 9.0)]
+    cells = [(3, 3.0), (3, 9.0), (8, 3.0), (8, 9.0)]
 
     def ratios(name, **kwargs) -> list[float]:
         out = []
-        for images, T in long_looks:
+        for images, T in cells if name == "imm" else cells[2:]:
             d = evaluate(trials, cov, images, T, [name], args.looks, args.seed, gate=look.gate_chi2, **kwargs)
             out += [d[m][name] / fixed[(images, T)][m] for m in MOTIONS]
         return out
 
-    print("/ best fixed at 8 images, T = 3 then 9 s, each: " + ", ".join(MOTIONS))
+    print("/ best fixed at 3 (imm only) then 8 images, T = 3 then 9 s, each: " + ", ".join(MOTIONS))
     for values in itertools.product(*GRID.values()) if args.grid in ("imm", "both") else ():
         setting = dict(zip(GRID, values))
+        start_cv, start_turn = setting.pop("start")
+        setting.update(start_cv=start_cv, start_turn=start_turn)
         r = ratios("imm", imm=dict(imm, **setting))
         print("imm " + " ".join(f"{k} {v:g}" for k, v in setting.items()) + f": worst {max(r):.2f} ("
               + " ".join(f"{v:.2f}" for v in r) + ")", flush=True)

@@ -144,7 +144,8 @@ def test_the_selector_keeps_lines_under_the_look_s_own_noise_and_finds_circles()
 def test_the_imm_follows_a_line_and_a_circle_without_being_told_which():
     rng = np.random.default_rng(12)
     t, S, noise = _correlated(8, rng)
-    imm = dict(accel_std=0.5, turn_std=0.01, switch=0.05, start_cv=0.95, turn_prior_std=0.05)
+    imm = dict(accel_std=0.5, manoeuvre_std=5.0, turn_std=0.01, switch=0.01, start_cv=0.8, start_turn=0.1,
+               turn_prior_std=0.15)
 
     def rms(name, track, T=3.0):
         truth = track(np.array([T]))[0]
@@ -158,4 +159,26 @@ def test_the_imm_follows_a_line_and_a_circle_without_being_told_which():
     assert rms("imm", linear_track) < 1.5 * rms("cv", linear_track)
     assert rms("imm", circle) < 0.5 * rms("cv", circle)
     p = make_predictor("imm", 0.3, noise=(S, S), imm=imm).fit(t, circle(t) + noise())
-    assert p.mu[1] > 0.9  # the turn's probability after a circle's look
+    assert p.mu[2] > 0.9  # the turn's probability after a circle's look (cv, manoeuvre, turn)
+    q = make_predictor("imm", 0.3, noise=(S, S), imm=imm).fit(t, linear_track(t) + noise())
+    assert q.mu[0] > q.mu[2]  # and the line's after a line's
+
+
+def test_a_bend_in_a_line_s_look_goes_to_the_manoeuvre_not_the_turn():
+    """A line's look (35 px/s along x) with the errors, less their mean, of one moving look of
+    a look-noise run that held a hold correction: its y errors bend by 2 px and its last x
+    error jumps.  The manoeuvre model takes it, so the 9 s prediction misses by less than
+    half as much as an IMM whose third model is no manoeuvre (the line and the turn alone,
+    which reads the bend as a turn)."""
+    t = np.arange(8) * (17 / 60) - 7 * (17 / 60)
+    S = 20.0 * np.ones((8, 8)) + 0.1 * np.eye(8)
+    e = np.column_stack([[0.03, -0.29, -0.32, -0.06, -0.51, -0.66, -0.5, 2.3],
+                         [0.79, 0.52, 0.32, -0.79, -1.12, -1.33, 0.6, 1.02]])
+    z = np.column_stack([35.0 * t, 0 * t]) + e
+    truth = np.array([35.0 * 9, 0.0])
+    imm = dict(accel_std=0.5, manoeuvre_std=10.0, turn_std=0.01, switch=0.01, start_cv=0.88, start_turn=0.02,
+               turn_prior_std=0.1)
+    three = make_predictor("imm", 0.3, noise=(S, S), imm=imm).fit(t, z)
+    two = make_predictor("imm", 0.3, noise=(S, S), imm=dict(imm, manoeuvre_std=0.5)).fit(t, z)
+    miss3, miss2 = (float(np.hypot(*(p.predict(9.0)[0] - truth))) for p in (three, two))
+    assert three.mu[2] < 0.5 and miss3 < 0.5 * miss2, (three.mu, miss3, miss2)

@@ -1,18 +1,23 @@
-"""An interacting-multiple-model predictor: constant velocity and a coordinated turn, mixed
-by their likelihoods image by image, without being told the motion (the thesis's ch. V
-asks for a scheme that trusts the model with the smallest recent error; the IMM does it
-with each model's own noise).
+"""An interacting-multiple-model predictor: constant velocity, a manoeuvring constant
+velocity and a coordinated turn, mixed by their likelihoods image by image, without being
+told the motion (the thesis's ch. V asks for a scheme that trusts the model with the
+smallest recent error; the IMM does it with each model's own noise).
 
-filterpy's ``IMMEstimator`` mixes two of its ``UnscentedKalmanFilter`` models on one
+filterpy's ``IMMEstimator`` mixes three of its ``UnscentedKalmanFilter`` models on one
 state [x, vx, y, vy, w] (full-frame px, px/s, rad/s): constant velocity holds w (no
-process noise on it), the coordinated turn turns the velocity by w dt each step and lets
-w wander.  filterpy rather than Stone Soup: the IMM takes any filter with ``predict`` and
-``update``, so the two motion models stay plain functions here, where Stone Soup's needs
-its own state, detection and model types around every image; filterpy is a small pure
-NumPy package with a stable API.  The measurement noise is the look's frame-to-frame part
+process noise on it) with a small white acceleration; the manoeuvre model is the same
+line with a large one; the coordinated turn turns the velocity by w dt each step and lets
+w wander.  The manoeuvre model is the textbook third model of a tracking IMM, and here it
+has a measured job: a few looks in a hundred bend by a px or two within the look (the arm
+creeping in its hold and the CAMAC's correction), which without it only the turn could
+explain, and a turn carried 9 s ahead turns a bend of 2 px into a miss of 100 or more.
+filterpy rather than Stone Soup: the IMM takes any filter with ``predict`` and ``update``,
+so the motion models stay plain functions here, where Stone Soup's needs its own state,
+detection and model types around every image; filterpy is a small pure NumPy package
+with a stable API.  The measurement noise is the look's frame-to-frame part
 (``gls.fast_variance`` of the measured second moments; white ``sigma_px`` without them):
-the part common to a look moves every image alike, so it tells neither model from the
-other and is no innovation's business.
+the part common to a look moves every image alike, so it tells no model from another and
+is no innovation's business.
 """
 
 from __future__ import annotations
@@ -47,30 +52,42 @@ def _hx(x: np.ndarray) -> np.ndarray:
     return np.array([x[0], x[2]])
 
 
+#: The IMM's models: name, motion, whether it turns.
+MODELS = (("cv", fx_cv, False), ("manoeuvre", fx_cv, False), ("turn", fx_ct, True))
+
+
 class IMMPredictor(Predictor):
-    """CV + coordinated turn, mixed (filterpy's IMM).  ``sigma_px``: the centres' white
-    noise per axis when ``noise`` (the look's measured (Sx, Sy)) is not given;
-    ``accel_std``: each model's white acceleration, px/s^2; ``turn_std``: the turn rate's
-    random walk, rad/s per sqrt(s); ``switch``: the probability per image of changing
-    model; ``start_cv``: the line's prior probability (the turn's is the rest);
-    ``turn_prior_std``: the turn rate's prior standard deviation, rad/s.  ``mu``: the
-    models' probabilities after the last image (cv, turn)."""
+    """CV + manoeuvring CV + coordinated turn, mixed (filterpy's IMM).  ``sigma_px``: the
+    centres' white noise per axis when ``noise`` (the look's measured (Sx, Sy)) is not
+    given; ``accel_std``: the line's and the turn's white acceleration, px/s^2;
+    ``manoeuvre_std``: the manoeuvre model's, px/s^2; ``turn_std``: the turn rate's random
+    walk, rad/s per sqrt(s); ``switch``: the probability per image of changing model
+    (shared equally by the other two); ``start_cv`` and ``start_turn``: the line's and the
+    turn's prior probabilities (the manoeuvre's is the rest); ``turn_prior_std``: the turn
+    rate's prior standard deviation, rad/s.  ``mu``: the models' probabilities after the
+    last image, in ``MODELS`` order (cv, manoeuvre, turn)."""
 
     name = "imm"
 
-    def __init__(self, sigma_px: float = 1.0, noise=None, accel_std: float = 2.0, turn_std: float = 0.02,
-                 switch: float = 0.05, start_cv: float = 0.95, turn_prior_std: float = 0.05):
+    def __init__(self, sigma_px: float = 1.0, noise=None, accel_std: float = 0.5, turn_std: float = 0.01,
+                 switch: float = 0.01, start_cv: float = 0.88, turn_prior_std: float = 0.1,
+                 manoeuvre_std: float = 10.0, start_turn: float = 0.02):
         self.sigma, self.noise = float(sigma_px), noise
         self.accel, self.turn, self.turn0 = float(accel_std), float(turn_std), float(turn_prior_std)
-        self.switch, self.start = float(switch), (float(start_cv), 1.0 - float(start_cv))
+        self.manoeuvre = float(manoeuvre_std)
+        self.switch = float(switch)
+        self.start = (float(start_cv), 1.0 - float(start_cv) - float(start_turn), float(start_turn))
+        if min(self.start) <= 0:
+            raise ValueError(f"start_cv and start_turn must leave the manoeuvre a prior > 0, not {self.start}")
 
-    def _q(self, dt: float, turn: bool) -> np.ndarray:
+    def _q(self, dt: float, model: str) -> np.ndarray:
         """White acceleration on each axis' (position, velocity) and, turning, a random walk in w."""
-        q = self.accel ** 2 * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]])
+        a = self.manoeuvre if model == "manoeuvre" else self.accel
+        q = a ** 2 * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]])
         Q = np.zeros((5, 5))
         Q[0:2, 0:2] = q
         Q[2:4, 2:4] = q
-        Q[4, 4] = self.turn ** 2 * dt if turn else 0.0
+        Q[4, 4] = self.turn ** 2 * dt if model == "turn" else 0.0
         return Q
 
     def fit(self, t, z):
@@ -86,20 +103,21 @@ class IMMPredictor(Predictor):
         x0 = np.array([z[0, 0], v0[0], z[0, 1], v0[1], 0.0])
         P0 = np.diag([r[0], 2 * r[0] / dt0 ** 2, r[1], 2 * r[1] / dt0 ** 2, self.turn0 ** 2])
         self.filters = []
-        for fx, turn in ((fx_cv, False), (fx_ct, True)):
+        for model, fx, _turns in MODELS:
             pts = MerweScaledSigmaPoints(5, alpha=0.3, beta=2.0, kappa=0.0)
             f = UnscentedKalmanFilter(5, 2, dt0, _hx, fx, pts)
             f.x, f.P = x0.copy(), P0.copy()
             f.R = np.diag(r)
-            f.Q = self._q(dt0, turn)
-            self.filters.append((f, turn))
-        s = self.switch
-        M = np.array([[1 - s, s], [s, 1 - s]])
+            f.Q = self._q(dt0, model)
+            self.filters.append((f, model))
+        n = len(MODELS)
+        M = np.full((n, n), self.switch / (n - 1))
+        np.fill_diagonal(M, 1.0 - self.switch)
         self.imm = IMMEstimator([f for f, _ in self.filters], np.array(self.start), M)
         for k in range(1, len(t)):
             dt = t[k] - t[k - 1]
-            for f, turn in self.filters:
-                f._dt, f.Q = dt, self._q(dt, turn)
+            for f, model in self.filters:
+                f._dt, f.Q = dt, self._q(dt, model)
             self.imm.predict()
             self.imm.update(z[k])
         self.t_last = t[-1]
@@ -111,10 +129,10 @@ class IMMPredictor(Predictor):
         unscented transform), mixed by the models' probabilities after the last image."""
         T = max(0.0, t_query - self.t_last)
         means, covs = [], []
-        for f, turn in self.filters:
+        for f, model in self.filters:
             g = copy.deepcopy(f)
             if T > 0:
-                g.Q = self._q(T, turn)
+                g.Q = self._q(T, model)
                 g.predict(dt=T)
             means.append(_hx(g.x))
             covs.append(g.P[np.ix_([0, 2], [0, 2])])

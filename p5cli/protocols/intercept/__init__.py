@@ -26,7 +26,7 @@ from .look import (check_change_threshold, check_in_view, circular_displacement_
                    in_view_start_box_cm, linear_displacement_px, look_duration_s, look_of, row_name, snap_spacing_s)
 from .settings import (AXES, check_estimator, check_horizons, check_images, check_interval, check_latency, ESTIMATORS,
                        horizon_error, IMAGES_RANGE, LookSettings, LOOPS, MAX_HORIZON_S, MAX_INTERVAL_S,
-                       MAX_LATENCY_S, MOTIONS, ORACLE, intercept_look)
+                       imm_settings, MAX_LATENCY_S, MOTIONS, ORACLE, intercept_look)
 from .table import plot_table_42, summarise_table, SUMMARY_COLUMNS
 from .trial import (_intercept, _loop, branch_trial, BranchTask, calculate, centre_px, draw_motion,
                     intercept_trial, listing_path, look_and_move, look_differences, look_images, look_task,
@@ -122,7 +122,7 @@ CIRCULAR = Intercept("intercept-circular", ("circular",),
 __all__ = [
     "check_change_threshold", "check_in_view", "circular_displacement_px", "field_room_cm", "in_view_start_box_cm",
     "linear_displacement_px", "look_duration_s", "look_of", "row_name", "snap_spacing_s", "check_estimator",
-    "check_horizons", "intercept_look",
+    "check_horizons", "imm_settings", "intercept_look",
     "check_images", "check_interval", "check_latency", "ESTIMATORS", "horizon_error", "IMAGES_RANGE",
     "LookSettings", "LOOPS", "MAX_HORIZON_S", "MAX_INTERVAL_S", "MAX_LATENCY_S", "MOTIONS", "plot_table_42",
     "summarise_table", "SUMMARY_COLUMNS", "_intercept", "_loop", "branch_trial", "BranchTask", "calculate",

@@ -22,7 +22,7 @@ from ...seeding import derive_seed
 from ...vision import crosshairs_centre, zoomed_to_centred
 from .look import check_change_threshold, check_in_view, row_name
 from .records import Calculation, ChainRecord, InterceptRecord, LookOutcome
-from .settings import LookSettings, MOTIONS, ORACLE
+from .settings import imm_settings, LookSettings, MOTIONS, ORACLE
 
 
 @dataclass(frozen=True)
@@ -109,9 +109,7 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
         t = np.array([f.t_s for f in frames]) - frames[-1].t_s
         predictor = make_predictor(look.estimator, sigma_px=look.sigma_px, dt_s=look.interval_s,
                                    noise=look.noise_px2, select=look.select_ratio, gate=look.gate_chi2,
-                                   imm={"accel_std": look.imm_accel_px_s2, "turn_std": look.imm_turn_std,
-                                        "switch": look.imm_switch, "start_cv": look.imm_start_cv,
-                                        "turn_prior_std": look.imm_turn_prior_std})
+                                   imm=imm_settings(look))
         pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
         target = cal.pointer_target(pred, T_base_link5)
     try:
