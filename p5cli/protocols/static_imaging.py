@@ -353,8 +353,7 @@ def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_alla
         ax.axhline(0, color="k", lw=0.5)
         ax.set(title=f"centre {axis}: autocorrelation", xlabel="lag (s)")
     axes[0].set_ylabel("autocorrelation")
-    if axes[1].get_legend_handles_labels()[0]:  # a quick run may have no series to name
-        axes[1].legend(fontsize=7, ncol=2)
+    axes[1].legend(fontsize=7, ncol=2)
     fig.suptitle("Table 4.1 runs: how long the static scatter stays correlated")
     save(fig, path_acf)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
@@ -366,8 +365,7 @@ def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_alla
             ax.loglog(held.tau_s, held.allan_dev_px, "k-o", ms=3, lw=1.6, label=f"held pose ({HELD_METHOD})")
         ax.set(title=f"centre {axis}: Allan deviation", xlabel="averaging time (s)")
     axes[0].set_ylabel("Allan deviation (zoomed px)")
-    if axes[1].get_legend_handles_labels()[0]:
-        axes[1].legend(fontsize=7, ncol=2)
+    axes[1].legend(fontsize=7, ncol=2)
     save(fig, path_allan)
 
 
