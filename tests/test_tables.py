@@ -11,6 +11,7 @@ statistic.  The quick trials use the same derived seeds as the reference's first
 so the bounds are conservative.
 """
 
+import json
 import math
 from pathlib import Path
 
@@ -260,6 +261,38 @@ def test_no_committed_predictor_beats_its_bound_beyond_its_interval():
     truth = t[t.estimator == "truth"]
     assert (truth.pred_rms == 0).all() and np.allclose(truth.efficiency, 1)
     assert (pred.bound_white > pred.bound_pred).mean() > 0.5
+
+
+def test_committed_prediction_bounds_take_the_look_noise_run_s_moments():
+    """The committed compare-estimators' prediction bound of each cell is the oracle bound
+    under the committed look-noise run's moments (covariance.csv, many looks none of which
+    are this cell's), with the cell's own share of gross images, recomputed here; its own
+    looks' bound is beside it, from fewer looks than the look-noise run holds."""
+    from p5cli.estimation.bounds import oracle_bound, prediction_only, FAMILIES
+    from p5cli.protocols.compare_estimators import _image_times, look_moments
+    from p5cli.protocols.intercept import LookSettings
+    from p5cli.protocols.look_noise import noise_matrices
+    from p5cli.settings import load_settings
+
+    t = pd.read_csv(REFERENCE / "compare-estimators" / "estimators.csv", keep_default_na=False, na_values=[""])
+    trials = pd.read_csv(REFERENCE / "compare-estimators" / "trials.csv")
+    trials["motion_name"] = [f"{m}-{a}" if isinstance(a, str) and a else m for m, a in zip(trials.motion, trials.axis)]
+    cov = pd.read_csv(REFERENCE / "look-noise" / "covariance.csv")
+    gross_px = load_settings(LookSettings, "intercept").gross_px
+    spec = json.loads((REFERENCE / "compare-estimators" / "manifest.json").read_text())["spec"]
+    r_px = spec["targets"]["circle_radius_cm"] * spec["camera"]["px_per_cm_full"]
+    w = 2 * math.pi * spec["targets"]["circle_rpm"] / 60
+    cells = t[(t.estimator == "cv") & (t.bound_note.fillna("") == "")]
+    assert len(cells) >= 8
+    for r in cells.itertuples():
+        cell = trials[(trials.estimator == "truth") & (trials.motion_name == r.motion) & (trials.horizon == r.horizon)
+                      & (trials.images == r.images)]
+        _, _, n, patterns = look_moments(cell, "fractional", gross_px)
+        Sx, Sy = noise_matrices(cov, r.images, r.interval, "fractional")
+        b = oracle_bound(r.motion, _image_times(cell, r.images), r.horizon, prediction_only(Sx), prediction_only(Sy),
+                         patterns, r_px, w, FAMILIES)
+        assert math.sqrt(b["mse"]) == pytest.approx(r.bound_pred, rel=1e-6), (r.motion, r.horizon, r.images)
+        assert r.moments_from == n and r.bound_looks > 3 * n and r.bound_pred_own > 0
 
 
 def test_committed_gross_images_follow_hold_corrections():

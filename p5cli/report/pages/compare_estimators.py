@@ -63,8 +63,8 @@ class CompareEstimatorsPage(Page):
             "which moves a prediction once rather than every velocity estimate."
             + _gross(t),
             f"The prediction's own error: {len(beaten)} of {len(valid)} cells with a bound beat it beyond their "
-            f"95% interval{_which(beaten)}; the best predictor of a cell is within {num(best.max())} times the "
-            f"bound ({_span(best)} over the {len(best)} cells)." + _own(t)
+            f"95% interval{_which(beaten)}; the best predictor of a cell is within {_ratio(best.max())} times the "
+            f"bound ({_span(best, _ratio)} over the {len(best)} cells)." + _own(t)
             + " The final error (RMS over the trials the final "
             f"snap measured, against the bound with the arm's and the snap's own error, what their look shares "
             f"of it taken off): {len(final_beaten)} of {len(final)} cells beat it beyond their interval"
@@ -85,7 +85,7 @@ class CompareEstimatorsPage(Page):
             g = pred[pred.estimator == name].set_index("col")
             if len(g):
                 ratio = g.pred_rms / best_fixed.reindex(g.index)
-                parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio)} times "
+                parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio, _ratio)} times "
                              f"(worst {ratio.idxmax()})." + _misses(name, ratio, fixed, trials))
         return " ".join(parts)
 
@@ -107,7 +107,8 @@ def _own(t: pd.DataFrame) -> str:
     by = {n: ratio[b.images.reindex(ratio.index) == n] for n in sorted(b.images.unique())}
     return (" The same bound from each cell's own trials' looks (`bound_pred_own`), whose weights are fitted to "
             "the very errors they are scored on, is " + "; ".join(
-                f"{_span(r)} times it with {n} images (median {num(r.median())})" for n, r in by.items() if len(r))
+                f"{_span(r, _ratio)} times it with {n} images (median {_ratio(r.median())})" for n, r in by.items()
+                if len(r))
             + ": low by the sample's chance, more so the more moments a look has, which is why the bound takes "
               "the look-noise run's moments.")
 
@@ -158,9 +159,14 @@ def _gross(t: pd.DataFrame) -> str:
               "looks for one in a look of 6 images or more.")
 
 
-def _span(v) -> str:
+def _span(v, form=num) -> str:
     v = pd.Series(v).dropna()
-    return "n/a" if v.empty else f"{num(v.min())} to {num(v.max())}"
+    return "n/a" if v.empty else f"{form(v.min())} to {form(v.max())}"
+
+
+def _ratio(v: float) -> str:
+    """A ratio held to a goal (1.1, 1.2): two decimals, so that 1.23 does not read as 1.2."""
+    return "n/a" if not np.isfinite(v) else f"{v:.2f}"
 
 
 def _which(rows: pd.DataFrame, lead: str = ": ") -> str:
