@@ -222,3 +222,58 @@ def test_the_rows_outside_the_statistics_are_said_even_where_a_count_is_missing(
                             {"row": "linear x T=5", "horizon": 5.0, "trials": 4, "ok": 4, "lost": 0, "unreachable": 0,
                              "faults": np.nan}])
     assert LINEAR.echo(summary) == ["  linear x T=3: 3 of 4 trials measured; 1 faults"]
+
+
+def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the_backlash(monkeypatch):
+    """The committed compare-estimators' line-x trial at 8 images and T = 9 s where the IMM
+    misses most beyond cv, replayed from its seed: the same look comes back, no hold
+    correction began during it, and its y errors stay flat while the base link floats in its
+    gear's dead band, then rise by more than 1.5 px once the band closes (the link taken up
+    by its drifting motor): a knee in the look, which the IMM reads as a manoeuvre."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from p5cli.calibration import load_calibration
+    from p5cli.experiment import Context
+    from p5cli.plant import load_spec
+    from p5cli.protocols import EXPERIMENTS
+    import p5cli.protocols.intercept.trial as trial_module
+
+    ref = Path(__file__).resolve().parents[1] / "results"
+    t = pd.read_csv(ref / "compare-estimators" / "trials.csv")
+    cell = t[(t.motion == "linear") & (t.axis == "x") & (t.horizon == 9) & (t.images == 8)]
+    miss = cell.assign(miss=np.hypot(cell.pred_x - cell.true_x, cell.pred_y - cell.true_y)).pivot_table(
+        index="trial", columns="estimator", values="miss")
+    worst = int((miss["imm"] - miss["cv"]).idxmax())
+    truth = cell[(cell.estimator == "truth") & (cell.trial == worst)].iloc[0]
+    exp = EXPERIMENTS["compare-estimators"]
+    spec = load_spec()
+    cal = load_calibration(ref / "calibration" / "calibration.json", spec)
+    ctx = Context(spec, 0, exp.default_settings(spec=spec), cal,
+                  {"look-noise": ref / "look-noise", "static-imaging": ref / "static-imaging"})
+    task = next(b.look for b in exp.tasks(ctx) if b.look.settings.images == 8 and b.look.horizon_s == 9.0
+                and b.look.trial == worst and b.look.motion == "linear-x")
+    seen = {}
+
+    def look_images(plant, look, given=None):  # trial.look_images, and each image's base link-minus-motor angle
+        d, frames, clean = plant.drive, [], []
+        starts = len(d.correction_starts)
+        for k in range(look.images):
+            if k:
+                plant.step(look.interval_s)
+            frame, image = plant.snap_clean(given[k] if given else None)
+            frames.append(frame)
+            clean.append(image)
+            seen.setdefault("delta", []).append(float(d.arm_positions()[0] - d.motor_positions()[0]))
+        seen["corrections"], seen["h"] = len(d.correction_starts) - starts, d._gear_h[0]
+        return frames, clean
+
+    monkeypatch.setattr(trial_module, "look_images", look_images)
+    rec, _ = trial_module._intercept(replace(task, settings=replace(task.settings, estimator="truth")), None)
+    ey = np.array(rec.look_err_y.split(), dtype=float)
+    assert np.allclose(ey, np.array(truth.look_err_y.split(), dtype=float), atol=1e-3)
+    assert seen["corrections"] == 0 and not truth.look_correction
+    closed = np.abs(seen["delta"]) >= 0.995 * seen["h"]
+    k = int(np.argmax(closed))
+    assert not closed[0] and closed[k] and 1 <= k <= 6, seen["delta"]
+    assert np.ptp(ey[:k]) < 0.5 and ey[-1] - ey[k - 1] > 1.5, ey
