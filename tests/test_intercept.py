@@ -253,20 +253,24 @@ def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the
                   {"look-noise": ref / "look-noise", "static-imaging": ref / "static-imaging"})
     task = next(b.look for b in exp.tasks(ctx) if b.look.settings.images == 8 and b.look.horizon_s == 9.0
                 and b.look.trial == worst and b.look.motion == "linear-x")
-    seen = {}
+    seen = {"delta": []}
+    plain = trial_module.look_images
 
-    def look_images(plant, look, given=None):  # trial.look_images, and each image's base link-minus-motor angle
-        d, frames, clean = plant.drive, [], []
+    def look_images(plant, look, given=None):  # the look, and each image's base link-minus-motor angle
+        d, snap = plant.drive, plant.snap_clean
         starts = len(d.correction_starts)
-        for k in range(look.images):
-            if k:
-                plant.step(look.interval_s)
-            frame, image = plant.snap_clean(given[k] if given else None)
-            frames.append(frame)
-            clean.append(image)
-            seen.setdefault("delta", []).append(float(d.arm_positions()[0] - d.motor_positions()[0]))
+
+        def snap_clean(*args):
+            seen["delta"].append(float(d.arm_positions()[0] - d.motor_positions()[0]))
+            return snap(*args)
+
+        plant.snap_clean = snap_clean
+        try:
+            out = plain(plant, look, given)
+        finally:
+            plant.snap_clean = snap
         seen["corrections"], seen["h"] = len(d.correction_starts) - starts, d._gear_h[0]
-        return frames, clean
+        return out
 
     monkeypatch.setattr(trial_module, "look_images", look_images)
     rec, _ = trial_module._intercept(replace(task, settings=replace(task.settings, estimator="truth")), None)
