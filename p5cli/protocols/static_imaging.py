@@ -342,33 +342,6 @@ def held_allan(records: list) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["row", "axis", "tau_s", "allan_dev_px", "series"])
 
 
-def plot_time_scales(acf: pd.DataFrame, allan: pd.DataFrame, path_acf, path_allan) -> None:
-    from ..plots import pyplot, save
-
-    plt = pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for ax, axis in zip(axes, ("x", "y")):
-        for row, g in acf[acf.axis == axis].groupby("row", sort=False):
-            ax.plot(g.lag_s, g.acf, lw=0.8, label=row)
-        ax.axhline(0, color="k", lw=0.5)
-        ax.set(title=f"centre {axis}: autocorrelation", xlabel="lag (s)")
-    axes[0].set_ylabel("autocorrelation")
-    axes[1].legend(fontsize=7, ncol=2)
-    fig.suptitle("Table 4.1 runs: how long the static scatter stays correlated")
-    save(fig, path_acf)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for ax, axis in zip(axes, ("x", "y")):
-        for row, g in allan[(allan.axis == axis) & (allan.series == "table")].groupby("row", sort=False):
-            ax.loglog(g.tau_s, g.allan_dev_px, marker=".", lw=0.6, alpha=0.6, label=row)
-        held = allan[(allan.axis == axis) & (allan.series == "held")].sort_values("tau_s")
-        if len(held):
-            ax.loglog(held.tau_s, held.allan_dev_px, "k-o", ms=3, lw=1.6, label=f"held pose ({HELD_METHOD})")
-        ax.set(title=f"centre {axis}: Allan deviation", xlabel="averaging time (s)")
-    axes[0].set_ylabel("Allan deviation (zoomed px)")
-    axes[1].legend(fontsize=7, ncol=2)
-    save(fig, path_allan)
-
-
 def rows_of(results: list) -> pd.DataFrame:
     """The per-frame records of runs that return ``{"rows": [...], "sim_s": ...}``."""
     return pd.DataFrame([r for res in results for r in res["rows"]])
@@ -441,7 +414,10 @@ class StaticImaging(Experiment):
                        manifest={"counts_by_method": {m: status_counts(g) for m, g in trials.groupby("method")}})
 
     def plot(self, ctx, outcome, out: Path) -> None:
-        plot_time_scales(outcome.files["acf.csv"], outcome.files["allan.csv"], out / "acf.png", out / "allan.png")
+        from .static_plots import plot_time_scales
+
+        plot_time_scales(outcome.files["acf.csv"], outcome.files["allan.csv"], out / "acf.png", out / "allan.png",
+                         f"held pose ({HELD_METHOD})")
 
     def headline(self, comparison):
         return comparison[comparison.row == "average"]
