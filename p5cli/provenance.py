@@ -33,7 +33,7 @@ _PACKAGE = Path(__file__).resolve().parent
 #: The layers whose code the numbers depend on: every layer below presentation.
 _NUMBER_LAYERS = tuple(name for name, _ in LAYERS).index("presentation")
 #: Modules below presentation that only draw (a figure's style changes no number).
-_DRAWING = ("p5cli.plots",)
+_DRAWING = ("p5cli.plots", "p5cli.protocols.static_plots")
 
 
 def _module_name(path: Path) -> str:
@@ -72,6 +72,12 @@ def code_digest() -> str:
     return h.hexdigest()[:16]
 
 
+def wall_seconds(manifest: dict) -> float | None:
+    """A manifest's wall seconds (``wall_seconds``; ``wall_s`` in a study made before the
+    names agreed), None when it has none."""
+    return manifest.get("wall_seconds", manifest.get("wall_s"))
+
+
 def provenance() -> dict:
     """What a manifest records of the code that made it: version, git commit, code digest
     and the UTC time (to the second)."""
@@ -102,7 +108,7 @@ def study_state(folder: str | Path, plant: dict | None, plant_key: str = "spec",
         return StudyState(False, "not run")
     m = json.loads(path.read_text())
     seen = dict(git_commit=m.get("git_commit"), made_utc=m.get("made_utc"),
-                wall_s=m.get("wall_seconds", m.get("wall_s")))
+                wall_s=wall_seconds(m))
     if (Path(folder) / "trials.partial.jsonl").exists():
         return StudyState(False, "unfinished (a journal is left)", **seen)
     if m.get("code_digest") is None:

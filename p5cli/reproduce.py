@@ -40,7 +40,7 @@ def run_snapshot(out: Path, spec, seed: int, joints=None, object_xy=None, settle
             "seed": seed, "t_s": frame.t_s, "joints_deg": np.degrees(plant.joints()).round(4).tolist(),
             "T_base_link5_cm": frame.T_base_link5.round(5).tolist(), "object_xy_cm": list(xy),
             "image_size_px": list(frame.grey.shape[::-1]), "object_pixels": int(frame.binary.sum()),
-            "plant_file": spec.source, "wall_s": round(time.perf_counter() - t_wall, 3), "version": __version__,
+            "plant_file": spec.source, "wall_seconds": round(time.perf_counter() - t_wall, 3), "version": __version__,
         }
     write_json_atomic(out / "snapshot.json", info)
     return info

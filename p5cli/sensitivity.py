@@ -343,7 +343,7 @@ def run_sensitivity(cfg: SensitivityConfig, out: Path, run, on_point=None, base=
         "trajectories_used": kept, "refused_points": {f"{i:03d}": why for i, why in failed.items()},
         "factors": {f.name: [f.lower, f.upper] for f in cfg.factors},
         # the points' own wall seconds (so a resumed run counts what its points took) and the analysis's
-        "wall_s": round(sum(points_wall_s(out / "points" / p) for i, p in enumerate(points.point) if i not in failed)
+        "wall_seconds": round(sum(points_wall_s(out / "points" / p) for i, p in enumerate(points.point) if i not in failed)
                         + time.perf_counter() - t_analysis, 1),
         "spec": base.as_dict(),
         **run.info(), **provenance()})

@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import os
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -40,9 +42,10 @@ def track(motion: str, t, v: float, r: float, w: float, phase: float, sign: floa
     return np.column_stack([r * np.cos(phase + w * t), r * np.sin(phase + w * t)])
 
 
-def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, T: float, names, looks: int, seed: int = 0,
+def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, names, looks: int, seed: int = 0,
              **kwargs) -> dict:
-    """RMS |predicted - true| per motion and predictor over ``looks`` synthetic looks."""
+    """RMS |predicted - true| per horizon, motion and predictor over ``looks`` synthetic
+    looks (one fit of each look serves every horizon): {T: {motion: {name: px}}}."""
     spec = load_spec()
     v = spec.targets.linear_speed_px_s
     r = spec.targets.circle_radius_cm * spec.camera.px_per_cm_full
@@ -53,17 +56,19 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, T: float, nam
     t = first.sort_values("image").t_s.to_numpy()
     S = noise_matrices(cov, images, 0.25, "fractional")
     rng = np.random.default_rng(seed)
-    out = {}
+    out = {T: {} for T in horizons}
     for motion in MOTIONS:
-        sq = {n: [] for n in names}
+        sq = {T: {n: [] for n in names} for T in horizons}
         for _ in range(looks):
             b, phase, sign = rng.integers(len(ex)), rng.uniform(0, 2 * math.pi), rng.choice([-1.0, 1.0])
             z = track(motion, t, v, r, w, phase, sign) + np.column_stack([ex[b], ey[b]])
-            truth = track(motion, [T], v, r, w, phase, sign)[0]
             for n in names:
-                xy, _ = make_predictor(n, 0.9, 0.25, noise=S, **kwargs).fit(t, z).predict(T)
-                sq[n].append(float(np.sum((xy - truth) ** 2)))
-        out[motion] = {n: math.sqrt(np.mean(v)) for n, v in sq.items()}
+                fitted = make_predictor(n, 0.9, 0.25, noise=S, **kwargs).fit(t, z)
+                for T in horizons:
+                    xy, _ = fitted.predict(T)
+                    sq[T][n].append(float(np.sum((xy - track(motion, [T], v, r, w, phase, sign)[0]) ** 2)))
+        for T in horizons:
+            out[T][motion] = {n: math.sqrt(np.mean(e)) for n, e in sq[T].items()}
     return out
 
 
@@ -71,19 +76,35 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, T: float, nam
 #: model over the motions at 3 and 8 images, T = 3 and 9 s: the manoeuvre's acceleration,
 #: the line's and the turn's priors (the manoeuvre's the rest), the line's and the turn's
 #: acceleration, the turn rate's prior.
-GRID = {"manoeuvre_std": (5.0, 10.0, 20.0), "start": ((0.8, 0.1), (0.85, 0.05), (0.88, 0.02)), "accel_std": (0.5, 1.0),
+GRID = {"manoeuvre_std": (5.0, 10.0, 20.0), "start": ((0.8, 0.1), (0.88, 0.02)), "accel_std": (0.5, 1.0),
         "turn_prior_std": (0.1, 0.15)}
 #: The selector's likelihood-ratio thresholds the sweep ranges over.
 RATIOS = (6.0, 10.0, 14.0, 20.0, 25.0, 30.0, 40.0, 50.0)
 
 
+#: The training set's looks (3 and 8 images) and horizons, s.
+CELLS = ((3, (3.0, 9.0)), (8, (3.0, 9.0)))
+
+
+def _ratios(job) -> list[float]:
+    """One setting's ratios to the best fixed model, cell by cell (a worker's job)."""
+    name, kwargs, trials, cov, looks, seed, gate, fixed = job
+    out = []
+    for images, horizons in CELLS if name == "imm" else CELLS[1:]:
+        d = evaluate(trials, cov, images, horizons, [name], looks, seed, gate=gate, **kwargs)
+        out += [d[T][m][name] / fixed[(images, T)][m] for T in horizons for m in MOTIONS]
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folder", nargs="?", default="results/look-noise", help="a p5 look-noise run")
-    ap.add_argument("--looks", type=int, default=200, help="synthetic looks per motion (default 200)")
+    ap.add_argument("--looks", type=int, default=1000, help="synthetic looks per motion (default 1000)")
     ap.add_argument("--seed", type=int, default=5, help="the training set's seed (default 5)")
     ap.add_argument("--grid", choices=("imm", "select", "both"), help="also the IMM's grid of settings, the "
                     "selector's thresholds, or both")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes for the grid (default: the "
+                    "machine's cores)")
     args = ap.parse_args()
     trials = pd.read_csv(Path(args.folder) / "trials.csv")
     shapes = trials[["images", "interval_s"]].drop_duplicates().itertuples(index=False)
@@ -91,38 +112,32 @@ def main() -> None:
     cov = covariance_table(trials, [(int(i), float(dt)) for i, dt in shapes], look.gross_px)
     imm = imm_settings(look)
     fixed = {}
-    for images, T in ((3, 3.0), (3, 9.0), (8, 3.0), (8, 9.0)):
+    for images, horizons in CELLS:
         names = ["cv", "ca", "circle", "imm"] + (["select"] if images >= 5 else [])
-        res = evaluate(trials, cov, images, T, names, args.looks, args.seed, select=look.select_ratio,
+        res = evaluate(trials, cov, images, horizons, names, args.looks, args.seed, select=look.select_ratio,
                        gate=look.gate_chi2, imm=imm)
-        fixed[(images, T)] = {m: min(d[n] for n in ("cv", "ca", "circle")) for m, d in res.items()}
-        for motion, d in res.items():
-            best = fixed[(images, T)][motion]
-            print(f"{images} images T={T:g} {motion:<9} " + " ".join(f"{n} {d[n]:6.1f}" for n in names)
-                  + f"  (imm / best fixed {d['imm'] / best:.2f}"
-                  + (f", select / best fixed {d['select'] / best:.2f})" if "select" in d else ")"))
+        for T in horizons:
+            fixed[(images, T)] = {m: min(d[n] for n in ("cv", "ca", "circle")) for m, d in res[T].items()}
+            for motion, d in res[T].items():
+                best = fixed[(images, T)][motion]
+                print(f"{images} images T={T:g} {motion:<9} " + " ".join(f"{n} {d[n]:6.1f}" for n in names)
+                      + f"  (imm / best fixed {d['imm'] / best:.2f}"
+                      + (f", select / best fixed {d['select'] / best:.2f})" if "select" in d else ")"), flush=True)
     if not args.grid:
         return
-    cells = [(3, 3.0), (3, 9.0), (8, 3.0), (8, 9.0)]
-
-    def ratios(name, **kwargs) -> list[float]:
-        out = []
-        for images, T in cells if name == "imm" else cells[2:]:
-            d = evaluate(trials, cov, images, T, [name], args.looks, args.seed, gate=look.gate_chi2, **kwargs)
-            out += [d[m][name] / fixed[(images, T)][m] for m in MOTIONS]
-        return out
-
-    print("/ best fixed at 3 (imm only) then 8 images, T = 3 then 9 s, each: " + ", ".join(MOTIONS))
+    settings = []
     for values in itertools.product(*GRID.values()) if args.grid in ("imm", "both") else ():
         setting = dict(zip(GRID, values))
         start_cv, start_turn = setting.pop("start")
         setting.update(start_cv=start_cv, start_turn=start_turn)
-        r = ratios("imm", imm=dict(imm, **setting))
-        print("imm " + " ".join(f"{k} {v:g}" for k, v in setting.items()) + f": worst {max(r):.2f} ("
-              + " ".join(f"{v:.2f}" for v in r) + ")", flush=True)
+        settings.append(("imm", {"imm": dict(imm, **setting)}, " ".join(f"{k} {v:g}" for k, v in setting.items())))
     for ratio in RATIOS if args.grid in ("select", "both") else ():
-        r = ratios("select", select=ratio)
-        print(f"select ratio {ratio:g}: worst {max(r):.2f} (" + " ".join(f"{v:.2f}" for v in r) + ")", flush=True)
+        settings.append(("select", {"select": ratio}, f"ratio {ratio:g}"))
+    jobs = [(name, kwargs, trials, cov, args.looks, args.seed, look.gate_chi2, fixed) for name, kwargs, _ in settings]
+    print("/ best fixed at 3 (imm only) then 8 images, each T = 3 then 9 s, each: " + ", ".join(MOTIONS))
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        for (name, _, label), r in zip(settings, pool.map(_ratios, jobs)):
+            print(f"{name} {label}: worst {max(r):.2f} (" + " ".join(f"{v:.2f}" for v in r) + ")", flush=True)
 
 
 if __name__ == "__main__":

@@ -271,7 +271,7 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
         "plausible": bool(not params.at_bound.any()),
         # the candidates' own wall seconds (so a resumed fit counts what its candidates took) and the held-out runs'
         "fit_wall_s": round(fit_wall, 1), "heldout_wall_s": round(heldout_wall, 1),
-        "wall_s": round(fit_wall + heldout_wall, 1), "spec": base.as_dict(),
+        "wall_seconds": round(fit_wall + heldout_wall, 1), "spec": base.as_dict(),
         "identified_spec": spec_id.as_dict(),
         **run.info(), **provenance()})
     return params

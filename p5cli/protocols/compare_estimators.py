@@ -24,7 +24,8 @@ joint with the look's, so they are the cell's own: each record's look errors and
 branch's final error of the same trial.  A circle is in the bound only where the look
 identifies its rate (standard error under half the rate): three images do not, and there a
 predictor that mixes a line and a circle may beat every single family (``bound_note``).
-The selector and the IMM are told the still looks' moments of ``p5 look-noise``.
+The selector and the IMM are told the same moments as ``bound_pred`` (the moving looks' of
+``p5 look-noise``, pooled over the motions).
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ from ..settings import SettingsError
 from .intercept import (ESTIMATORS, MOTIONS, ORACLE, BranchTask, LookSettings, branch_trial, intercept_look, look_of,
                         look_tasks)
 from .kalman import measurement_sigma_px
-from .look_noise import noise_matrices
+from .look_noise import noise_looks, noise_matrices
 
 pd = lazy_module("pandas", __name__, "pd")
 
@@ -140,8 +141,7 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float, c
             own = n_moments > int(images)  # the moments of a look need more trials than images
             if cov is not None:
                 Sx, Sy = noise_matrices(cov, int(images), float(interval), kind)
-                looks = int(cov[(cov.images == int(images)) & np.isclose(cov.interval_s, float(interval))
-                                & (cov.centre == kind)].looks.iloc[0])
+                looks = noise_looks(cov, int(images), float(interval), kind)
             else:
                 Sx, Sy, looks = (nx[0], ny[0], n_moments) if own else (None, None, 0)
             circle = Sx is not None and (motion != "circular" or rate_identified(t_img, Sx, Sy, r_px, w))

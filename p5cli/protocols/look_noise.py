@@ -197,13 +197,25 @@ def covariance_table(trials: pd.DataFrame, looks, gross_px: float) -> pd.DataFra
     return pd.DataFrame(lines)
 
 
-def noise_matrices(cov: pd.DataFrame, images: int, interval_s: float, kind: str) -> tuple[np.ndarray, np.ndarray]:
-    """(Sx, Sy), px^2, of one look and centre from covariance.csv (KeyError naming the looks
-    it holds when it has not this one)."""
+def _noise_rows(cov: pd.DataFrame, images: int, interval_s: float, kind: str) -> pd.DataFrame:
+    """covariance.csv's rows of one look and centre (KeyError naming the looks it holds when
+    it has not this one)."""
     g = cov[(cov.images == int(images)) & np.isclose(cov.interval_s, float(interval_s)) & (cov.centre == kind)]
     if g.empty:
         held = ", ".join(dict.fromkeys(cov.look))
         raise KeyError(f"no {kind} centres of a look of {look_label(images, interval_s)} (it holds: {held})")
+    return g
+
+
+def noise_looks(cov: pd.DataFrame, images: int, interval_s: float, kind: str) -> int:
+    """How many looks are behind one look's and centre's moments in covariance.csv."""
+    return int(_noise_rows(cov, images, interval_s, kind).looks.iloc[0])
+
+
+def noise_matrices(cov: pd.DataFrame, images: int, interval_s: float, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """(Sx, Sy), px^2, of one look and centre from covariance.csv (KeyError naming the looks
+    it holds when it has not this one)."""
+    g = _noise_rows(cov, images, interval_s, kind)
     out = []
     for axis in "xy":
         a = g[g.axis == axis]

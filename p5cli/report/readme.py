@@ -12,6 +12,7 @@ from ..names import Statistic
 from ..output import read_manifest
 from ..protocols import EXPERIMENTS, of_table, optional, reproduced
 from ..protocols.intercept import CIRCULAR
+from ..provenance import wall_seconds
 from ..reference import thesis_tables
 from .run import fitted_statistics
 
@@ -113,8 +114,7 @@ def _wall(folder: Path) -> float | None:
     """A finished folder's wall seconds (its manifest's), None when it has none."""
     if not (folder / "manifest.json").exists():
         return None
-    m = read_manifest(folder)
-    return m.get("wall_seconds", m.get("wall_s"))
+    return wall_seconds(read_manifest(folder))
 
 
 def run_time(root: Path) -> str:

@@ -13,6 +13,7 @@ from ..names import Statistic, Table42Row
 from ..output import read_manifest
 from ..plant.spec import same_plant
 from ..protocols import of_table
+from ..provenance import wall_seconds
 from ..sensitivity import axis_role, top_effects
 from .format import fmt, num
 from .run import run_spec
@@ -52,7 +53,7 @@ def sensitivity_section(root: Path) -> list[str]:
              f"admissible ranges on {effects.statistic.nunique()} thesis statistics: {man['points']} points "
              f"({man['trajectories']} trajectories, {man['levels']} levels), each calibrated and run at "
              f"{', '.join(f'{k} {v}' for k, v in man['counts'].items() if k != 'static_runs')} with the same seed "
-             f"(common random numbers); wall {man['wall_s'] / 60:.1f} min. mu* is the mean absolute change of "
+             f"(common random numbers); wall {wall_seconds(man) / 60:.1f} min. mu* is the mean absolute change of "
              "the statistic (its unit) per step of a factor across its range; sigma, its spread (nonlinearity "
              "or interaction). Per group, the three parameters of largest mean mu*:\n",
              "| statistics | largest | second | third |", "|---|---|---|---|"]
@@ -128,7 +129,7 @@ def identify_section(root: Path) -> list[str]:
              f"The open parameters fitted inside their admissible ranges to {len(train)} training statistics "
              f"alone (**train** below; {man['optimiser']}, {man['candidates']} candidates on common random "
              f"numbers, loss {man['documented_loss']:.4g} for the documented plant, {man['best_loss']:.4g} for the "
-             f"best, candidate {man['best_candidate']}; {man['wall_s'] / 60:.1f} min). Everything else is a "
+             f"best, candidate {man['best_candidate']}; {wall_seconds(man) / 60:.1f} min). Everything else is a "
              f"prediction (*held out*). Both plants ran every experiment at the identification's held-out counts "
              f"({hc['intercept_trials']} trials per Table 4.2 row, {hc['repeatability_trials']} repeatability "
              f"trials, {hc['static_measurements']} measurements per Table 4.1 run); this run "
