@@ -76,7 +76,7 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
 #: model over the motions at 3 and 8 images, T = 3 and 9 s: the manoeuvre's acceleration,
 #: the line's and the turn's priors (the manoeuvre's the rest), the line's and the turn's
 #: acceleration, the turn rate's prior.
-GRID = {"manoeuvre_std": (5.0, 10.0, 20.0), "start": ((0.8, 0.1), (0.88, 0.02)), "accel_std": (0.5, 1.0),
+GRID = {"manoeuvre_std": (5.0, 10.0, 20.0), "start": ((0.8, 0.1), (0.85, 0.05), (0.88, 0.02)), "accel_std": (0.5, 1.0),
         "turn_prior_std": (0.1, 0.15)}
 #: The selector's likelihood-ratio thresholds the sweep ranges over.
 RATIOS = (6.0, 10.0, 14.0, 20.0, 25.0, 30.0, 40.0, 50.0)

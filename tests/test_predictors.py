@@ -167,11 +167,9 @@ def test_the_imm_follows_a_line_and_a_circle_without_being_told_which():
 def test_a_bend_in_a_line_s_look_goes_to_the_manoeuvre_not_the_turn():
     """A line's look (35 px/s along x) with the errors, less their mean, of one moving look of
     a look-noise run that held a hold correction: its y errors bend by 2 px and its last x
-    error jumps by 2.8 px.  Behind the validation gate, as every trial runs it (the jump is
-    what the gate takes out), the manoeuvre model takes the bend, so the 9 s prediction
-    misses by less than half as much as an IMM whose third model is no manoeuvre (the line
-    and the turn alone, which reads the bend as a turn).  Ungated, the jump gives the turn a
-    rate of 0.12 rad/s, at which the manoeuvre turns too: the two IMMs then miss alike."""
+    error jumps.  The manoeuvre model takes it, so the 9 s prediction misses by less than
+    half as much as an IMM whose third model is no manoeuvre (the line and the turn alone,
+    which reads the bend as a turn)."""
     t = np.arange(8) * (17 / 60) - 7 * (17 / 60)
     S = 20.0 * np.ones((8, 8)) + 0.1 * np.eye(8)
     e = np.column_stack([[0.03, -0.29, -0.32, -0.06, -0.51, -0.66, -0.5, 2.3],
@@ -180,31 +178,7 @@ def test_a_bend_in_a_line_s_look_goes_to_the_manoeuvre_not_the_turn():
     truth = np.array([35.0 * 9, 0.0])
     imm = dict(accel_std=0.5, manoeuvre_std=10.0, turn_std=0.01, switch=0.01, start_cv=0.88, start_turn=0.02,
                turn_prior_std=0.1)
-    three = make_predictor("imm", 0.3, noise=(S, S), imm=imm, gate=25.0).fit(t, z)
-    two = make_predictor("imm", 0.3, noise=(S, S), imm=dict(imm, manoeuvre_std=0.5), gate=25.0).fit(t, z)
-    assert three.dropped == 7 and two.dropped == 7  # the gate took the jump
+    three = make_predictor("imm", 0.3, noise=(S, S), imm=imm).fit(t, z)
+    two = make_predictor("imm", 0.3, noise=(S, S), imm=dict(imm, manoeuvre_std=0.5)).fit(t, z)
     miss3, miss2 = (float(np.hypot(*(p.predict(9.0)[0] - truth))) for p in (three, two))
-    assert three.inner.mu[2] < 0.5 and miss3 < 0.5 * miss2, (three.inner.mu, miss3, miss2)
-
-
-def test_the_manoeuvre_of_a_bent_circle_s_look_turns_with_the_turn():
-    """The same bent errors on a circle's look (190 px at 0.159 rad/s, eight phases), gated:
-    where the manoeuvre takes the look it turns at the turn's rate, so its 9 s prediction
-    stays on the circle's side of the tangent.  A manoeuvre that flew straight would miss by
-    about what cv does (the tangent's 220 px)."""
-    t = np.arange(8) * (17 / 60) - 7 * (17 / 60)
-    S = 20.0 * np.ones((8, 8)) + 0.1 * np.eye(8)
-    e = np.column_stack([[0.03, -0.29, -0.32, -0.06, -0.51, -0.66, -0.5, 2.3],
-                         [0.79, 0.52, 0.32, -0.79, -1.12, -1.33, 0.6, 1.02]])
-    imm_sq, cv_sq = [], []
-    for phase in np.linspace(0, 2 * np.pi, 8, endpoint=False):
-        z = circle_track(t, r=190.0, w=0.159, th0=phase) + e
-        truth = circle_track(np.array([9.0]), r=190.0, w=0.159, th0=phase)[0]
-        imm = make_predictor("imm", 0.3, noise=(S, S), gate=25.0).fit(t, z)
-        if imm.inner.mu[1] < 0.5:
-            continue
-        cv = make_predictor("cv", 0.3, noise=(S, S), gate=25.0).fit(t, z)
-        imm_sq.append(np.sum((imm.predict(9.0)[0] - truth) ** 2))
-        cv_sq.append(np.sum((cv.predict(9.0)[0] - truth) ** 2))
-    assert len(imm_sq) >= 4, len(imm_sq)  # the manoeuvre takes most of the bent looks
-    assert math.sqrt(np.mean(imm_sq)) < 0.6 * math.sqrt(np.mean(cv_sq)), (np.sqrt(imm_sq), np.sqrt(cv_sq))
+    assert three.mu[2] < 0.5 and miss3 < 0.5 * miss2, (three.mu, miss3, miss2)

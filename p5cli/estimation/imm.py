@@ -1,24 +1,17 @@
-"""An interacting-multiple-model predictor: constant velocity, a manoeuvring turn and a
-coordinated turn, mixed by their likelihoods image by image, without being told the motion
-(the thesis's ch. V asks for a scheme that trusts the model with the smallest recent error;
-the IMM does it with each model's own noise).
+"""An interacting-multiple-model predictor: constant velocity, a manoeuvring constant
+velocity and a coordinated turn, mixed by their likelihoods image by image, without being
+told the motion (the thesis's ch. V asks for a scheme that trusts the model with the
+smallest recent error; the IMM does it with each model's own noise).
 
 filterpy's ``IMMEstimator`` mixes three of its ``UnscentedKalmanFilter`` models on one
-state [x, vx, y, vy, w] (full-frame px, px/s, rad/s): constant velocity with a small white
-acceleration; the coordinated turn, whose velocity turns by w dt each step, with the same
-acceleration and a slowly wandering w; and the manoeuvre, the turn with a large white
-acceleration.  The manoeuvre is the textbook third model of a tracking IMM, and here it has
-a measured job: a few looks in a hundred bend by a px or two within the look (the base's
-hold drift taken up through its gear's backlash, the CAMAC's correction), which without it
-only the turn could explain, and a turn carried 9 s ahead turns a bend of 2 px into a miss
-of 100 or more.  Only the turn estimates w: before each image's mixing the other two take
-the turn's w (the manoeuvre turns at it, the line ignores it), because a line's w, never
-updated from its prior of 0, would pull the turn's rate towards 0 at every mixing, and a
-manoeuvre that flies straight sends a bent look of a circle 9 s along its tangent.  The
-filters start from the first image alone with a velocity prior wide against the plant's
-motions (starting from the first two images' difference and then updating with the second
-would count it twice).
-
+state [x, vx, y, vy, w] (full-frame px, px/s, rad/s): constant velocity holds w (no
+process noise on it) with a small white acceleration; the manoeuvre model is the same
+line with a large one; the coordinated turn turns the velocity by w dt each step and lets
+w wander.  The manoeuvre model is the textbook third model of a tracking IMM, and here it
+has a measured job: a few looks in a hundred bend by a px or two within the look (a held
+motor's drift taken up through its gear's backlash, and the CAMAC's correction), which
+without it only the turn could explain, and a turn carried 9 s ahead turns a bend of 2 px
+into a miss of 100 or more.
 filterpy rather than Stone Soup: the IMM takes any filter with ``predict`` and ``update``,
 so the motion models stay plain functions here, where Stone Soup's needs its own state,
 detection and model types around every image; filterpy is a small pure NumPy package
@@ -60,31 +53,27 @@ def _hx(x: np.ndarray) -> np.ndarray:
     return np.array([x[0], x[2]])
 
 
-#: The IMM's models: name, motion, whether it estimates the turn rate.  The others carry the
-#: turn's rate into each image's mixing (the manoeuvre turns at it, the line ignores it), so
-#: that mixing does not pull the turn's rate towards a rate no model estimated.
-MODELS = (("cv", fx_cv, False), ("manoeuvre", fx_ct, False), ("turn", fx_ct, True))
+#: The IMM's models: name and motion (``_q`` gives each its noise by name).
+MODELS = (("cv", fx_cv), ("manoeuvre", fx_cv), ("turn", fx_ct))
 
 
 class IMMPredictor(Predictor):
-    """CV + manoeuvring turn + coordinated turn, mixed (filterpy's IMM).  ``sigma_px``: the
+    """CV + manoeuvring CV + coordinated turn, mixed (filterpy's IMM).  ``sigma_px``: the
     centres' white noise per axis when ``noise`` (the look's measured (Sx, Sy)) is not
     given; ``accel_std``: the line's and the turn's white acceleration, px/s^2;
     ``manoeuvre_std``: the manoeuvre model's, px/s^2; ``turn_std``: the turn rate's random
     walk, rad/s per sqrt(s); ``switch``: the probability per image of changing model
     (shared equally by the other two); ``start_cv`` and ``start_turn``: the line's and the
     turn's prior probabilities (the manoeuvre's is the rest); ``turn_prior_std``: the turn
-    rate's prior standard deviation, rad/s; ``speed_prior_std``: each velocity component's,
-    px/s.  ``mu``: the models' probabilities after the last image, in ``MODELS`` order (cv,
-    manoeuvre, turn)."""
+    rate's prior standard deviation, rad/s.  ``mu``: the models' probabilities after the
+    last image, in ``MODELS`` order (cv, manoeuvre, turn)."""
 
     name = "imm"
 
     def __init__(self, sigma_px: float = 1.0, noise=None, accel_std: float = 0.5, turn_std: float = 0.01,
                  switch: float = 0.01, start_cv: float = 0.88, turn_prior_std: float = 0.1,
-                 manoeuvre_std: float = 20.0, start_turn: float = 0.02, speed_prior_std: float = 60.0):
+                 manoeuvre_std: float = 10.0, start_turn: float = 0.02):
         self.sigma, self.noise = float(sigma_px), noise
-        self.speed0 = float(speed_prior_std)
         self.accel, self.turn, self.turn0 = float(accel_std), float(turn_std), float(turn_prior_std)
         self.manoeuvre = float(manoeuvre_std)
         self.switch = float(switch)
@@ -111,11 +100,11 @@ class IMMPredictor(Predictor):
         else:
             r = np.array([max(fast_variance(S), 1e-6) for S in self.noise])
         dt0 = t[1] - t[0]
-        x0 = np.array([z[0, 0], 0.0, z[0, 1], 0.0, 0.0])
-        v2 = self.speed0 ** 2
-        P0 = np.diag([r[0], v2, r[1], v2, self.turn0 ** 2])
+        v0 = (z[1] - z[0]) / dt0
+        x0 = np.array([z[0, 0], v0[0], z[0, 1], v0[1], 0.0])
+        P0 = np.diag([r[0], 2 * r[0] / dt0 ** 2, r[1], 2 * r[1] / dt0 ** 2, self.turn0 ** 2])
         self.filters = []
-        for model, fx, _turns in MODELS:
+        for model, fx in MODELS:
             pts = MerweScaledSigmaPoints(5, alpha=0.3, beta=2.0, kappa=0.0)
             f = UnscentedKalmanFilter(5, 2, dt0, _hx, fx, pts)
             f.x, f.P = x0.copy(), P0.copy()
@@ -126,16 +115,10 @@ class IMMPredictor(Predictor):
         M = np.full((n, n), self.switch / (n - 1))
         np.fill_diagonal(M, 1.0 - self.switch)
         self.imm = IMMEstimator([f for f, _ in self.filters], np.array(self.start), M)
-        turn = self.filters[[m for m, *_ in MODELS].index("turn")][0]
-        lines = [f for (f, _), (_, _, turns) in zip(self.filters, MODELS) if not turns]
         for k in range(1, len(t)):
             dt = t[k] - t[k - 1]
             for f, model in self.filters:
                 f._dt, f.Q = dt, self._q(dt, model)
-            for f in lines:  # no rate of its own: it carries the turn's into the mixing
-                f.x[4] = turn.x[4]
-                f.P[4, :], f.P[:, 4] = 0.0, 0.0
-                f.P[4, 4] = turn.P[4, 4]
             self.imm.predict()
             self.imm.update(z[k])
         self.t_last = t[-1]

@@ -89,18 +89,17 @@ class LookSettings:
                                                          "linear blocks)")
     loops: str = "chain"            # "chain": a row's loops in order on one plant, PREV carried (the thesis's run);
                                     # "independent": every trial on a plant of its own from home, PREV = home
-    select_ratio: float = 20.0      # the selector's likelihood-ratio threshold (the TOML gives the reason)
+    select_ratio: float = 25.0      # the selector's likelihood-ratio threshold (the TOML gives the reason)
     gate_chi2: float = 25.0         # every fitted predictor's validation gate for one gross image, chi-square drop
     gross_px: float = 3.0           # an image off the line through its look's other images' errors by more is gross (the
                                     # noise's measurement and the bound's oracle; the TOML gives the reason)
     imm_accel_px_s2: float = 0.5    # the IMM's line's and turn's white acceleration, px/s^2 (the TOML gives the reasons)
-    imm_manoeuvre_px_s2: float = 20.0  # the IMM's manoeuvre's white acceleration, px/s^2 (it turns at the turn's rate)
+    imm_manoeuvre_px_s2: float = 10.0  # the IMM's manoeuvring line's white acceleration, px/s^2
     imm_turn_std: float = 0.01      # the IMM's turn-rate random walk, rad/s per sqrt(s)
     imm_switch: float = 0.01        # the IMM's probability per image of changing model
     imm_start_cv: float = 0.88      # the IMM's prior probability of the straight line
     imm_start_turn: float = 0.02    # the IMM's prior probability of the turn (the manoeuvre's is the rest)
     imm_turn_prior_std: float = 0.1  # the IMM's prior standard deviation of the turn rate, rad/s
-    imm_speed_prior_px_s: float = 60.0  # the IMM's prior standard deviation of each velocity component, px/s
     noise_px2: tuple | None = None  # the look's measured (Sx, Sy) noise matrices (p5 look-noise), px^2;
                                     # None: white sigma_px (compare-estimators sets it, no file does)
 
@@ -125,11 +124,10 @@ class LookSettings:
             raise SettingsError(f"select_ratio, gate_chi2 and gross_px must be > 0, not {self.select_ratio}, "
                                 f"{self.gate_chi2}, {self.gross_px}")
         if not (self.imm_accel_px_s2 > 0 and self.imm_manoeuvre_px_s2 > 0 and self.imm_turn_std > 0
-                and self.imm_turn_prior_std > 0 and self.imm_speed_prior_px_s > 0):
-            raise SettingsError("imm_accel_px_s2, imm_manoeuvre_px_s2, imm_turn_std, imm_turn_prior_std and "
-                                f"imm_speed_prior_px_s must be > 0, not {self.imm_accel_px_s2}, "
-                                f"{self.imm_manoeuvre_px_s2}, {self.imm_turn_std}, {self.imm_turn_prior_std}, "
-                                f"{self.imm_speed_prior_px_s}")
+                and self.imm_turn_prior_std > 0):
+            raise SettingsError("imm_accel_px_s2, imm_manoeuvre_px_s2, imm_turn_std and imm_turn_prior_std must be "
+                                f"> 0, not {self.imm_accel_px_s2}, {self.imm_manoeuvre_px_s2}, {self.imm_turn_std}, "
+                                f"{self.imm_turn_prior_std}")
         if not (0 < self.imm_switch < 1 and self.imm_start_cv > 0 and self.imm_start_turn > 0
                 and self.imm_start_cv + self.imm_start_turn < 1):
             raise SettingsError("imm_switch must be in (0, 1) and imm_start_cv, imm_start_turn > 0 with a sum under 1 "
@@ -143,8 +141,7 @@ def imm_settings(look: LookSettings) -> dict:
     """The IMM's keyword settings (``estimation.imm.IMMPredictor``) from a look's."""
     return {"accel_std": look.imm_accel_px_s2, "manoeuvre_std": look.imm_manoeuvre_px_s2,
             "turn_std": look.imm_turn_std, "switch": look.imm_switch, "start_cv": look.imm_start_cv,
-            "start_turn": look.imm_start_turn, "turn_prior_std": look.imm_turn_prior_std,
-            "speed_prior_std": look.imm_speed_prior_px_s}
+            "start_turn": look.imm_start_turn, "turn_prior_std": look.imm_turn_prior_std}
 
 
 def intercept_look(spec=None) -> LookSettings:
