@@ -7,8 +7,11 @@ compare-estimators runs them.  Prints, per look, horizon and motion, the RMS pre
 models, the selector and the IMM, beside the best fixed model; with ``--grid``, the IMM's
 ratio to it at each setting of its grid (3- and 8-image looks) or the selector's at each
 threshold (8-image looks).  compare-estimators' trials, never seen here, are the judge.
+1000 looks a motion by default: a bent look is rare, and at 200 (``--looks 200``, the set
+the committed settings were chosen on) the ratios moved by up to 0.1 between draws.
 
     .venv/bin/python scripts/tune_predictors.py [LOOK_NOISE_DIR] [--looks N] [--seed S] [--grid imm|select|both]
+        [--jobs J]
 """
 
 from __future__ import annotations
