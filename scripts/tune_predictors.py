@@ -65,11 +65,12 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
         for _ in range(looks):
             b, phase, sign = rng.integers(len(ex)), rng.uniform(0, 2 * math.pi), rng.choice([-1.0, 1.0])
             z = track(motion, t, v, r, w, phase, sign) + np.column_stack([ex[b], ey[b]])
+            truth = dict(zip(horizons, track(motion, horizons, v, r, w, phase, sign)))
             for n in names:
                 fitted = make_predictor(n, 0.9, 0.25, noise=S, **kwargs).fit(t, z)
                 for T in horizons:
                     xy, _ = fitted.predict(T)
-                    sq[T][n].append(float(np.sum((xy - track(motion, [T], v, r, w, phase, sign)[0]) ** 2)))
+                    sq[T][n].append(float(np.sum((xy - truth[T]) ** 2)))
         for T in horizons:
             out[T][motion] = {n: math.sqrt(np.mean(e)) for n, e in sq[T].items()}
     return out
