@@ -181,6 +181,8 @@ def test_compare_estimators(tmp_path, reduced, calibration_file):
     assert set(table.estimator) == {"thesis", "thesis-text", "cv", "ca", "circle", "select", "imm", "truth"}
     # 8 estimators x 3 motions x 2 horizons x 2 looks, less the thesis's two without a longer look
     assert len(table) == 84 and (table.trials == 1).all()
+    # each cell scores its predictions on prediction_factor (4) looks per trial, the first moving the arm
+    assert (table[table.estimator == "truth"].pred_trials == 4).all() and (table.pred_trials <= 4).all()
     assert (table[table.estimator.str.startswith("thesis")].images == 3).all()
     # the truth branch aims at the object's true place: no prediction error, its final error its own bound
     truth = table[table.estimator == "truth"]
@@ -198,6 +200,10 @@ def test_compare_estimators(tmp_path, reduced, calibration_file):
     n = trials.images.to_numpy()
     assert all(len(v.split()) == k for v, k in zip(trials.look_err_x, n))
     assert np.isfinite(trials.true_x).all()
+    # the looks alone measured no final error and took less sim time than the trials that moved
+    alone = trials.status == "look-only"
+    assert alone.sum() == 3 * 84 and trials[alone].err_x.isna().all()
+    assert trials[alone].sim_s.max() < trials[~alone].sim_s.min()
     assert (out / "estimators.png").stat().st_size > 0
 
 
@@ -283,3 +289,72 @@ def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the
     k = int(np.argmax(closed))
     assert not closed[0] and closed[k] and 1 <= k <= 6, seen["delta"]
     assert np.ptp(ey[:k]) < 0.5 and ey[-1] - ey[k - 1] > 1.5, ey
+
+
+def test_a_look_alone_predicts_what_its_moving_trial_predicted():
+    """compare-estimators' looks alone (``look_only_trial``) score the predictions of trials
+    that never move the arm: run on a trial that does move, the look alone gives each
+    estimator the same look, prediction and calculation branch as the moving trial's own
+    record, with status look-only, no final error and only the look's sim time."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from p5cli.calibration import load_calibration
+    from p5cli.experiment import Context
+    from p5cli.plant import load_spec
+    from p5cli.protocols import EXPERIMENTS
+    from p5cli.protocols.intercept.trial import branch_trial, LOOK_ONLY
+
+    ref = Path(__file__).resolve().parents[1] / "results"
+    exp = EXPERIMENTS["compare-estimators"]
+    spec = load_spec()
+    ctx = Context(spec, 0, replace(exp.default_settings(spec=spec), horizons_s=(3.0,), motions=("linear-y",)),
+                  load_calibration(ref / "calibration" / "calibration.json", spec),
+                  {"look-noise": ref / "look-noise", "static-imaging": ref / "static-imaging"})
+    tasks = exp.tasks(ctx)
+    assert sum(not t.move for t in tasks) == 3 * sum(t.move for t in tasks)  # prediction_factor 4
+    task = next(t for t in tasks if t.move and t.look.settings.images == 3 and t.look.trial == 1)
+    moved, alone = branch_trial(task), branch_trial(replace(task, move=False))
+    assert [r.estimator for r in alone] == [r.estimator for r in moved] == list(task.estimators)
+    for m, a in zip(moved, alone):
+        assert m.status == "ok" and a.status == LOOK_ONLY and math.isnan(a.err_x)
+        assert (a.pred_x, a.pred_y, a.branch, a.look_err_x, a.look_err_int_y) == (m.pred_x, m.pred_y, m.branch,
+                                                                                  m.look_err_x, m.look_err_int_y)
+        assert a.true_x == m.true_x and m.sim_s - a.sim_s >= task.look.horizon_s - 1e-9  # no wait for T
+    assert len({(r.pred_x, r.pred_y) for r in alone}) > 3  # the estimators did differ
+
+
+def test_the_ratio_table_holds_a_predictor_to_each_cell_s_best_fixed_model():
+    """ratios.csv: per cell the RMS ratio over the looks where both predicted, against the
+    fixed model with the cell's lowest RMS, and per motion the root mean square of its
+    cells' ratios; the paired bootstrap's interval collapses where the ratio is the same
+    on every look and spans the ratio where it is not."""
+    from p5cli.protocols.compare_estimators import ratio_table
+
+    rng = np.random.default_rng(3)
+    rows = []
+    for T, factor in ((3.0, 2.0), (9.0, None)):
+        for k in range(40):
+            miss = {"cv": 1.0 + rng.random(), "ca": 5.0, "circle": 6.0}
+            miss["imm"] = factor * miss["cv"] if factor else miss["cv"] * rng.uniform(0.5, 2.0)
+            miss["select"] = np.nan if k == 0 else miss["cv"]  # one look without a prediction
+            rows += [{"motion_name": "linear-x", "horizon": T, "images": 8, "trial": k, "estimator": e,
+                      "pred_x": m, "pred_y": 0.0, "true_x": 0.0, "true_y": 0.0} for e, m in miss.items()]
+    r = ratio_table(pd.DataFrame(rows), seed=0).set_index(["predictor", "horizon"], drop=False)
+    a, b = r.loc[("imm", 3.0)], r.loc[("imm", 9.0)]
+    assert a.best_fixed == "cv" and a.looks == 40 and a.ratio == pytest.approx(2.0)
+    assert a.ratio_low == pytest.approx(2.0) and a.ratio_high == pytest.approx(2.0)
+    assert b.ratio_low < b.ratio < b.ratio_high and b.ratio_high - b.ratio_low > 0.1
+    assert r.loc[("select", 3.0)].looks == 39 and r.loc[("select", 3.0)].ratio == pytest.approx(1.0)
+    whole = r[(r.predictor == "imm") & (r.images == 0)].iloc[0]
+    assert whole.cells == 2 and whole.looks == 80
+    assert whole.ratio == pytest.approx(np.sqrt((4.0 + b.ratio ** 2) / 2))
+
+
+def test_a_prediction_factor_below_one_is_refused():
+    from p5cli.protocols.compare_estimators import CompareSettings
+    from p5cli.settings import SettingsError
+
+    with pytest.raises(SettingsError, match="prediction_factor must be a whole number of at least 1"):
+        CompareSettings(("cv",), ("linear-x",), (3.0,), ((3, 0.25),), 4, 0)
+    assert CompareSettings(("cv",), ("linear-x",), (3.0,), ((3, 0.25),), 4, 3).scored == 12

@@ -11,8 +11,10 @@ positioning, the final snap's own centre, the calibration's laser pixel).
 The bound (``p5cli.estimation.bounds``): per cell, the smallest over the model families
 (constant velocity, constant acceleration, uniform circle) of the best linear unbiased
 prediction's mean square error under the noise the plant makes.  ``bound_pred`` bounds the
-prediction's own error |pred - true| (full-frame px, every trial with a prediction, so no
-trial whose final snap lost the disk drops out of it); its moments are the look's in
+prediction's own error |pred - true| (full-frame px, every look with a prediction, so no
+trial whose final snap lost the disk drops out of it; a cell's predictions are scored on
+``prediction_factor`` times its trials' looks, the first ``trials`` moving the arm and the
+rest looks alone, ``ratio_table`` holding the selector and the IMM to the best fixed model); its moments are the look's in
 ``p5 look-noise`` (the per-image errors against the calibrated pixel of the disk's true
 place, INTEGER centres for the thesis's estimator and fractional for the others, over many
 moving looks of the same plant and none of these trials), so that the bound's weights are
@@ -42,9 +44,11 @@ from ..estimation.gls import rms_interval, second_moments
 from ..experiment import Context, Experiment, Input, Outcome
 from ..lazy import lazy_module
 from ..runner import UsageError
+from ..seeding import derive_seed
 from ..settings import SettingsError
 from .intercept import (ESTIMATORS, MOTIONS, ORACLE, BranchTask, LookSettings, branch_trial, intercept_look, look_of,
                         look_tasks)
+from .intercept.trial import LOOK_ONLY
 from .kalman import measurement_sigma_px
 from .look_noise import noise_looks, noise_matrices
 
@@ -60,6 +64,7 @@ class CompareSettings:
     horizons_s: tuple[float, ...]
     looks: tuple[tuple[int, float], ...]   # (images, wait between snaps in s)
     trials: int
+    prediction_factor: int = 1     # per cell, trials x this many looks score the predictions
     look: LookSettings | None = None
 
     def __post_init__(self):
@@ -69,6 +74,14 @@ class CompareSettings:
             raise SettingsError(f"motions must be some of {', '.join(MOTIONS)}")
         if self.trials < 1:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
+        if self.prediction_factor < 1:
+            raise SettingsError(f"prediction_factor must be a whole number of at least 1, not {self.prediction_factor}")
+
+    @property
+    def scored(self) -> int:
+        """Trials per cell whose predictions are scored: the first ``trials`` move the arm,
+        the rest are looks alone (``intercept.trial.look_only_trial``)."""
+        return self.trials * self.prediction_factor
 
 
 def centre_kind(estimator: str) -> str:
@@ -114,7 +127,8 @@ def look_moments(truth: pd.DataFrame, kind: str, gross_px: float) -> tuple[tuple
 
 def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float, cov=None) -> pd.DataFrame:
     """Per (estimator, motion, horizon, look): the final error's mean and RMS over the
-    measured trials, the prediction's own RMS error over every trial with a prediction,
+    measured trials (the looks alone, status ``LOOK_ONLY``, moved no arm), the prediction's
+    own RMS error over every look with a prediction,
     their bounds (``bound_pred``, ``bound``: the module's docstring), the efficiencies
     (RMS / bound) with their 95% intervals (chi-square on the trials' count), and the
     white-noise Cramer-Rao bound of Table 4.1's sigma beside them (``bound_white``).
@@ -129,7 +143,8 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float, c
     w = 2 * np.pi * float(spec.targets.circle_rpm) / 60.0
     keys = ["estimator", "motion_name", "horizon", "images", "interval_s"]
     lines, bounds = [], {}
-    for (est, motion, T, images, interval), g in trials.groupby(keys, sort=False):
+    for (est, motion, T, images, interval), scored in trials.groupby(keys, sort=False):
+        g = scored[scored.status != LOOK_ONLY]  # the trials that moved the arm
         ok = g[g.status == "ok"]
         t_img = _image_times(g, int(images))
         kind = centre_kind(est)
@@ -155,7 +170,7 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float, c
             bounds[key] = (pred, pred_own, final, circle, looks, n_moments,
                            sum(n for out, n in patterns.items() if out) if own else 0)
         bp, bp_own, bf, circle, looks, n_moments, n_gross = bounds[key]
-        pred = np.hypot(g.pred_x - g.true_x, g.pred_y - g.true_y).dropna()
+        pred = np.hypot(scored.pred_x - scored.true_x, scored.pred_y - scored.true_y).dropna()
         pred_rms = float(np.sqrt(np.mean(pred ** 2))) if len(pred) else math.nan
         rms = float(np.sqrt(np.mean(ok.err ** 2))) if len(ok) else math.nan
         bound_pred = math.sqrt(bp["mse"]) if bp else math.nan
@@ -187,6 +202,51 @@ def estimator_table(trials: pd.DataFrame, spec, sigma: float, gross_px: float, c
     return pd.DataFrame(lines)
 
 
+#: The fixed models a selector or the IMM chooses among (their best is what they are held to).
+FIXED = ("cv", "ca", "circle")
+
+#: Bootstrap resamples behind ``ratio_table``'s intervals.
+RESAMPLES = 2000
+
+
+def ratio_table(trials: pd.DataFrame, seed: int, names=("select", "imm"), level: float = 0.95) -> pd.DataFrame:
+    """Each of ``names`` against the best fixed model (``FIXED``, the lowest ``pred_rms`` of
+    the cell) per cell, and per motion over its cells (``horizon`` and ``images`` empty):
+    ``ratio`` = its RMS |pred - true| / that model's over the looks where both predicted,
+    and per motion sqrt(mean over the cells of the squared ratios) (every error in units of
+    its cell's best fixed RMS, so that a 9 s cell does not drown a 3 s one).  ``ratio_low``,
+    ``ratio_high``: the ``level`` interval of a paired bootstrap over the looks (the same
+    looks drawn for both, each cell drawn on its own; ``RESAMPLES`` draws from ``seed``):
+    a cell's ratio over 32 looks is decided by its one or two bent looks."""
+    t = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y))
+    rng = np.random.default_rng(derive_seed(seed, "ratio-table"))
+    lines, draws = [], {}
+    for (motion, T, images), g in t.groupby(["motion_name", "horizon", "images"], sort=False):
+        p = g.pivot_table(index="trial", columns="estimator", values="miss", aggfunc="first")
+        best = min((f for f in FIXED if f in p), key=lambda f: float(np.sqrt(np.nanmean(p[f] ** 2))))
+        for name in (n for n in names if n in p):
+            pair = p[[name, best]].dropna().to_numpy() ** 2
+            if not len(pair):
+                continue
+            idx = rng.integers(len(pair), size=(RESAMPLES, len(pair)))
+            boot = pair[idx].mean(axis=1)
+            r2, r2_boot = pair[:, 0].mean() / pair[:, 1].mean(), boot[:, 0] / boot[:, 1]
+            draws.setdefault((name, motion), []).append((r2, r2_boot, len(pair)))
+            lines.append(_ratio_line(name, motion, T, int(images), best, len(pair), 1, r2, r2_boot, level))
+    for (name, motion), cells in draws.items():
+        r2 = float(np.mean([c[0] for c in cells]))
+        r2_boot = np.mean([c[1] for c in cells], axis=0)
+        looks = sum(c[2] for c in cells)
+        lines.append(_ratio_line(name, motion, math.nan, 0, "each cell's", looks, len(cells), r2, r2_boot, level))
+    return pd.DataFrame(lines)
+
+
+def _ratio_line(name, motion, T, images, best, looks, cells, r2, r2_boot, level) -> dict:
+    lo, hi = np.quantile(np.sqrt(r2_boot), [(1 - level) / 2, (1 + level) / 2])
+    return {"predictor": name, "motion": motion, "horizon": T, "images": images, "best_fixed": best,
+            "looks": looks, "cells": cells, "ratio": math.sqrt(r2), "ratio_low": float(lo), "ratio_high": float(hi)}
+
+
 class CompareEstimators(Experiment):
     name = "compare-estimators"
     title = "Beyond the thesis: predictors compared (full-frame px, |error| per trial)"
@@ -198,7 +258,7 @@ class CompareEstimators(Experiment):
     calibration = True
     count = "trials"
     count_help = "Trials per cell (default 32)."
-    quick = {"trials": 1}
+    quick = {"trials": 1, "prediction_factor": 1}  # a quick trial is the reference's trial of its index
     plots = ("estimators.png",)
     inputs = (Input("--static", "static-imaging", ("summary.csv",),
                     "Folder of a `p5 static-imaging` run (Table 4.1's sigma, for the white-noise bound beside)."),
@@ -207,7 +267,7 @@ class CompareEstimators(Experiment):
                     "the IMM's)."))
     units = ("full-frame px; err = |object centre minus laser spot| in the final snap, over the trials it measured; "
              "pred = |predicted minus true px| (the calibrated pixel of the object's true place at T), over every "
-             "trial with a prediction; bound_pred: the best model family's generalised least-squares RMS under the "
+             "look with a prediction (the moving trials' and the looks alone, pred_trials); bound_pred: the best model family's generalised least-squares RMS under the "
              "look's measured noise (p5 look-noise's moments, bound_looks of them; bound_pred_own: from the cell's "
              "own looks); bound: the final error's kriging bound from the cell's own looks and truth trials (the "
              "arm's and the final snap's own error, less what the look shares of it); efficiency = RMS / bound with "
@@ -233,7 +293,9 @@ class CompareEstimators(Experiment):
         """One task per look (images, interval) x motion x horizon x trial, carrying every
         estimator that takes that look (the thesis's only the three images): the look is
         simulated and rendered once and each estimator's trial branches from it; the
-        selector and the IMM are given the look's measured noise (fractional centres)."""
+        selector and the IMM are given the look's measured noise (fractional centres).
+        Trials from ``trials`` on up to ``trials x prediction_factor`` are looks alone: each
+        estimator predicts from the look and the arm stays at home."""
         s = ctx.settings
         cov = pd.read_csv(ctx.input("look-noise") / "covariance.csv")
         tasks = []
@@ -244,8 +306,8 @@ class CompareEstimators(Experiment):
             noise = tuple(tuple(map(tuple, S.tolist()))
                           for S in noise_matrices(cov, int(images), float(interval), "fractional"))
             look = look_of(s.look, ctx.spec, images, interval, estimator=ests[0], noise_px2=noise)
-            tasks += [BranchTask(t, ests) for t in look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions,
-                                                               s.horizons_s, s.trials)]
+            tasks += [BranchTask(t, ests, move=t.trial < s.trials)
+                      for t in look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions, s.horizons_s, s.scored)]
         return tasks
 
     trial = staticmethod(branch_trial)
@@ -270,7 +332,8 @@ class CompareEstimators(Experiment):
         summary = table.assign(row=[f"{r.estimator} {r.motion} T={r.horizon:g} n={r.images}"
                                     for r in table.itertuples()])
         return Outcome(trials.drop(columns=["motion_name"]), summary, float(trials.sim_s.sum()),
-                       files={"estimators.csv": table}, manifest={"measurement_sigma_px": sigma})
+                       files={"estimators.csv": table, "ratios.csv": ratio_table(trials, ctx.seed)},
+                       manifest={"measurement_sigma_px": sigma})
 
     def plot(self, ctx, outcome, out: Path) -> None:
         from ..plots import pyplot, save

@@ -176,42 +176,57 @@ def look_errors(frames, integer, fractional, cal: Calibration, T_base_link5, tar
     return {k: " ".join(f"{v:.4f}" for v in vals) for k, vals in out.items()}
 
 
-def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None,
-                  prev_xy_cm=None) -> tuple[LookOutcome, list]:
-    """Setup, images, calculation, latency, guard and move; leaves the plant after the move.
-    (the loop's ``LookOutcome``, the look's clean images); given ``look_frames`` (those of
-    a run with the same seed), the look uses them instead of rendering again.
-    ``prev_xy_cm``: the listing's PREV (None: home).  The outcome's ``prev_x_cm``,
-    ``prev_y_cm`` are the PREV the loop leaves: where the arm was sent (unchanged when it
-    was not sent anywhere)."""
-    spec, cal, look = plant.spec, task.calibration, task.settings
-    plant.laser_on = False  # the pointer's pixel is known from the calibration
+@dataclass(frozen=True)
+class Look:
+    """A look as the calculation meets it: its frames, the clean images they exposed
+    (``Plant.snap_clean``), the object's motion, the commanded pose ``T_base_link5`` and
+    whether a hold correction of the drive began during it."""
+
+    frames: list
+    seen: list
+    target_motion: Any
+    T_base_link5: np.ndarray
+    corrected: bool
+
+
+def take_look(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None) -> Look:
+    """Setup and images, the arm at home: the laser off (the pointer's pixel is known from
+    the calibration), the settle, the object placed and set moving, ``images`` snaps;
+    given ``look_frames`` (the clean images of a run with the same seed), the look uses
+    them instead of rendering again."""
+    spec, look = plant.spec, task.settings
+    plant.laser_on = False
     q_home = home_joints(spec.geometry.home_xyz_cm)
     plant.step(look.settle_s)
     target_motion = draw_motion(spec, task.motion, rng, look.start_box_cm, plant.now)
     plant.place_object(target_motion)
     before = len(plant.drive.correction_starts)
     frames, seen = look_images(plant, look, look_frames)
-    t3 = frames[-1].t_s
     corrected = len(plant.drive.correction_starts) > before  # the CAMAC drove a held joint back during the look
-    T05 = fk(q_home)  # the pose the program commanded
+    return Look(frames, seen, target_motion, fk(q_home), corrected)  # fk(q_home): the pose the program commanded
+
+
+def look_outcome(task: LookTask, look: Look, prev_xy_cm=None) -> tuple[LookOutcome, Calculation]:
+    """The calculation on ``look`` with ``task``'s estimator (its wall time measured) and
+    the loop's ``LookOutcome`` of it before any move (``hold``, ``move_s``, ``settled``
+    unset); no plant time passes."""
+    cal, settings, T05, frames = task.calibration, task.settings, look.T_base_link5, look.frames
+    t3 = frames[-1].t_s
     t_wall = time.perf_counter()
-    calc = (truth_calculation(target_motion, t3 + task.horizon_s, cal, T05) if look.estimator == ORACLE
+    calc = (truth_calculation(look.target_motion, t3 + task.horizon_s, cal, T05) if settings.estimator == ORACLE
             else calculate(frames, cal, T05, task, prev_xy_cm))
     calc_wall_s = time.perf_counter() - t_wall
     integer, fractional = look_centres(frames, calc.pbuf, calc.found)
-    d = look_differences(integer)
-    latency = calc_wall_s if look.latency_s == "measured" else float(look.latency_s)
-    plant.step(latency)
+    latency = calc_wall_s if settings.latency_s == "measured" else float(settings.latency_s)
     # the motion's sign in the image (camera x = base x, camera y = base -y); NaN on the circle
     if task.motion == "linear-x":
-        direction = math.copysign(1.0, target_motion.vx_cm_s)
+        direction = math.copysign(1.0, look.target_motion.vx_cm_s)
     elif task.motion == "linear-y":
-        direction = -math.copysign(1.0, target_motion.vy_cm_s)
+        direction = -math.copysign(1.0, look.target_motion.vy_cm_s)
     else:
         direction = math.nan
     pred, target = calc.pred_px, calc.target_cm
-    true = cal.pixel_of(target_motion.xy_cm(t3 + task.horizon_s), T05)
+    true = cal.pixel_of(look.target_motion.xy_cm(t3 + task.horizon_s), T05)
     prev = T05[:2, 3] if prev_xy_cm is None else np.asarray(prev_xy_cm, dtype=float)
     out = LookOutcome(
         status=calc.status, direction_px=direction, t_images_s=[round(f.t_s, 6) for f in frames], t3_s=t3,
@@ -220,18 +235,33 @@ def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_f
         true_x=float(true[0]), true_y=float(true[1]),
         target_x_cm=target[0] if target is not None else math.nan,
         target_y_cm=target[1] if target is not None else math.nan,
-        hold=False, move_s=math.nan, settled=False, branch=calc.branch, **d,
+        hold=False, move_s=math.nan, settled=False, branch=calc.branch, **look_differences(integer),
         prev_x_cm=float(prev[0]), prev_y_cm=float(prev[1]),
-        **look_errors(frames, integer, fractional, cal, T05, target_motion), look_correction=corrected)
+        **look_errors(frames, integer, fractional, cal, T05, look.target_motion), look_correction=look.corrected)
+    return out, calc
+
+
+def look_and_move(task: LookTask, plant: Plant, rng: np.random.Generator, look_frames: list | None = None,
+                  prev_xy_cm=None) -> tuple[LookOutcome, list]:
+    """Setup, images, calculation, latency, guard and move; leaves the plant after the move.
+    (the loop's ``LookOutcome``, the look's clean images); given ``look_frames`` (those of
+    a run with the same seed), the look uses them instead of rendering again.
+    ``prev_xy_cm``: the listing's PREV (None: home).  The outcome's ``prev_x_cm``,
+    ``prev_y_cm`` are the PREV the loop leaves: where the arm was sent (unchanged when it
+    was not sent anywhere)."""
+    look = take_look(task, plant, rng, look_frames)
+    out, calc = look_outcome(task, look, prev_xy_cm)
+    plant.step(out.latency_s)
     if calc.status != "ok":
-        return out, seen
+        return out, look.seen
+    target = calc.target_cm
     out.prev_x_cm, out.prev_y_cm = float(target[0]), float(target[1])  # UPDATE PREV VALUES: where the arm is sent
-    if calc.branch == "catch-up hold" or (not listing_path(task) and catch_up_hold(target, T05[:2, 3])):
+    if calc.branch == "catch-up hold" or (not listing_path(task) and catch_up_hold(target, look.T_base_link5[:2, 3])):
         out.hold, out.move_s, out.settled = True, 0.0, True
-        return out, seen
+        return out, look.seen
     res = plant.move_to(calc.q)
     out.move_s, out.settled = res.duration_s, res.settled
-    return out, seen
+    return out, look.seen
 
 
 def look_differences(centres) -> dict:
@@ -312,6 +342,7 @@ class BranchTask:
 
     look: LookTask
     estimators: tuple[str, ...]
+    move: bool = True  # False: the look alone, each estimator's prediction and no move (``look_only_trial``)
 
     @property
     def spec(self) -> PlantSpec:
@@ -325,7 +356,10 @@ class BranchTask:
 def branch_trial(task: BranchTask) -> list[InterceptRecord]:
     """``intercept_trial`` for each estimator, the look rendered once: each later run of the
     same seed is given the first run's look images (``Plant.snap_clean``), so every
-    record is the one its own trial gives."""
+    record is the one its own trial gives; a task that does not ``move`` is
+    ``look_only_trial``'s."""
+    if not task.move:
+        return look_only_trial(task)
     records, frames = [], None
     for est in task.estimators:
         look = replace(task.look, settings=replace(task.look.settings, estimator=est))
@@ -345,7 +379,7 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
           prev_xy_cm=None) -> tuple[InterceptRecord, list]:
     """One loop of the program on ``plant`` with the arm at home: look, move, wait until
     ``horizon_s`` after the last image, snap, the error; the record and the look's images."""
-    cal, look = task.calibration, task.settings
+    cal = task.calibration
     rng = np.random.default_rng([task.seed, 1])
     t0 = plant.now
     out, seen = look_and_move(task, plant, rng, look_frames, prev_xy_cm)
@@ -361,14 +395,44 @@ def _loop(task: LookTask, plant: Plant, look_frames: list | None = None,
         t_final = frame.t_s
         # the calculation and the move outlasted the horizon: the snap is not at the predicted time
         late = status == "ok" and t_final - (out.t3_s + task.horizon_s) > 1.0 / plant.spec.camera.fps
-    ox, oy = plant.object_xy()
+    return _record(task, out, status, err, t_final, plant.object_xy(), plant.now - t0, late), seen
+
+
+def _record(task: LookTask, out: LookOutcome, status: str, err, t_final_s: float, object_xy_cm, sim_s: float,
+            late: bool = False) -> InterceptRecord:
+    """The trial's line of trials.csv from its look's outcome and its end."""
     row = Table42Row.of(task.motion, task.horizon_s)
     moved = {k: v for k, v in vars(out).items() if k not in ("status", "t_images_s")}
     return InterceptRecord(
         row=task.row, trial=task.trial, seed=task.seed, motion=row.motion, axis=row.axis or "",
-        horizon=task.horizon_s, status=status, err_x=err[0], err_y=err[1], estimator=look.estimator,
-        images=look.images, interval_s=look.interval_s, **moved, t_final_s=t_final,
-        t1_s=out.t_images_s[0], object_x_cm=ox, object_y_cm=oy, sim_s=plant.now - t0, late=late), seen
+        horizon=task.horizon_s, status=status, err_x=err[0], err_y=err[1], estimator=task.settings.estimator,
+        images=task.settings.images, interval_s=task.settings.interval_s, **moved, t_final_s=t_final_s,
+        t1_s=out.t_images_s[0], object_x_cm=object_xy_cm[0], object_y_cm=object_xy_cm[1], sim_s=sim_s, late=late)
+
+
+#: The status of a look-only trial's records (``look_only_trial``): a prediction, no move.
+LOOK_ONLY = "look-only"
+
+
+def look_only_trial(task: BranchTask) -> list[InterceptRecord]:
+    """Each estimator's prediction from one look, rendered once, and no move: the records
+    of ``branch_trial`` up to the move (the same look, centres and predictions, since a
+    branch's look is the first run's images), with status ``LOOK_ONLY`` (and no
+    prediction where the look lost the disk), no final error and the sim time of the look
+    alone.  The
+    prediction's own error needs no arm, so a cell can score its predictors on more looks
+    than it moves the arm for."""
+    first = replace(task.look, settings=replace(task.look.settings, estimator=task.estimators[0]))
+    with Plant(seed=first.seed, spec=first.spec, recorder=first.recorder) as plant:
+        t0 = plant.now
+        look = take_look(first, plant, np.random.default_rng([first.seed, 1]))
+        records = []
+        for est in task.estimators:
+            sub = replace(task.look, settings=replace(task.look.settings, estimator=est))
+            out, _ = look_outcome(sub, look)
+            records.append(_record(sub, out, LOOK_ONLY, (math.nan, math.nan), math.nan, plant.object_xy(),
+                                   plant.now - t0))
+        return records
 
 
 def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,

@@ -6,17 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...lazy import lazy_module
-from ...protocols.compare_estimators import CompareEstimators
+from ...protocols.compare_estimators import CompareEstimators, FIXED
 from ...protocols.intercept import ORACLE
 from ..format import fmt, num
 from .base import Page, page
 
 np = lazy_module("numpy", __name__, "np")
 pd = lazy_module("pandas", __name__, "pd")
-
-#: The fixed models a selector or the IMM chooses among (their best is what they are held to).
-FIXED = ("cv", "ca", "circle")
-
 
 def _cells(t: pd.DataFrame) -> pd.DataFrame:
     return t.assign(col=[f"{r.motion} T={r.horizon:g} n={r.images}" for r in t.itertuples()])
@@ -81,13 +77,46 @@ class CompareEstimatorsPage(Page):
                          f"single family's bound bounds): {len(below)} of {len(notes)} predictors lie below it, "
                          f"{len(beyond)} beyond their interval{_which(beyond)}.")
         trials = pd.read_csv(folder / "trials.csv") if (folder / "trials.csv").exists() else None
+        ratios = pd.read_csv(folder / "ratios.csv") if (folder / "ratios.csv").exists() else None
         for name in ("select", "imm"):
             g = pred[pred.estimator == name].set_index("col")
             if len(g):
                 ratio = g.pred_rms / best_fixed.reindex(g.index)
                 parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio, _ratio)} times "
-                             f"(worst {ratio.idxmax()})." + _misses(name, ratio, fixed, trials))
-        return " ".join(parts)
+                             f"(worst {ratio.idxmax()}{_interval(ratios, name, ratio.idxmax())})."
+                             + _per_motion(ratios, name) + _misses(name, ratio, fixed, trials))
+        return " ".join(p for p in [parts[0], _scored(t)] + parts[1:] if p)
+
+
+def _scored(t: pd.DataFrame) -> str:
+    """How many looks score a cell's predictions and how many of them moved the arm."""
+    p = t[t.estimator != ORACLE]
+    if "pred_trials" not in p or p.empty or p.pred_trials.max() <= p.trials.max():
+        return ""
+    return (f"Each cell's predictions are scored on up to {int(p.pred_trials.max())} looks: the first "
+            f"{int(p.trials.max())} are the trials that moved the arm (the final error's), the rest looks alone, "
+            "every predictor on the same images.")
+
+
+def _interval(ratios, name: str, col: str) -> str:
+    """The paired bootstrap interval of ``name``'s ratio in the cell labelled ``col``."""
+    if ratios is None:
+        return ""
+    r = _cells(ratios[(ratios.predictor == name) & (ratios.images > 0)])
+    row = r[r.col == col]
+    return "" if row.empty else f", 95% interval {_ratio(row.ratio_low.iloc[0])} to {_ratio(row.ratio_high.iloc[0])}"
+
+
+def _per_motion(ratios, name: str) -> str:
+    """``name``'s ratio per motion over its cells (ratios.csv), with its interval."""
+    if ratios is None:
+        return ""
+    m = ratios[(ratios.predictor == name) & (ratios.images == 0)]
+    if m.empty:
+        return ""
+    return (" Per motion, every error in units of its cell's best fixed RMS: " + "; ".join(
+        f"{r.motion} {_ratio(r.ratio)} ({_ratio(r.ratio_low)} to {_ratio(r.ratio_high)})" for r in m.itertuples())
+        + " (95% intervals of a paired bootstrap over the looks).")
 
 
 def _looks(t: pd.DataFrame) -> str:
