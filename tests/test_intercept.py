@@ -232,8 +232,9 @@ def test_the_rows_outside_the_statistics_are_said_even_where_a_count_is_missing(
 
 def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the_backlash(monkeypatch):
     """The committed compare-estimators' line-x trial at 8 images and T = 9 s whose look's y
-    errors span most (more than twice any other's; the trial the IMM missed most by when the
-    mechanism was found), replayed from its seed: the same look comes back, no hold
+    errors span most among the trials that moved the arm (more than twice any other's; the
+    trial the IMM missed most by when the mechanism was found; the cell's looks alone hold
+    three more that bend by 1.9 to 2.6 px), replayed from its seed: the same look comes back, no hold
     correction began during it, and its y errors stay flat while the base link floats in its
     gear's dead band, then rise by more than 1.5 px once the band closes (the link taken up
     by its drifting motor): a knee in the look, which the IMM reads as a manoeuvre."""
@@ -249,7 +250,7 @@ def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the
     ref = Path(__file__).resolve().parents[1] / "results"
     t = pd.read_csv(ref / "compare-estimators" / "trials.csv")
     cell = t[(t.motion == "linear") & (t.axis == "x") & (t.horizon == 9) & (t.images == 8)]
-    looks = cell[cell.estimator == "truth"].set_index("trial")
+    looks = cell[(cell.estimator == "truth") & (cell.status != "look-only")].set_index("trial")  # the 32 that moved
     span = looks.look_err_y.map(lambda v: float(np.ptp(np.array(v.split(), dtype=float)))).sort_values()
     worst = int(span.index[-1])
     assert span.iloc[-1] > 2 * span.iloc[-2], span.tail()  # one look bends, well beyond the others' scatter

@@ -406,3 +406,24 @@ def test_the_final_snap_is_taken_t_after_the_last_image(quick_results, name):
     t = _read(quick_results, name, "trials.csv")
     t = t[t.status == "ok"]
     assert len(t) and ((t.t_final_s - t.t3_s - t.horizon).abs() <= 0.5 / fps).all()
+
+
+def test_committed_ratios_are_the_estimators_table_s():
+    """The committed ratios.csv holds the selector and the IMM to the same best fixed model
+    as estimators.csv's pred_rms gives, over the same looks (every look of the cell, the
+    looks alone with the moving trials), each ratio inside its bootstrap interval."""
+    t = pd.read_csv(REFERENCE / "compare-estimators" / "estimators.csv")
+    r = pd.read_csv(REFERENCE / "compare-estimators" / "ratios.csv")
+    cells = r[r.images > 0]
+    assert len(cells) == 2 * t.groupby(["motion", "horizon", "images"]).ngroups
+    for c in cells.itertuples():
+        g = t[(t.motion == c.motion) & (t.horizon == c.horizon) & (t.images == c.images)].set_index("estimator")
+        fixed = g.loc[["cv", "ca", "circle"]].pred_rms
+        assert c.best_fixed == fixed.idxmin()
+        assert c.looks == g.at[c.predictor, "pred_trials"] > g.at[c.predictor, "trials"]
+        assert c.ratio == pytest.approx(g.at[c.predictor, "pred_rms"] / fixed.min(), rel=1e-9)
+        assert c.ratio_low <= c.ratio <= c.ratio_high
+    motions = r[r.images == 0].set_index(["predictor", "motion"])
+    for (name, motion), m in motions.iterrows():
+        own = cells[(cells.predictor == name) & (cells.motion == motion)]
+        assert m.cells == len(own) and m.ratio == pytest.approx(math.sqrt((own.ratio ** 2).mean()))
