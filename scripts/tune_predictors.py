@@ -10,8 +10,12 @@ threshold (8-image looks).  compare-estimators' trials, never seen here, are the
 1000 looks a motion by default: a bent look is rare, and at 200 (``--looks 200``, the set
 the committed settings were chosen on) the ratios moved by up to 0.1 between draws.
 
-    .venv/bin/python scripts/tune_predictors.py [LOOK_NOISE_DIR] [--looks N] [--seed S] [--grid imm|select|both]
-        [--jobs J]
+    .venv/bin/python scripts/tune_predictors.py [LOOK_NOISE_DIR] [--moments DIR] [--looks N] [--seed S]
+        [--grid imm|select|both] [--jobs J]
+
+A larger pool of errors than the reference's 288 looks of a kind: a look-noise run of its
+own seed (``p5 look-noise --trials 960 --seed 7 --out POOL``), told the reference's moments
+(``scripts/tune_predictors.py POOL --moments results/look-noise --looks 3000``).
 """
 
 from __future__ import annotations
@@ -48,7 +52,9 @@ def track(motion: str, t, v: float, r: float, w: float, phase: float, sign: floa
 def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, names, looks: int, seed: int = 0,
              **kwargs) -> dict:
     """RMS |predicted - true| per horizon, motion and predictor over ``looks`` synthetic
-    looks (one fit of each look serves every horizon): {T: {motion: {name: px}}}."""
+    looks (one fit of each look serves every horizon): {T: {motion: {name: px}}}, and under
+    "misfit" {motion: (the worst circle chi-square over its misfit limit, the looks whose
+    circle the selector's misfit test refused)}."""
     spec = load_spec()
     v = spec.targets.linear_speed_px_s
     r = spec.targets.circle_radius_cm * spec.camera.px_per_cm_full
@@ -60,19 +66,27 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
     S = noise_matrices(cov, images, 0.25, "fractional")
     rng = np.random.default_rng(seed)
     out = {T: {} for T in horizons}
+    out["misfit"] = {}
     for motion in MOTIONS:
         sq = {T: {n: [] for n in names} for T in horizons}
+        worst, refused = 0.0, 0
         for _ in range(looks):
             b, phase, sign = rng.integers(len(ex)), rng.uniform(0, 2 * math.pi), rng.choice([-1.0, 1.0])
             z = track(motion, t, v, r, w, phase, sign) + np.column_stack([ex[b], ey[b]])
             truth = dict(zip(horizons, track(motion, horizons, v, r, w, phase, sign)))
             for n in names:
                 fitted = make_predictor(n, 0.9, 0.25, noise=S, **kwargs).fit(t, z)
+                if n == "select":
+                    sel = getattr(fitted, "inner", fitted)
+                    if sel.circle_chi2 == sel.circle_chi2:
+                        worst = max(worst, sel.circle_chi2 / sel.misfit_limit)
+                        refused += bool(sel.ratio > sel.threshold and sel.circle_chi2 > sel.misfit_limit)
                 for T in horizons:
                     xy, _ = fitted.predict(T)
                     sq[T][n].append(float(np.sum((xy - truth[T]) ** 2)))
         for T in horizons:
             out[T][motion] = {n: math.sqrt(np.mean(e)) for n, e in sq[T].items()}
+        out["misfit"][motion] = (worst, refused)
     return out
 
 
@@ -103,6 +117,8 @@ def _ratios(job) -> list[float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folder", nargs="?", default="results/look-noise", help="a p5 look-noise run")
+    ap.add_argument("--moments", help="the look-noise run whose moments the predictors are told (default: the "
+                    "folder's own; compare-estimators tells them the reference's, results/look-noise)")
     ap.add_argument("--looks", type=int, default=1000, help="synthetic looks per motion (default 1000)")
     ap.add_argument("--seed", type=int, default=5, help="the training set's seed (default 5)")
     ap.add_argument("--grid", choices=("imm", "select", "both"), help="also the IMM's grid of settings, the "
@@ -111,9 +127,10 @@ def main() -> None:
                     "machine's cores)")
     args = ap.parse_args()
     trials = pd.read_csv(Path(args.folder) / "trials.csv")
-    shapes = trials[["images", "interval_s"]].drop_duplicates().itertuples(index=False)
+    told = pd.read_csv(Path(args.moments) / "trials.csv") if args.moments else trials
+    shapes = told[["images", "interval_s"]].drop_duplicates().itertuples(index=False)
     look = load_settings(LookSettings, "intercept")
-    cov = covariance_table(trials, [(int(i), float(dt)) for i, dt in shapes], look.gross_px)
+    cov = covariance_table(told, [(int(i), float(dt)) for i, dt in shapes], look.gross_px)
     imm = imm_settings(look)
     fixed = {}
     for images, horizons in CELLS:
@@ -127,6 +144,9 @@ def main() -> None:
                 print(f"{images} images T={T:g} {motion:<9} " + " ".join(f"{n} {d[n]:6.1f}" for n in names)
                       + f"  (imm / best fixed {d['imm'] / best:.2f}"
                       + (f", select / best fixed {d['select'] / best:.2f})" if "select" in d else ")"), flush=True)
+        if "select" in names:
+            print(f"{images} images, the selector's circle test: " + "; ".join(
+                f"{m} worst misfit / limit {w:.2f}, refused {k}" for m, (w, k) in res["misfit"].items()), flush=True)
     if not args.grid:
         return
     settings = []

@@ -314,6 +314,7 @@ def test_a_look_alone_predicts_what_its_moving_trial_predicted():
                   {"look-noise": ref / "look-noise", "static-imaging": ref / "static-imaging"})
     tasks = exp.tasks(ctx)
     assert sum(not t.move for t in tasks) == 3 * sum(t.move for t in tasks)  # prediction_factor 4
+    assert min(t.look.trial for t in tasks if not t.move) == 128  # looks_from
     task = next(t for t in tasks if t.move and t.look.settings.images == 3 and t.look.trial == 1)
     moved, alone = branch_trial(task), branch_trial(replace(task, move=False))
     assert [r.estimator for r in alone] == [r.estimator for r in moved] == list(task.estimators)
@@ -323,6 +324,8 @@ def test_a_look_alone_predicts_what_its_moving_trial_predicted():
                                                                                   m.look_err_x, m.look_err_int_y)
         assert a.true_x == m.true_x and m.sim_s - a.sim_s >= task.look.horizon_s - 1e-9  # no wait for T
     assert len({(r.pred_x, r.pred_y) for r in alone}) > 3  # the estimators did differ
+    branches = {r.estimator: r.branch for r in alone}
+    assert branches["select"] == "estimate line" and branches["cv"] == "estimate"  # 3 images: too few for a circle
 
 
 def test_the_ratio_table_holds_a_predictor_to_each_cell_s_best_fixed_model():
@@ -336,15 +339,20 @@ def test_the_ratio_table_holds_a_predictor_to_each_cell_s_best_fixed_model():
     rows = []
     for T, factor in ((3.0, 2.0), (9.0, None)):
         for k in range(40):
-            miss = {"cv": 1.0 + rng.random(), "ca": 5.0, "circle": 6.0}
+            miss = {"cv": 2.5 if k == 7 else 1.0 + rng.random(), "ca": 5.0, "circle": 6.0}  # 7: the worst look
             miss["imm"] = factor * miss["cv"] if factor else miss["cv"] * rng.uniform(0.5, 2.0)
             miss["select"] = np.nan if k == 0 else miss["cv"]  # one look without a prediction
             rows += [{"motion_name": "linear-x", "horizon": T, "images": 8, "trial": k, "estimator": e,
-                      "pred_x": m, "pred_y": 0.0, "true_x": 0.0, "true_y": 0.0} for e, m in miss.items()]
+                      "pred_x": m, "pred_y": 0.0, "true_x": 0.0, "true_y": 0.0, "look_correction": k == 7}
+                     for e, m in miss.items()]
     r = ratio_table(pd.DataFrame(rows), seed=0).set_index(["predictor", "horizon"], drop=False)
     a, b = r.loc[("imm", 3.0)], r.loc[("imm", 9.0)]
     assert a.best_fixed == "cv" and a.looks == 40 and a.ratio == pytest.approx(2.0)
     assert a.ratio_low == pytest.approx(2.0) and a.ratio_high == pytest.approx(2.0)
+    cv = pd.DataFrame(rows).query("horizon == 3.0 and estimator == 'cv'").pred_x.to_numpy()
+    assert (a.worst_trial, a.worst_correction) == (7, True)  # imm's excess, 3 cv^2, is largest where cv is
+    assert a.worst_share == pytest.approx(2.5 ** 2 / np.sum(cv ** 2))
+    assert math.isnan(r.loc[("select", 3.0)].worst_share)  # select is cv here: no excess to share
     assert b.ratio_low < b.ratio < b.ratio_high and b.ratio_high - b.ratio_low > 0.1
     assert r.loc[("select", 3.0)].looks == 39 and r.loc[("select", 3.0)].ratio == pytest.approx(1.0)
     whole = r[(r.predictor == "imm") & (r.images == 0)].iloc[0]
@@ -359,3 +367,14 @@ def test_a_prediction_factor_below_one_is_refused():
     with pytest.raises(SettingsError, match="prediction_factor must be a whole number of at least 1"):
         CompareSettings(("cv",), ("linear-x",), (3.0,), ((3, 0.25),), 4, 0)
     assert CompareSettings(("cv",), ("linear-x",), (3.0,), ((3, 0.25),), 4, 3).scored == 12
+
+
+def test_looks_alone_start_at_looks_from_and_never_repeat_a_moving_trial():
+    from p5cli.protocols.compare_estimators import CompareSettings
+    from p5cli.settings import SettingsError
+
+    base = (("cv",), ("linear-x",), (3.0,), ((3, 0.25),), 4, 3)
+    assert CompareSettings(*base).indices == list(range(12))
+    assert CompareSettings(*base, looks_from=128).indices == [0, 1, 2, 3] + list(range(128, 136))
+    with pytest.raises(SettingsError, match="looks_from must be at least trials"):
+        CompareSettings(*base, looks_from=3)

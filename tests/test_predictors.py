@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from p5cli.estimation.bounds import crlb_circular, crlb_linear
-from p5cli.estimation.predictors import PREDICTORS, make_predictor
+from p5cli.estimation.predictors import make_predictor, PREDICTORS, Selector
 
 DT = 0.25
 
@@ -182,3 +182,23 @@ def test_a_bend_in_a_line_s_look_goes_to_the_manoeuvre_not_the_turn():
     two = make_predictor("imm", 0.3, noise=(S, S), imm=dict(imm, manoeuvre_std=0.5)).fit(t, z)
     miss3, miss2 = (float(np.hypot(*(p.predict(9.0)[0] - truth))) for p in (three, two))
     assert three.mu[2] < 0.5 and miss3 < 0.5 * miss2, (three.mu, miss3, miss2)
+
+
+def test_the_selector_refuses_a_circle_that_does_not_explain_the_look_either():
+    """A held motor's correction during a line's look (the camera's ramp of 6 px and its
+    step back) is bent, so a circle beats the line's chi-square by far more than the
+    threshold; but the circle fits it far beyond the look's noise too, and the selector
+    keeps the line.  Without the misfit test it would take the circle."""
+    rng = np.random.default_rng(3)
+    t, S, noise = _correlated(8, rng)
+    saw = np.zeros((8, 2))
+    saw[:, 1] = [0.0, 1.2, 2.4, 3.6, 4.8, 6.0, 0.0, 0.0]
+    for _ in range(20):
+        z = linear_track(t, v=(34.7, 0.0)) + saw + noise()
+        kept = make_predictor("select", 0.3, noise=(S, S), select=25.0).fit(t, z)
+        assert kept.ratio > 25.0 and kept.circle_chi2 > kept.misfit_limit == pytest.approx(50.21, abs=0.01)
+        assert kept.chosen.name == "cv" and kept.choice == "line (circle misfit)"
+        assert Selector(0.3, (S, S), 25.0, misfit_level=1e9).fit(t, z).choice == "circle"
+    gated = make_predictor("select", 0.3, noise=(S, S), select=25.0, gate=25.0)
+    assert gated.fit(t, circle_track(t, r=190.0, w=0.159) + noise()).choice == "circle"  # the gate passes it on
+    assert make_predictor("cv", 0.3).fit(t, linear_track(t)).choice is None

@@ -8,9 +8,11 @@ import numpy as np
 
 class Predictor:
     """``fit(t, z)``: the look's image times (s, N) and centres (full-frame px, (N, 2));
-    ``predict(t)``: the position at time ``t`` and the model's own covariance of it."""
+    ``predict(t)``: the position at time ``t`` and the model's own covariance of it;
+    ``choice``: after ``fit``, the model a predictor that chooses one took (None for the rest)."""
 
     name = "?"
+    choice: str | None = None
 
     def fit(self, t, z) -> "Predictor":
         raise NotImplementedError

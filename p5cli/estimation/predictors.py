@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.special import chdtrc, chdtri
 
 from .base import _check, Predictor
 from .gate import screen
@@ -258,6 +259,21 @@ class GLSCircle(Predictor):
         return _circle_model(self.p, tq)[0], joint_variance(circle_jacobian(self.p, self.tt), *self.S, G)
 
 
+#: The level of a circle's own misfit the selector allows, as a one-degree-of-freedom
+#: chi-square: 25, a 5-sigma event, the validation gate's level (intercept.toml's
+#: ``gate_chi2``), so that what the selector refuses is as far beyond the measured noise
+#: as what the gate leaves out.
+MISFIT_LEVEL = 25.0
+
+
+def circle_misfit(images: int, level: float = MISFIT_LEVEL) -> float:
+    """The largest chi-square a circle fitted to ``images`` images (both axes: 2 x images
+    residuals less its 5 parameters) may have under the look's noise: the quantile of its
+    degrees of freedom with the tail probability a one-degree chi-square has beyond
+    ``level`` (25: p = 5.7e-7; 8 images, 11 degrees of freedom: 50.2; 7 images: 46.1)."""
+    return float(chdtri(2 * images - 5, chdtrc(1, level)))
+
+
 class Selector(Predictor):
     """The thesis's adaptive scheme (ch. V): run several models and trust the one the look
     supports.  A line unless the circle explains the look far better under the look's own
@@ -270,26 +286,41 @@ class Selector(Predictor):
     predictor): a Gaussian likelihood would read it as curvature.  A residual rule with the
     noise estimated from the fit (BIC on the residual sum of squares) takes the circle
     whenever the residuals fall by a fifth, on many straight lines.  Fewer than
-    ``min_images``, or a look too straight for a circle: the line.  ``ratio``: the look's
-    likelihood ratio (NaN when no circle was fitted)."""
+    ``min_images``, or a look too straight for a circle: the line.
+
+    The circle must also explain the look itself: its chi-square within ``misfit_level``
+    (``circle_misfit``), else neither model does and the line, with the fewer parameters,
+    is kept.  A held motor's correction during the look moves the camera by a ramp and a
+    step back (a sawtooth of several px, beyond what the measured noise allows), and a
+    circle bends to it far better than a line does while fitting it badly; a circle's arc
+    under the look's noise fits within that level.  ``ratio``: the look's likelihood ratio
+    (NaN when no circle was fitted); ``circle_chi2``, ``misfit_limit``: the circle's
+    chi-square and its limit (NaN likewise); ``choice``: "line", "circle" or "line (circle
+    misfit)", the last where the ratio took the circle and its misfit refused it."""
 
     name = "select"
 
-    def __init__(self, sigma_px: float = 1.0, noise=None, threshold: float = 6.63, min_images: int = 5):
+    def __init__(self, sigma_px: float = 1.0, noise=None, threshold: float = 6.63, min_images: int = 5,
+                 misfit_level: float = MISFIT_LEVEL):
         self.sigma, self.noise, self.threshold, self.min_images = float(sigma_px), noise, float(threshold), \
             int(min_images)
+        self.misfit_level = float(misfit_level)
 
     def fit(self, t, z):
         t, z = _check(t, z, 2, self.name)
         noise = look_noise(self.noise, self.sigma, len(t))
         self.chosen = GLSLine(self.sigma, noise).fit(t, z)
-        self.ratio = math.nan
+        self.ratio = self.circle_chi2 = self.misfit_limit = math.nan
+        self.choice = "line"
         if len(t) >= self.min_images:
             circle = GLSCircle(self.sigma, noise).fit(t, z)
             if not circle.straight:
                 self.ratio = self.chosen.chi2 - circle.chi2
+                self.circle_chi2 = circle.chi2
+                self.misfit_limit = circle_misfit(len(t), self.misfit_level)
                 if self.ratio > self.threshold:
-                    self.chosen = circle
+                    fits = circle.chi2 <= self.misfit_limit
+                    self.chosen, self.choice = (circle, "circle") if fits else (self.chosen, "line (circle misfit)")
         return self
 
     def predict(self, t_query):
@@ -324,6 +355,10 @@ class Gated(Predictor):
 
     def predict(self, t_query):
         return self.inner.predict(t_query)
+
+    @property
+    def choice(self):
+        return self.inner.choice
 
 
 #: The predictors that fit a look (and so stand behind the gate when one is asked for).

@@ -14,10 +14,11 @@ prediction's mean square error under the noise the plant makes.  ``bound_pred`` 
 prediction's own error |pred - true| (full-frame px, every look with a prediction, so no
 trial whose final snap lost the disk drops out of it; a cell's predictions are scored on
 ``prediction_factor`` times its trials' looks, the first ``trials`` moving the arm and the
-rest looks alone, ``ratio_table`` holding the selector and the IMM to the best fixed model); its moments are the look's in
-``p5 look-noise`` (the per-image errors against the calibrated pixel of the disk's true
-place, INTEGER centres for the thesis's estimator and fractional for the others, over many
-moving looks of the same plant and none of these trials), so that the bound's weights are
+rest looks alone from trial ``looks_from`` on, ``ratio_table`` holding the selector and
+the IMM to the best fixed model); its moments are the look's in ``p5 look-noise`` (the
+per-image errors against the calibrated pixel of the disk's true place, INTEGER centres
+for the thesis's estimator and fractional for the others, over many moving looks of the
+same plant and none of these trials), so that the bound's weights are
 not fitted to the errors they are scored on.  ``bound_pred_own`` is the same bound from the
 cell's own looks, which is low by its sample's chance.  ``bound`` bounds the table's final
 error (kriging: the arm's and the final snap's own error, less what the look shares of it),
@@ -65,6 +66,7 @@ class CompareSettings:
     looks: tuple[tuple[int, float], ...]   # (images, wait between snaps in s)
     trials: int
     prediction_factor: int = 1     # per cell, trials x this many looks score the predictions
+    looks_from: int | None = None  # the looks alone's first trial index (None: right after the moving trials)
     look: LookSettings | None = None
 
     def __post_init__(self):
@@ -76,12 +78,22 @@ class CompareSettings:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
         if self.prediction_factor < 1:
             raise SettingsError(f"prediction_factor must be a whole number of at least 1, not {self.prediction_factor}")
+        if self.looks_from is not None and self.looks_from < self.trials:
+            raise SettingsError(f"looks_from must be at least trials ({self.trials}), so that a look alone is never a "
+                                f"moving trial, not {self.looks_from}")
 
     @property
     def scored(self) -> int:
         """Trials per cell whose predictions are scored: the first ``trials`` move the arm,
         the rest are looks alone (``intercept.trial.look_only_trial``)."""
         return self.trials * self.prediction_factor
+
+    @property
+    def indices(self) -> list[int]:
+        """The scored trials' indices in a cell: the moving trials 0 .. trials - 1, then the
+        looks alone from ``looks_from`` on (right after the moving trials without it)."""
+        start = self.trials if self.looks_from is None else self.looks_from
+        return list(range(self.trials)) + list(range(start, start + self.scored - self.trials))
 
 
 def centre_kind(estimator: str) -> str:
@@ -217,22 +229,31 @@ def ratio_table(trials: pd.DataFrame, seed: int, names=("select", "imm"), level:
     its cell's best fixed RMS, so that a 9 s cell does not drown a 3 s one).  ``ratio_low``,
     ``ratio_high``: the ``level`` interval of a paired bootstrap over the looks (the same
     looks drawn for both, each cell drawn on its own; ``RESAMPLES`` draws from ``seed``):
-    a cell's ratio over 32 looks is decided by its one or two bent looks."""
+    a cell's ratio over 32 looks is decided by its one or two bent looks.  Per cell, its
+    worst look: ``worst_trial`` (the largest excess of its squared miss over the model's),
+    ``worst_share`` (that look's part of the cell's summed excess) and ``worst_correction``
+    (a hold correction began during it, ``look_correction``)."""
     t = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y))
     rng = np.random.default_rng(derive_seed(seed, "ratio-table"))
     lines, draws = [], {}
     for (motion, T, images), g in t.groupby(["motion_name", "horizon", "images"], sort=False):
         p = g.pivot_table(index="trial", columns="estimator", values="miss", aggfunc="first")
+        held = g.groupby("trial").look_correction.first() if "look_correction" in g else None
         best = min((f for f in FIXED if f in p), key=lambda f: float(np.sqrt(np.nanmean(p[f] ** 2))))
         for name in (n for n in names if n in p):
-            pair = p[[name, best]].dropna().to_numpy() ** 2
+            both = p[[name, best]].dropna() ** 2
+            pair = both.to_numpy()
             if not len(pair):
                 continue
             idx = rng.integers(len(pair), size=(RESAMPLES, len(pair)))
             boot = pair[idx].mean(axis=1)
             r2, r2_boot = pair[:, 0].mean() / pair[:, 1].mean(), boot[:, 0] / boot[:, 1]
             draws.setdefault((name, motion), []).append((r2, r2_boot, len(pair)))
-            lines.append(_ratio_line(name, motion, T, int(images), best, len(pair), 1, r2, r2_boot, level))
+            excess = both[name] - both[best]
+            k = excess.idxmax()
+            worst = {"worst_trial": int(k), "worst_share": float(excess[k] / excess.sum()) if excess.sum() > 0
+                     else math.nan, "worst_correction": bool(held[k]) if held is not None else math.nan}
+            lines.append(_ratio_line(name, motion, T, int(images), best, len(pair), 1, r2, r2_boot, level) | worst)
     for (name, motion), cells in draws.items():
         r2 = float(np.mean([c[0] for c in cells]))
         r2_boot = np.mean([c[1] for c in cells], axis=0)
@@ -257,7 +278,8 @@ class CompareEstimators(Experiment):
     settings_name = "compare-estimators"
     calibration = True
     count = "trials"
-    count_help = "Trials per cell (default 32)."
+    count_help = ("Trials per cell that move the arm (default 32); the predictions are scored on prediction_factor "
+                  "(4) times as many looks.")
     quick = {"trials": 1, "prediction_factor": 1}  # a quick trial is the reference's trial of its index
     plots = ("estimators.png",)
     inputs = (Input("--static", "static-imaging", ("summary.csv",),
@@ -294,7 +316,7 @@ class CompareEstimators(Experiment):
         estimator that takes that look (the thesis's only the three images): the look is
         simulated and rendered once and each estimator's trial branches from it; the
         selector and the IMM are given the look's measured noise (fractional centres).
-        Trials from ``trials`` on up to ``trials x prediction_factor`` are looks alone: each
+        Trials past the first ``trials`` (``CompareSettings.indices``) are looks alone: each
         estimator predicts from the look and the arm stays at home."""
         s = ctx.settings
         cov = pd.read_csv(ctx.input("look-noise") / "covariance.csv")
@@ -307,7 +329,7 @@ class CompareEstimators(Experiment):
                           for S in noise_matrices(cov, int(images), float(interval), "fractional"))
             look = look_of(s.look, ctx.spec, images, interval, estimator=ests[0], noise_px2=noise)
             tasks += [BranchTask(t, ests, move=t.trial < s.trials)
-                      for t in look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions, s.horizons_s, s.scored)]
+                      for t in look_tasks(ctx.spec, ctx.calibration, look, ctx.seed, s.motions, s.horizons_s, s.indices)]
         return tasks
 
     trial = staticmethod(branch_trial)

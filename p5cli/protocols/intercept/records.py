@@ -22,7 +22,8 @@ class Calculation:
     pred_px: np.ndarray | None      # the predicted centre, full-frame centred px (None when a frame lost the disk)
     target_cm: np.ndarray | None    # the base point the pointer is aimed at, cm
     status: str                     # "ok", "lost" or "unreachable"
-    branch: str                     # "estimate", "catch-up", "catch-up hold" or "truth" ("" when lost)
+    branch: str                     # "estimate" (the selector's: "estimate line", "estimate circle" or "estimate line
+                                    # (circle misfit)"), "catch-up", "catch-up hold" or "truth" ("" when lost)
     pbuf: list | None               # the listing's INTEGER zoomed centres (None off the listing's path)
     found: list | None = None       # the fractional full-frame px centres it found, None per lost image (None on the
                                     # listing's path, which finds only its INTEGER ones)

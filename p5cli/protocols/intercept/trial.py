@@ -61,8 +61,7 @@ def draw_motion(spec: PlantSpec, motion: str, rng: np.random.Generator, start_bo
 
 
 def centre_px(frame, integer: bool = False):
-    """The disk's cross-hairs centre in full-frame centred px (the listing's camera
-    coordinates), or None; ``integer``: from the INTEGER zoomed centre the listing had."""
+    """The disk's cross-hairs centre in full-frame centred px, or None (``integer``: the listing's INTEGER one)."""
     c = crosshairs_centre(frame.binary, integer=integer)
     return None if c is None else zoomed_to_centred(np.array(c, dtype=float))
 
@@ -83,11 +82,11 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
     fractional centres' full-frame px with the frames' exposure times.  The prediction is
     for ``horizon_s`` after the last image.  ``prev_xy_cm``: the listing's PREV, where the
     program last sent the arm (base x, y cm; None: the pose of ``T_base_link5``, home,
-    the program's initial value).  Returns (q, predicted px, base target, status,
-    branch, pbuf): branch "estimate", "catch-up" (the arm sent to PREV, or where the object
-    was last seen when that is outside PREV's box) or "catch-up hold" (that point is where
-    the arm already is: it stays); pbuf the listing's INTEGER centres (None off the
-    listing's path): a ``Calculation``."""
+    the program's initial value).  Returns a ``Calculation`` (q, predicted px, base target,
+    status, branch, pbuf): branch "estimate" (the selector's: "estimate " and its
+    ``choice``), "catch-up" (the arm sent to PREV, or where the object was last seen when
+    that is outside PREV's box) or "catch-up hold" (that point is where the arm already
+    is: it stays); pbuf the listing's INTEGER centres (None off the listing's path)."""
     look = task.settings
     pbuf = obs = None
     if listing_path(task):
@@ -111,6 +110,7 @@ def calculate(frames, cal: Calibration, T_base_link5, task: LookTask, prev_xy_cm
                                    noise=look.noise_px2, select=look.select_ratio, gate=look.gate_chi2,
                                    imm=imm_settings(look))
         pred, _cov = predictor.fit(t, np.array(obs)).predict(task.horizon_s)
+        branch += f" {predictor.choice}" if predictor.choice else ""
         target = cal.pointer_target(pred, T_base_link5)
     try:
         q = working_joints(*target)
@@ -419,9 +419,8 @@ def look_only_trial(task: BranchTask) -> list[InterceptRecord]:
     of ``branch_trial`` up to the move (the same look, centres and predictions, since a
     branch's look is the first run's images), with status ``LOOK_ONLY`` (and no
     prediction where the look lost the disk), no final error and the sim time of the look
-    alone.  The
-    prediction's own error needs no arm, so a cell can score its predictors on more looks
-    than it moves the arm for."""
+    alone.  The prediction's own error needs no arm, so a cell can score its predictors on
+    more looks than it moves the arm for."""
     first = replace(task.look, settings=replace(task.look.settings, estimator=task.estimators[0]))
     with Plant(seed=first.seed, spec=first.spec, recorder=first.recorder) as plant:
         t0 = plant.now
@@ -436,14 +435,16 @@ def look_only_trial(task: BranchTask) -> list[InterceptRecord]:
 
 
 def look_tasks(spec: PlantSpec, cal: Calibration, look: LookSettings, seed: int, motions=None, horizons=None,
-               trials: int | None = None) -> list[LookTask]:
+               trials=None) -> list[LookTask]:
     """One task per (motion, horizon, trial), in Table 4.2's row order; each trial's seed
     derives from (seed, row name, trial index) alone, so every estimator and look sees
-    the same trials."""
+    the same trials.  ``trials``: how many (indices 0 .. trials - 1; None: the look's
+    ``trials``) or the trial indices themselves."""
     motions = look.motions if motions is None else motions
     horizons = look.horizons_s if horizons is None else horizons
     n = look.trials if trials is None else trials
+    indices = range(n) if isinstance(n, int) else list(n)
     check_in_view(spec, look, motions)
     check_change_threshold(spec, look, motions)
     return [look_task(spec, cal, look, i, derive_seed(seed, "intercept", row_name(m, T), i), m, T, row_name(m, T))
-            for m in motions for T in horizons for i in range(n)]
+            for m in motions for T in horizons for i in indices]

@@ -84,7 +84,8 @@ class CompareEstimatorsPage(Page):
                 ratio = g.pred_rms / best_fixed.reindex(g.index)
                 parts.append(f"`{name}` against the best fixed model of each cell: {_span(ratio, _ratio)} times "
                              f"(worst {ratio.idxmax()}{_interval(ratios, name, ratio.idxmax())})."
-                             + _per_motion(ratios, name) + _misses(name, ratio, fixed, trials))
+                             + _per_motion(ratios, name) + _misses(name, ratios)
+                             + (_choices(trials) if name == "select" else ""))
         return " ".join(p for p in [parts[0], _scored(t)] + parts[1:] if p)
 
 
@@ -142,35 +143,41 @@ def _own(t: pd.DataFrame) -> str:
               "the look-noise run's moments.")
 
 
-def _misses(name: str, ratio: pd.Series, fixed: pd.DataFrame, trials) -> str:
-    """Where ``name`` is beyond 1.1 times the best fixed model: its worst trial in each such
-    cell (the largest excess of its miss over that model's in the same trial) and whether
-    a hold correction began during that trial's look."""
-    over = ratio[ratio > 1.1]
-    if trials is None or over.empty or "look_correction" not in trials:
+def _misses(name: str, ratios) -> str:
+    """Where ``name`` is beyond 1.1 times the best fixed model: the worst look of each such
+    cell (ratios.csv's ``worst_*``: its part of the cell's excess, and whether a hold
+    correction began during it)."""
+    if ratios is None or "worst_trial" not in ratios:
         return ""
-    trials = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y),
-                           motion_name=[f"{m}-{a}" if isinstance(a, str) and a else m
-                                        for m, a in zip(trials.motion, trials.axis)])
-    worst = []
-    for col in over.index:
-        best = fixed[fixed.col == col].sort_values("pred_rms").iloc[0]
-        cell = trials[(trials.motion_name == best.motion) & (trials.horizon == best.horizon)
-                      & (trials.images == best.images)]
-        p = cell.pivot_table(index="trial", columns="estimator", values="miss")
-        c = cell.drop_duplicates("trial").set_index("trial").look_correction
-        excess = (p[name] - p[best.estimator]).dropna() if name in p and best.estimator in p else pd.Series()
-        if excess.empty:
-            continue
-        k = excess.idxmax()
-        worst.append((col, float(p.at[k, name]), float(p.at[k, best.estimator]), bool(c.get(k, False))))
-    if not worst:
+    over = _cells(ratios[(ratios.predictor == name) & (ratios.images > 0) & (ratios.ratio > 1.1)])
+    if over.empty:
         return ""
-    held = sum(w[3] for w in worst)
-    return (f" Beyond 1.1 in {len(worst)} cells; the worst trial of each ("
-            + "; ".join(f"{col}: {num(a)} px against {num(b)}" for col, a, b, _ in worst)
-            + f") had a hold correction begin during its look in {held} of {len(worst)} (a correction's jolt and "
-              "the step it gives the held pose bend a look's centres, docs/experiments.md).")
+    held = int(over.worst_correction.astype(bool).sum())
+    return (f" Beyond 1.1 in {len(over)} cells; the worst look of each ("
+            + "; ".join(f"{r.col}: trial {int(r.worst_trial)}, {fmt(100 * r.worst_share)}% of the cell's excess"
+                        for r in over.itertuples())
+            + f") had a hold correction begin during it in {held} of {len(over)} (a correction's jolt and the step "
+              "it gives the held pose bend a look's centres, docs/experiments.md).")
+
+
+def _choices(trials) -> str:
+    """What the selector took on the looks long enough to weigh a circle, per motion kind
+    (trials.csv's branch: "estimate " and its choice)."""
+    if trials is None or "branch" not in trials:
+        return ""
+    sel = trials[(trials.estimator == "select") & (trials.images >= 5)
+                 & trials.branch.astype(str).str.startswith("estimate ")]
+    if sel.empty:
+        return ""
+    sel = sel.assign(kind=np.where(sel.motion == "circular", "circle", "line"), choice=sel.branch.str[9:])
+    out = []
+    for kind, g in sel.groupby("kind", sort=False):
+        n = g.choice.value_counts()
+        out.append(f"of the {len(g)} looks of a {kind}, it took the circle on "
+                   f"{n.get('circle', 0)} and refused it for its misfit on {n.get('line (circle misfit)', 0)}")
+    return (f" The selector's choice on its looks of {'/'.join(map(str, sorted(sel.images.unique())))} images "
+            "(each record's `branch`): "
+            + "; ".join(out) + ".")
 
 
 def _gross(t: pd.DataFrame) -> str:
