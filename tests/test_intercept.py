@@ -376,5 +376,6 @@ def test_looks_alone_start_at_looks_from_and_never_repeat_a_moving_trial():
     base = (("cv",), ("linear-x",), (3.0,), ((3, 0.25),), 4, 3)
     assert CompareSettings(*base).indices == list(range(12))
     assert CompareSettings(*base, looks_from=128).indices == [0, 1, 2, 3] + list(range(128, 136))
-    with pytest.raises(SettingsError, match="looks_from must be at least trials"):
-        CompareSettings(*base, looks_from=3)
+    assert CompareSettings(*base, looks_from=2).indices == list(range(12))  # the moving trials reach it
+    with pytest.raises(SettingsError, match="looks_from must be a trial index"):
+        CompareSettings(*base, looks_from=-1)

@@ -66,7 +66,7 @@ class CompareSettings:
     looks: tuple[tuple[int, float], ...]   # (images, wait between snaps in s)
     trials: int
     prediction_factor: int = 1     # per cell, trials x this many looks score the predictions
-    looks_from: int | None = None  # the looks alone's first trial index (None: right after the moving trials)
+    looks_from: int | None = None  # the looks alone's first trial index (at least right after the moving trials)
     look: LookSettings | None = None
 
     def __post_init__(self):
@@ -78,9 +78,8 @@ class CompareSettings:
             raise SettingsError(f"trials must be at least 1, not {self.trials}")
         if self.prediction_factor < 1:
             raise SettingsError(f"prediction_factor must be a whole number of at least 1, not {self.prediction_factor}")
-        if self.looks_from is not None and self.looks_from < self.trials:
-            raise SettingsError(f"looks_from must be at least trials ({self.trials}), so that a look alone is never a "
-                                f"moving trial, not {self.looks_from}")
+        if self.looks_from is not None and self.looks_from < 0:
+            raise SettingsError(f"looks_from must be a trial index (0 or more), not {self.looks_from}")
 
     @property
     def scored(self) -> int:
@@ -91,8 +90,9 @@ class CompareSettings:
     @property
     def indices(self) -> list[int]:
         """The scored trials' indices in a cell: the moving trials 0 .. trials - 1, then the
-        looks alone from ``looks_from`` on (right after the moving trials without it)."""
-        start = self.trials if self.looks_from is None else self.looks_from
+        looks alone from ``looks_from`` on, or right after the moving trials when there is
+        no ``looks_from`` or they reach it (a look alone is never a moving trial)."""
+        start = max(self.trials, self.looks_from or 0)
         return list(range(self.trials)) + list(range(start, start + self.scored - self.trials))
 
 
