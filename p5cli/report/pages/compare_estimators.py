@@ -8,6 +8,7 @@ from pathlib import Path
 from ...lazy import lazy_module
 from ...protocols.compare_estimators import CompareEstimators, FIXED
 from ...protocols.intercept import ORACLE
+from ...protocols.intercept.trial import LOOK_ONLY
 from ..format import fmt, num
 from .base import Page, page
 
@@ -86,17 +87,20 @@ class CompareEstimatorsPage(Page):
                              f"(worst {ratio.idxmax()}{_interval(ratios, name, ratio.idxmax())})."
                              + _per_motion(ratios, name) + _misses(name, ratios)
                              + (_choices(trials) if name == "select" else ""))
-        return " ".join(p for p in [parts[0], _scored(t)] + parts[1:] if p)
+        return " ".join(p for p in [parts[0], _scored(t, trials)] + parts[1:] if p)
 
 
-def _scored(t: pd.DataFrame) -> str:
-    """How many looks score a cell's predictions and how many of them moved the arm."""
+def _scored(t: pd.DataFrame, trials) -> str:
+    """How many looks score a cell's predictions, how many of them moved the arm, and which
+    trial indices the looks alone are (trials.csv's ``look-only`` records)."""
     p = t[t.estimator != ORACLE]
     if "pred_trials" not in p or p.empty or p.pred_trials.max() <= p.trials.max():
         return ""
+    alone = trials[trials.status == LOOK_ONLY].trial if trials is not None else pd.Series(dtype=int)
+    which = f" (trials {int(alone.min())} to {int(alone.max())})" if len(alone) else ""
     return (f"Each cell's predictions are scored on up to {int(p.pred_trials.max())} looks: the first "
-            f"{int(p.trials.max())} are the trials that moved the arm (the final error's), the rest looks alone, "
-            "every predictor on the same images.")
+            f"{int(p.trials.max())} are the trials that moved the arm (the final error's), the rest looks "
+            f"alone{which}, every predictor on the same images.")
 
 
 def _interval(ratios, name: str, col: str) -> str:
