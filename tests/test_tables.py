@@ -423,6 +423,14 @@ def test_committed_ratios_are_the_estimators_table_s():
         assert c.looks == g.at[c.predictor, "pred_trials"] > g.at[c.predictor, "trials"]
         assert c.ratio == pytest.approx(g.at[c.predictor, "pred_rms"] / fixed.min(), rel=1e-9)
         assert c.ratio_low <= c.ratio <= c.ratio_high
+    looks = pd.read_csv(REFERENCE / "compare-estimators" / "trials.csv")
+    looks["motion_name"] = [f"{m}-{a}" if isinstance(a, str) else m for m, a in zip(looks.motion, looks.axis)]
+    looks["sq"] = (looks.pred_x - looks.true_x) ** 2 + (looks.pred_y - looks.true_y) ** 2
+    for c in cells.itertuples():  # the worst look is the one whose squared miss most exceeds the best fixed model's
+        g = looks[(looks.motion_name == c.motion) & (looks.horizon == c.horizon) & (looks.images == c.images)]
+        sq = g.pivot_table(index="trial", columns="estimator", values="sq")[[c.predictor, c.best_fixed]].dropna()
+        assert c.worst_trial == (sq[c.predictor] - sq[c.best_fixed]).idxmax()
+        assert c.worst_correction == bool(g[g.trial == c.worst_trial].look_correction.iloc[0])
     motions = r[r.images == 0].set_index(["predictor", "motion"])
     for (name, motion), m in motions.iterrows():
         own = cells[(cells.predictor == name) & (cells.motion == motion)]

@@ -157,8 +157,8 @@ def _misses(name: str, ratios) -> str:
     if over.empty:
         return ""
     held = int(over.worst_correction.astype(bool).sum())
-    return (f" Beyond 1.1 in {len(over)} cells; the worst look of each ("
-            + "; ".join(f"{r.col}: trial {int(r.worst_trial)}, {fmt(100 * r.worst_share)}% of the cell's excess"
+    return (f" Beyond 1.1 in {len(over)} cell{'s' if len(over) > 1 else ''}; the worst look of each ("
+            + "; ".join(f"{r.col}: trial {int(r.worst_trial)}, {100 * r.worst_share:.0f}% of the cell's excess"
                         for r in over.itertuples())
             + f") had a hold correction begin during it in {held} of {len(over)} (a correction's jolt and the step "
               "it gives the held pose bend a look's centres, docs/experiments.md).")
@@ -174,11 +174,20 @@ def _choices(trials) -> str:
     if sel.empty:
         return ""
     sel = sel.assign(kind=np.where(sel.motion == "circular", "circle", "line"), choice=sel.branch.str[9:])
+    keys = ["motion", "axis", "horizon", "images", "trial"]
+    miss = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y),
+                         axis=trials.axis.fillna("")).set_index(keys + ["estimator"]).miss.unstack("estimator")
     out = []
     for kind, g in sel.groupby("kind", sort=False):
         n = g.choice.value_counts()
-        out.append(f"of the {len(g)} looks of a {kind}, it took the circle on "
-                   f"{n.get('circle', 0)} and refused it for its misfit on {n.get('line (circle misfit)', 0)}")
+        text = (f"of the {len(g)} looks of a {kind}, it took the circle on {n.get('circle', 0)} and refused it for "
+                f"its misfit on {n.get('line (circle misfit)', 0)}")
+        refused = g[g.choice == "line (circle misfit)"]
+        if len(refused) and "circle" in miss:
+            m = miss.reindex(pd.MultiIndex.from_frame(refused.assign(axis=refused.axis.fillna(""))[keys]))
+            text += (" (there it missed by " + ", ".join(f"{num(a)}" for a in m["select"])
+                     + " px where the circle fit missed by " + ", ".join(f"{num(b)}" for b in m["circle"]) + ")")
+        out.append(text)
     return (f" The selector's choice on its looks of {'/'.join(map(str, sorted(sel.images.unique())))} images "
             "(each record's `branch`): "
             + "; ".join(out) + ".")
