@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import chdtrc, chdtri
 
 from .base import _check, Predictor
 from .gate import screen
@@ -271,6 +270,8 @@ def circle_misfit(images: int, level: float = MISFIT_LEVEL) -> float:
     residuals less its 5 parameters) may have under the look's noise: the quantile of its
     degrees of freedom with the tail probability a one-degree chi-square has beyond
     ``level`` (25: p = 5.7e-7; 8 images, 11 degrees of freedom: 50.2; 7 images: 46.1)."""
+    from scipy.special import chdtrc, chdtri  # here: `p5 --help` imports this module and loads no scipy
+
     return float(chdtri(2 * images - 5, chdtrc(1, level)))
 
 
