@@ -77,10 +77,10 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
             for n in names:
                 fitted = make_predictor(n, 0.9, 0.25, noise=S, **kwargs).fit(t, z)
                 if n == "select":
-                    sel = getattr(fitted, "inner", fitted)
-                    if sel.circle_chi2 == sel.circle_chi2:
+                    sel = getattr(fitted, "inner", fitted)  # the Selector behind its gate
+                    if not math.isnan(sel.circle_chi2):
                         worst = max(worst, sel.circle_chi2 / sel.misfit_limit)
-                        refused += bool(sel.ratio > sel.threshold and sel.circle_chi2 > sel.misfit_limit)
+                    refused += sel.choice == "line (circle misfit)"
                 for T in horizons:
                     xy, _ = fitted.predict(T)
                     sq[T][n].append(float(np.sum((xy - truth[T]) ** 2)))

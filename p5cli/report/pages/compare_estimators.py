@@ -169,14 +169,16 @@ def _choices(trials) -> str:
     (trials.csv's branch: "estimate " and its choice)."""
     if trials is None or "branch" not in trials:
         return ""
-    sel = trials[(trials.estimator == "select") & (trials.images >= 5)
-                 & trials.branch.astype(str).str.startswith("estimate ")]
+    keys = ["motion", "axis", "horizon", "images", "trial"]
+    keyed = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y),
+                          axis=trials.axis.fillna(""))
+    sel = keyed[(keyed.estimator == "select") & (keyed.images >= 5)
+                & keyed.branch.astype(str).str.startswith("estimate ")]
     if sel.empty:
         return ""
-    sel = sel.assign(kind=np.where(sel.motion == "circular", "circle", "line"), choice=sel.branch.str[9:])
-    keys = ["motion", "axis", "horizon", "images", "trial"]
-    miss = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y),
-                         axis=trials.axis.fillna("")).set_index(keys + ["estimator"]).miss.unstack("estimator")
+    sel = sel.assign(kind=np.where(sel.motion == "circular", "circle", "line"),
+                     choice=sel.branch.str.removeprefix("estimate "))
+    miss = keyed.set_index(keys + ["estimator"]).miss.unstack("estimator")
     out = []
     for kind, g in sel.groupby("kind", sort=False):
         n = g.choice.value_counts()
@@ -184,9 +186,9 @@ def _choices(trials) -> str:
                 f"its misfit on {n.get('line (circle misfit)', 0)}")
         refused = g[g.choice == "line (circle misfit)"]
         if len(refused) and "circle" in miss:
-            m = miss.reindex(pd.MultiIndex.from_frame(refused.assign(axis=refused.axis.fillna(""))[keys]))
-            text += (" (there it missed by " + ", ".join(f"{num(a)}" for a in m["select"])
-                     + " px where the circle fit missed by " + ", ".join(f"{num(b)}" for b in m["circle"]) + ")")
+            circle = miss.circle.reindex(pd.MultiIndex.from_frame(refused[keys]))
+            text += (" (there it missed by " + ", ".join(f"{num(a)}" for a in refused.miss)
+                     + " px where the circle fit missed by " + ", ".join(f"{num(b)}" for b in circle) + ")")
         out.append(text)
     return (f" The selector's choice on its looks of {'/'.join(map(str, sorted(sel.images.unique())))} images "
             "(each record's `branch`): "
