@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from p5cli.estimation.predictors import make_predictor
+from p5cli.estimation.predictors import CIRCLE_MISFIT, make_predictor
 from p5cli.plant import load_spec
 from p5cli.protocols.intercept import imm_settings, LookSettings
 from p5cli.protocols.look_noise import covariance_table, look_errors, noise_matrices
@@ -80,7 +80,7 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
                     sel = getattr(fitted, "inner", fitted)  # the Selector behind its gate
                     if not math.isnan(sel.circle_chi2):
                         worst = max(worst, sel.circle_chi2 / sel.misfit_limit)
-                    refused += sel.choice == "line (circle misfit)"
+                    refused += sel.choice == CIRCLE_MISFIT
                 for T in horizons:
                     xy, _ = fitted.predict(T)
                     sq[T][n].append(float(np.sum((xy - truth[T]) ** 2)))

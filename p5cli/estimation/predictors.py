@@ -13,6 +13,7 @@ thesis's estimator, which has no noise model).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -265,6 +266,7 @@ class GLSCircle(Predictor):
 MISFIT_LEVEL = 25.0
 
 
+@functools.lru_cache(maxsize=None)
 def circle_misfit(images: int, level: float = MISFIT_LEVEL) -> float:
     """The largest chi-square a circle fitted to ``images`` images (both axes: 2 x images
     residuals less its 5 parameters) may have under the look's noise: the quantile of its
@@ -273,6 +275,12 @@ def circle_misfit(images: int, level: float = MISFIT_LEVEL) -> float:
     from scipy.special import chdtrc, chdtri  # here: `p5 --help` imports this module and loads no scipy
 
     return float(chdtri(2 * images - 5, chdtrc(1, level)))
+
+
+#: The selector's choices (its ``choice``, and each record's ``branch`` after "estimate "):
+#: the line, the circle, and the line kept where the ratio took the circle and its misfit
+#: refused it.
+LINE, CIRCLE, CIRCLE_MISFIT = "line", "circle", "line (circle misfit)"
 
 
 class Selector(Predictor):
@@ -297,7 +305,7 @@ class Selector(Predictor):
     under the look's noise fits within that level.  ``ratio``: the look's likelihood ratio
     (NaN when no circle was fitted); ``circle_chi2``, ``misfit_limit``: the circle's
     chi-square and its limit (NaN likewise); ``choice``: "line", "circle" or "line (circle
-    misfit)", the last where the ratio took the circle and its misfit refused it."""
+    misfit)" (``LINE``, ``CIRCLE``, ``CIRCLE_MISFIT``)."""
 
     name = "select"
 
@@ -312,7 +320,7 @@ class Selector(Predictor):
         noise = look_noise(self.noise, self.sigma, len(t))
         self.chosen = GLSLine(self.sigma, noise).fit(t, z)
         self.ratio = self.circle_chi2 = self.misfit_limit = math.nan
-        self.choice = "line"
+        self.choice = LINE
         if len(t) >= self.min_images:
             circle = GLSCircle(self.sigma, noise).fit(t, z)
             if not circle.straight:
@@ -321,7 +329,7 @@ class Selector(Predictor):
                 self.misfit_limit = circle_misfit(len(t), self.misfit_level)
                 if self.ratio > self.threshold:
                     fits = circle.chi2 <= self.misfit_limit
-                    self.chosen, self.choice = (circle, "circle") if fits else (self.chosen, "line (circle misfit)")
+                    self.chosen, self.choice = (circle, CIRCLE) if fits else (self.chosen, CIRCLE_MISFIT)
         return self
 
     def predict(self, t_query):

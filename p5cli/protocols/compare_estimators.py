@@ -18,10 +18,10 @@ rest looks alone from trial ``looks_from`` on, ``ratio_table`` holding the selec
 the IMM to the best fixed model); its moments are the look's in ``p5 look-noise`` (the
 per-image errors against the calibrated pixel of the disk's true place, INTEGER centres
 for the thesis's estimator and fractional for the others, over many moving looks of the
-same plant and none of these trials), so that the bound's weights are
-not fitted to the errors they are scored on.  ``bound_pred_own`` is the same bound from the
-cell's own looks, which is low by its sample's chance.  ``bound`` bounds the table's final
-error (kriging: the arm's and the final snap's own error, less what the look shares of it),
+same plant and none of these trials), so that the bound's weights are not fitted to the
+errors they are scored on.  ``bound_pred_own`` is the same bound from the cell's own
+looks, which is low by its sample's chance.  ``bound`` bounds the table's final error
+(kriging: the arm's and the final snap's own error, less what the look shares of it),
 whose RMS is over the trials the final snap measured; it needs the final error's moments
 joint with the look's, so they are the cell's own: each record's look errors and the truth
 branch's final error of the same trial.  A circle is in the bound only where the look
@@ -229,10 +229,11 @@ def ratio_table(trials: pd.DataFrame, seed: int, names=("select", "imm"), level:
     its cell's best fixed RMS, so that a 9 s cell does not drown a 3 s one).  ``ratio_low``,
     ``ratio_high``: the ``level`` interval of a paired bootstrap over the looks (the same
     looks drawn for both, each cell drawn on its own; ``RESAMPLES`` draws from ``seed``):
-    a cell's ratio over 32 looks is decided by its one or two bent looks.  Per cell, its
-    worst look: ``worst_trial`` (the largest excess of its squared miss over the model's),
-    ``worst_share`` (that look's part of the cell's summed excess) and ``worst_correction``
-    (a hold correction began during it, ``look_correction``)."""
+    a cell's ratio can be decided by its one or two bent looks.  Per cell, its worst look:
+    ``worst_trial`` (the largest excess of its squared miss over the model's),
+    ``worst_share`` (that look's part of the cell's summed excess: above 1 when the other
+    looks together miss by less than the model's) and ``worst_correction`` (a hold
+    correction began during it, ``look_correction``)."""
     t = trials.assign(miss=np.hypot(trials.pred_x - trials.true_x, trials.pred_y - trials.true_y))
     rng = np.random.default_rng(derive_seed(seed, "ratio-table"))
     lines, draws = [], {}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ...estimation.predictors import CIRCLE, CIRCLE_MISFIT
 from ...lazy import lazy_module
 from ...protocols.compare_estimators import CompareEstimators, FIXED
 from ...protocols.intercept import ORACLE
@@ -182,9 +183,9 @@ def _choices(trials) -> str:
     out = []
     for kind, g in sel.groupby("kind", sort=False):
         n = g.choice.value_counts()
-        text = (f"of the {len(g)} looks of a {kind}, it took the circle on {n.get('circle', 0)} and refused it for "
-                f"its misfit on {n.get('line (circle misfit)', 0)}")
-        refused = g[g.choice == "line (circle misfit)"]
+        text = (f"of the {len(g)} looks of a {kind}, it took the circle on {n.get(CIRCLE, 0)} and refused it for "
+                f"its misfit on {n.get(CIRCLE_MISFIT, 0)}")
+        refused = g[g.choice == CIRCLE_MISFIT]
         if len(refused) and "circle" in miss:
             circle = miss.circle.reindex(pd.MultiIndex.from_frame(refused[keys]))
             text += (" (there it missed by " + ", ".join(f"{num(a)}" for a in refused.miss)
