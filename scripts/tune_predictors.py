@@ -54,7 +54,9 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
     """RMS |predicted - true| per horizon, motion and predictor over ``looks`` synthetic
     looks (one fit of each look serves every horizon): {T: {motion: {name: px}}}, and under
     "misfit" {motion: (the worst circle chi-square over its misfit limit, the looks whose
-    circle the selector's misfit test refused)}."""
+    circle the selector's misfit test refused, {T: (the refused looks' RMS miss of the
+    selector, of the circle fit)})}: what the refusals cost or saved, where "circle" is
+    among ``names``."""
     spec = load_spec()
     v = spec.targets.linear_speed_px_s
     r = spec.targets.circle_radius_cm * spec.camera.px_per_cm_full
@@ -69,24 +71,30 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
     out["misfit"] = {}
     for motion in MOTIONS:
         sq = {T: {n: [] for n in names} for T in horizons}
-        worst, refused = 0.0, 0
+        worst, refused, kept = 0.0, 0, {T: [] for T in horizons}
         for _ in range(looks):
             b, phase, sign = rng.integers(len(ex)), rng.uniform(0, 2 * math.pi), rng.choice([-1.0, 1.0])
             z = track(motion, t, v, r, w, phase, sign) + np.column_stack([ex[b], ey[b]])
             truth = dict(zip(horizons, track(motion, horizons, v, r, w, phase, sign)))
+            refusal = False
             for n in names:
                 fitted = make_predictor(n, 0.9, 0.25, noise=S, **kwargs).fit(t, z)
                 if n == "select":
                     sel = getattr(fitted, "inner", fitted)  # the Selector behind its gate
                     if not math.isnan(sel.circle_chi2):
                         worst = max(worst, sel.circle_chi2 / sel.misfit_limit)
-                    refused += sel.choice == CIRCLE_MISFIT
+                    refusal = sel.choice == CIRCLE_MISFIT
+                    refused += refusal
                 for T in horizons:
                     xy, _ = fitted.predict(T)
                     sq[T][n].append(float(np.sum((xy - truth[T]) ** 2)))
+            if refusal and "circle" in names:
+                for T in horizons:
+                    kept[T].append((sq[T]["select"][-1], sq[T]["circle"][-1]))
         for T in horizons:
             out[T][motion] = {n: math.sqrt(np.mean(e)) for n, e in sq[T].items()}
-        out["misfit"][motion] = (worst, refused)
+        cost = {T: tuple(math.sqrt(np.mean(c)) for c in zip(*kept[T])) for T in horizons if kept[T]}
+        out["misfit"][motion] = (worst, refused, cost)
     return out
 
 
@@ -146,7 +154,9 @@ def main() -> None:
                       + (f", select / best fixed {d['select'] / best:.2f})" if "select" in d else ")"), flush=True)
         if "select" in names:
             print(f"{images} images, the selector's circle test: " + "; ".join(
-                f"{m} worst misfit / limit {w:.2f}, refused {k}" for m, (w, k) in res["misfit"].items()), flush=True)
+                f"{m} worst misfit / limit {w:.2f}, refused {k}" + "".join(
+                    f" (T={T:g}: RMS miss there {a:.0f}, the circle fit's {b:.0f})" for T, (a, b) in c.items())
+                for m, (w, k, c) in res["misfit"].items()), flush=True)
     if not args.grid:
         return
     settings = []
