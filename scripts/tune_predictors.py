@@ -71,7 +71,7 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
     out["misfit"] = {}
     for motion in MOTIONS:
         sq = {T: {n: [] for n in names} for T in horizons}
-        worst, refused, kept = 0.0, 0, {T: [] for T in horizons}
+        worst, refused, refusals = 0.0, 0, {T: [] for T in horizons}
         for _ in range(looks):
             b, phase, sign = rng.integers(len(ex)), rng.uniform(0, 2 * math.pi), rng.choice([-1.0, 1.0])
             z = track(motion, t, v, r, w, phase, sign) + np.column_stack([ex[b], ey[b]])
@@ -90,10 +90,10 @@ def evaluate(trials: pd.DataFrame, cov: pd.DataFrame, images: int, horizons, nam
                     sq[T][n].append(float(np.sum((xy - truth[T]) ** 2)))
             if refusal and "circle" in names:
                 for T in horizons:
-                    kept[T].append((sq[T]["select"][-1], sq[T]["circle"][-1]))
+                    refusals[T].append((sq[T]["select"][-1], sq[T]["circle"][-1]))
         for T in horizons:
             out[T][motion] = {n: math.sqrt(np.mean(e)) for n, e in sq[T].items()}
-        cost = {T: tuple(math.sqrt(np.mean(c)) for c in zip(*kept[T])) for T in horizons if kept[T]}
+        cost = {T: tuple(math.sqrt(np.mean(c)) for c in zip(*refusals[T])) for T in horizons if refusals[T]}
         out["misfit"][motion] = (worst, refused, cost)
     return out
 
