@@ -12,7 +12,7 @@ change over the look (mrad), the disk's fractional cross-hairs centre's change f
 1 to 3 (zoomed px), and the share of looks whose INTEGER centre changes on each axis,
 after a move home and after a 2 s rest at home instead of the moves.
 
-    .venv/bin/python scripts/backlash_coast.py [--moves 40] [--plant FILE]
+    .venv/bin/python scripts/backlash_coast.py [--moves 40] [--plant NAME|FILE]
 """
 
 from __future__ import annotations
@@ -68,7 +68,8 @@ def measure(spec, moves: int, seed: int, after_move: bool, settle_s=1.0, interva
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--moves", type=int, default=40, help="random moves per case")
-    ap.add_argument("--plant", default=None, help="a plant file (default: the package's plant.toml)")
+    ap.add_argument("--plant", default=None,
+                    help="a plant NAME (identified, documented) or FILE (default: the identified plant, as every command)")
     args = ap.parse_args()
     spec = load_spec(args.plant).with_overrides({"disturbance": {k: 0.0 for k in DISTURBANCES},
                                                  "camera": {"impulse_prob": 0.0}})

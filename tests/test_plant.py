@@ -329,20 +329,26 @@ def test_gears_hold_each_link_where_its_load_puts_it(spec):
 
 
 def test_backlash_leaves_the_waist_where_the_gears_let_it(spec):
-    """A waist move ends with its encoder on target but its link somewhere in the dead band:
-    the link stops at a different place for another backlash, and a rigid arm has no play."""
+    """A waist move ends with its encoder on target but its link somewhere in the dead band.
+    With free bearings the link coasts on into the band, to a different place for another
+    backlash; the bearing's friction (p5cli.plant.bearing) stops it near the tooth that drove
+    it, the same place for either backlash.  A rigid arm has no play."""
     quiet = {"disturbance": {"hold_wander_std_rad": 0.0}}
     ends = {}
-    for b in (0.0005, 0.003):
-        sp = spec.with_overrides({**quiet, "play": {"backlash_rad": [b, 0.001, 0.001, 0.001, 0.001]}})
-        with Plant(seed=3, spec=sp) as plant:
-            q = plant.drive.encoder_positions()
-            q[0] += 0.05
-            assert plant.move_to(q).settled
-            plant.step(0.5)
-            ends[b] = _play(plant)[0]
-            assert abs(ends[b]) <= b / 2 + 2e-4  # within the band, give or take the wind-up
-    assert abs(ends[0.003] - ends[0.0005]) > 2e-4
+    for frac in (0.0, spec.arm.bearing_friction_frac):
+        for b in (0.0005, 0.003):
+            sp = spec.with_overrides({**quiet, "play": {"backlash_rad": [b, 0.001, 0.001, 0.001, 0.001]},
+                                      "arm": {"bearing_friction_frac": frac}})
+            with Plant(seed=3, spec=sp) as plant:
+                q = plant.drive.encoder_positions()
+                q[0] += 0.05
+                assert plant.move_to(q).settled
+                plant.step(0.5)
+                ends[frac, b] = _play(plant)[0]
+                assert abs(ends[frac, b]) <= b / 2 + 2e-4  # within the band, give or take the wind-up
+    free, held = 0.0, spec.arm.bearing_friction_frac
+    assert abs(ends[free, 0.003] - ends[free, 0.0005]) > 2e-4
+    assert abs(ends[held, 0.003] - ends[held, 0.0005]) < 5e-5
     with Plant(seed=3, spec=spec.with_overrides({**quiet, "play": {"model": "rigid"}})) as plant:
         assert not plant.drive.geared
         assert np.array_equal(plant.drive.motor_positions(), plant.joints())

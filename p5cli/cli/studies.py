@@ -85,16 +85,29 @@ def sensitivity(settings_file, out, workers, scheduler, force, resume):
                                       "identified or a plant FILE.")
 @click.option("--write-plant", type=click.Path(dir_okay=False), default=None,
               help="Also write the identified plant file here (e.g. experiments/plant-identified.toml).")
+@click.option("--rewrite-plant", is_flag=True,
+              help="No fit: write the identified plant again from OUT/parameters.csv into the --plant as it is "
+                   "now (after a plant change adds a parameter the fit has not seen; it keeps its documented value).")
 @_many_runs_options("candidate's experiment", "finished candidates")
-def identify(settings_file, out, plant_file, write_plant, workers, scheduler, force, resume):
+def identify(settings_file, out, plant_file, write_plant, rewrite_plant, workers, scheduler, force, resume):
     """Fit the open parameters (inside their admissible ranges) to the fixed training set of
     the thesis's numbers (Table 4.1's average sigmas, the repeatability sigmas, three Table
     4.2 rows), with Optuna's TPE on common random numbers; then run the documented and the
     identified plant on everything else, the predictions."""
-    from ..identify import load_identify, run_identify
+    from ..identify import carry_fit, load_identify, run_identify
 
     cfg = load_identify(settings_file)
     base = load_spec(plant_file)
+    if rewrite_plant:
+        if not (Path(out) / "parameters.csv").exists():
+            raise click.UsageError(f"--rewrite-plant needs a fit in --out: {out}/parameters.csv does not exist")
+        try:
+            carry_fit(cfg, Path(out), base, write_plant)
+        except ValueError as exc:
+            raise click.UsageError(str(exc)) from None
+        click.echo(f"wrote {out}/plant-identified.toml" + (f" and {write_plant}" if write_plant else "")
+                   + " (the committed fit's values, carried onto the current plant)")
+        return
     out_dir = output_folder(out, force, resume)
     t0 = time.perf_counter()
 

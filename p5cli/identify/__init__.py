@@ -277,6 +277,31 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     return params
 
 
+def carry_fit(cfg: IdentifyConfig, out: Path, base, plant_out: Path | None = None) -> str:
+    """The identified plant file again, without a fit: the fitted values of ``out``'s
+    parameters.csv written into plant ``base`` (the documented plant as it is now).  For a
+    plant change that adds a parameter the committed fit has not seen: every key the fit
+    did not have keeps ``base``'s documented value, and the file's header says the values
+    were carried, not fitted on this plant.  Returns the text (also into ``out`` and
+    ``plant_out``); refuses a parameters.csv whose parameters are not ``cfg``'s."""
+    params = pd.read_csv(Path(out) / "parameters.csv")
+    if list(params.name) != [f.name for f in cfg.parameters]:
+        raise ValueError(f"{out}/parameters.csv holds other parameters than {shown_path(cfg.source)}: "
+                         "run p5 identify to fit them")
+    params["comment"] = params["comment"].fillna("")
+    params["fitted"] = [f.value(v) for f, v in zip(cfg.parameters, params.fitted)]
+    text = identified_plant_text(cfg, params, base)
+    mark = "# Written by p5 identify"
+    text = text.replace(mark, "# Carried: the committed fit's values written into the documented plant as it is now, "
+                        "without a new fit;\n# every key that fit did not have keeps its documented value (p5 identify "
+                        "--rewrite-plant).\n" + mark, 1)
+    (Path(out) / "plant-identified.toml").write_text(text)
+    load_spec(Path(out) / "plant-identified.toml")  # a valid plant
+    if plant_out is not None:
+        Path(plant_out).write_text(text)
+    return text
+
+
 def parameters_table(cfg: IdentifyConfig, cands: pd.DataFrame, x_doc) -> pd.DataFrame:
     """name, lower, upper, documented, fitted, the spread over the ``best`` candidates (min,
     max, and its width over the range: how loosely the data fix the value), whether the
@@ -319,5 +344,5 @@ __all__ = [
     "_circle_over_diameter", "_grows", "_inactive_ratio", "_ratio", "_sigma_y_over_x", "CLAIMS", "claims_table",
     "THESIS_PX_PER_CM", "_counts", "AT_BOUND", "COUNT_KEYS", "IdentifyConfig", "load_identify", "FAILED_LOSS",
     "FLOOR", "log_variance", "loss_terms", "MOVE_TIME", "MOVE_TIME_CV", "MOVE_TIME_ROWS", "thesis_statistics",
-    "THESIS_TRIALS", "_toml_value", "identified_plant_text", "range_reason"
+    "THESIS_TRIALS", "_toml_value", "carry_fit", "identified_plant_text", "range_reason"
 ]

@@ -69,6 +69,8 @@ LIMITS: dict[str, Limit] = {
     "arm.link_mass_kg": _pos(10000.0, "a link's mass, kg (PyBullet takes a zero mass for a fixed body)"),
     "arm.link_radius_cm": _pos(100.0, "a link's radius, cm"),
     "arm.joint_damping_Nms": _nonneg(10000.0, "a joint's viscous damping, N m s"),
+    "arm.bearing_friction_frac": _nonneg(1.0, "a link bearing's Coulomb friction as a fraction of its joint's "
+                                          "torque limit (0: none; 1: the motor cannot turn it)"),
     "controller.tick_s": _pos(1.0, "the CAMAC's control tick, s"),
     "controller.counts_per_rad": _pos(1e7, "encoder counts per radian"),
     "controller.tolerance_counts": Limit(0, 1e6, "the move's completion tolerance, counts", whole=True),

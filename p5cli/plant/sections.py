@@ -42,11 +42,13 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Arm:
-    """The five links' masses, radii and joint damping, joints 1-5."""
+    """The five links' masses, radii, joint damping (viscous) and bearing friction (Coulomb,
+    a fraction of each joint's torque limit: ``p5cli.plant.bearing``), joints 1-5."""
 
     link_mass_kg: Vector
     link_radius_cm: Vector
     joint_damping_Nms: Vector
+    bearing_friction_frac: float
 
 
 @dataclass(frozen=True)

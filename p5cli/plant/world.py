@@ -22,6 +22,7 @@ from ._quiet import quiet_fds
 from ..kinematics import check_joint_limits, home_joints
 from ..faults import FaultInjector
 from .arm import CamacDrive, MoveResult
+from .bearing import apply_bearing_friction
 from .camera import Intrinsics, Vidicon, gl_view, rgb_to_grey
 from ..lazy import lazy_module
 from .spec import PlantSpec, SpecError, load_spec
@@ -122,6 +123,8 @@ class Plant:
                                 rotor_idx=self._rotor_idx,
                                 faults=self.faults if self.faults.p.get("stall") else None,
                                 wander_rng=np.random.default_rng(wander_ss))
+        # the links' bearings, set after the drive has switched PyBullet's default motors off
+        self.bearing_torques_Nm = apply_bearing_friction(self._bc, self.robot, self._arm_idx, self.spec)
         if self.gripper is not None:
             self.gripper.open()
         self.laser_on = True
