@@ -11,7 +11,7 @@ table, so over every sub-pixel phase of the INTEGER centres) with its own seed, 
 fraction comes with its Wilson 95% interval over the image triples (a track's triples
 overlap, so the interval is somewhat narrower than the truth).
 
-    .venv/bin/python scripts/second_difference.py [--tracks 120] [--frames 15] [--plant FILE] [--all-cases]
+    .venv/bin/python scripts/second_difference.py [--tracks 120] [--frames 15] [--plant NAME|FILE] [--all-cases]
 """
 
 from __future__ import annotations
@@ -62,19 +62,22 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tracks", type=int, default=120, help="random tracks per motion and case")
     ap.add_argument("--frames", type=int, default=15, help="images per track, 0.25 s apart")
-    ap.add_argument("--plant", default=None, help="a plant file (default: the package's plant.toml)")
+    ap.add_argument("--plant", default=None,
+                    help="a plant NAME (identified, documented) or FILE (default: the identified plant, as every command)")
     ap.add_argument("--all-cases", action="store_true",
                     help="also each disturbance alone, all off, the other hold mode and gears' model")
     args = ap.parse_args()
     spec = load_spec(args.plant)
     off = {k: 0.0 for k in DISTURBANCES}
-    cases = [(f"plant as {args.plant or 'plant.toml'}", spec)]
+    cases = [(f"plant as {args.plant or 'identified'}", spec)]
     if not args.all_cases:
         return _print(cases, args)
     cases.append(("all held-pose disturbances off", spec.with_overrides({"disturbance": off})))
     for k in DISTURBANCES:
-        cases.append((f"only {k}", spec.with_overrides({"disturbance": {**off, k: spec.disturbance.get(k)}})))
+        cases.append((f"only {k}", spec.with_overrides({"disturbance": {**off, k: getattr(spec.disturbance, k)}})))
     cases.append(("camera.impulse_prob = 0 (clean frames)", spec.with_overrides({"camera": {"impulse_prob": 0.0}})))
+    cases.append(("disturbances off, impulses off, read noise 2", spec.with_overrides(
+        {"disturbance": off, "camera": {"impulse_prob": 0.0, "read_noise_grey": 2.0}})))  # binary frames: geometry
     other = "deadband" if spec.controller.hold != "deadband" else "tolerance"
     cases.append((f"controller.hold = {other}", spec.with_overrides({"controller": {"hold": other}})))
     model = "rigid" if spec.play.model == "gear" else "gear"

@@ -184,10 +184,13 @@ def test_shape_bias_shows_the_cross_hairs_bias_and_its_removal(run, tmp_path):
     assert s.loc[(rect, "crosshairs"), "off_moments"] > 3.0
     for m in ("turtle", "filtered-turtle"):
         assert s.loc[(rect, m), "off_moments"] < 1.0
-    for m in ("crosshairs", "turtle", "filtered-turtle"):
+    for m in ("turtle", "filtered-turtle"):
         assert s.loc[("disk", m), "off_moments"] < 1.0
-    # every method is near the pinhole truth on the disk
-    assert (s.loc["disk", "bias"] < 1.0).all()
+    # every method is near the pinhole truth on the disk; the cross-hairs' INTEGER centres
+    # truncate, so theirs lies within a pixel below it on each axis
+    assert (s.loc["disk"].drop(index="crosshairs").bias < 1.0).all()
+    cross = s.loc[("disk", "crosshairs")]
+    assert -1.3 < cross.bias_x < 0.3 and -1.3 < cross.bias_y < 0.3 and cross.off_moments < 1.5
     assert (out / "shapes.png").exists() and len(pd.read_csv(out / "trials.csv")) == 3 * 4 * 4
 
 

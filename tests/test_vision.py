@@ -207,3 +207,19 @@ def test_the_turtle_walks_a_frame_filling_object_and_refuses_a_longer_outline():
         turtle_boundary(comb, 0, 0)
     with pytest.raises(UnusableFrame):
         centres(comb, method="turtle", first=True)
+
+
+@pytest.mark.parametrize("integer", [True, False])
+def test_the_cross_hairs_move_with_the_object_by_whole_pixels(integer):
+    """Shift-invariance: a disk moved by one column, or by five rows (one scan line), gives
+    a centre moved by exactly that, wherever its sub-pixel phase and radius put its chords
+    (ACENT's chords at x_c +- L/4 and y_c +- V/4 land on a half pixel for some L, V: rounded
+    half to even, the chord's column would depend on x_c's parity)."""
+    y, x = np.mgrid[0:240, 0:256]
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        cx, cy, r = 60 + 100 * rng.random(), 60 + 100 * rng.random(), 8 + 8 * rng.random()
+        c0 = crosshairs_centre((x - cx) ** 2 + (y - cy) ** 2 <= r * r, integer=integer)
+        for dx, dy in ((1, 0), (0, 5)):
+            c1 = crosshairs_centre((x - cx - dx) ** 2 + (y - cy - dy) ** 2 <= r * r, integer=integer)
+            assert np.allclose(np.subtract(c1, c0), (dx, dy)), (cx, cy, r, dx, dy, c0, c1)

@@ -103,6 +103,35 @@ def _walls(bc, half, rgba) -> int:
     return bc.createVisualShape(pb.GEOM_MESH, vertices=vertices, normals=normals, indices=indices, rgbaColor=rgba)
 
 
+#: The disk's rim as a polygon of this many sides: 0.3 um off the 1.25 cm circle at its corners,
+#: a thousandth of a zoomed pixel.
+DISK_SEGMENTS = 256
+
+
+def _disk(bc, r_m: float, thickness_m: float, rgba) -> int:
+    """The visual shape of a flat disk centred on its body's origin: its top face (a fan of
+    ``DISK_SEGMENTS`` triangles, normal up) and its rim's wall (normals out).  PyBullet's own
+    cylinder draws about 6.5% larger than its radius in the tiny renderer (the disk 11.35
+    zoomed px across its radius against the pinhole's 10.65, measured over 20 places at
+    home); this one draws at its nominal size (10.66 over the same places), a true circle
+    to a thousandth of a pixel."""
+    n, hz = DISK_SEGMENTS, thickness_m / 2
+    rim = [(r_m * math.cos(2 * math.pi * k / n), r_m * math.sin(2 * math.pi * k / n)) for k in range(n)]
+    vertices = [[0.0, 0.0, hz]] + [[x, y, hz] for x, y in rim]
+    normals = [[0.0, 0.0, 1.0]] * (n + 1)
+    indices = []
+    for k in range(n):
+        indices += [0, 1 + k, 1 + (k + 1) % n]
+    for k in range(n):  # the wall: a quad per side, its own vertices with the side's outward normal
+        (x0, y0), (x1, y1) = rim[k], rim[(k + 1) % n]
+        mid = 2 * math.pi * (k + 0.5) / n
+        i = len(vertices)
+        vertices += [[x0, y0, -hz], [x1, y1, -hz], [x1, y1, hz], [x0, y0, hz]]
+        normals += [[math.cos(mid), math.sin(mid), 0.0]] * 4
+        indices += [i, i + 1, i + 2, i, i + 2, i + 3]
+    return bc.createVisualShape(pb.GEOM_MESH, vertices=vertices, normals=normals, indices=indices, rgbaColor=rgba)
+
+
 def _box(bc, half, rgba, pos, quat=(0.0, 0.0, 0.0, 1.0), mass: float = 0.0) -> int:
     return bc.createMultiBody(mass, bc.createCollisionShape(pb.GEOM_BOX, halfExtents=half),
                               bc.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba),
@@ -181,7 +210,7 @@ class TableScene:
         if s.kind == "disk":
             r = obj.radius_cm * M_PER_CM
             col = bc.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=th)
-            vis = bc.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=th, rgbaColor=[*obj.rgb, 1])
+            vis = _disk(bc, r, th, [*obj.rgb, 1])
         else:
             w, h = (s.side_cm,) * 2 if s.kind == "square" else s.sides_cm
             half = [w * M_PER_CM / 2, h * M_PER_CM / 2, th / 2]

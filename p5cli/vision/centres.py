@@ -155,6 +155,13 @@ def _hchord(img, x: int, y: int):
     return (a + b) / 2.0, b - a + 1
 
 
+def _nearest(v: float) -> int:
+    """The pixel nearest ``v``, a half rounded up: the same pixel whatever whole number of
+    pixels the object is shifted by (Python's ``round`` rounds a half to the even
+    neighbour, so a chord's position at x_c +- L/4 would depend on x_c's parity)."""
+    return math.floor(v + 0.5)
+
+
 def _crosshairs_from(img, y0: int, a: int, b: int, integer: bool):
     """Cross-hairs + ACENT from the first chord (row y0, columns a..b); None when the
     chord's midpoint is a hole it walked across."""
@@ -168,14 +175,14 @@ def _crosshairs_from(img, y0: int, a: int, b: int, integer: bool):
     # ACENT: vertical chords at x_c +- L/4 through the row y_c
     ys = [yc]
     for dx in (-L / 4.0, L / 4.0):
-        c = _vchord(img, int(round(xc + dx)), int(yc))
+        c = _vchord(img, _nearest(xc + dx), int(yc))
         if c is not None and c[1] >= MIN_ACENT_CHORD:
             ys.append(c[0])
     yc = rnd(sum(ys) / len(ys))
     # horizontal chords through y_c and at y_c +- V/4
     xs = []
     for dy in (0.0, -V / 4.0, V / 4.0):
-        c = _hchord(img, int(xc), int(round(yc + dy)))
+        c = _hchord(img, int(xc), _nearest(yc + dy))
         if c is not None and c[1] >= MIN_ACENT_CHORD:
             xs.append(c[0])
     if xs:
