@@ -35,6 +35,7 @@ from .lazy import lazy_module
 from .names import Address, Statistic, Table42Row
 from .plant.spec import load_spec, reference_plant
 from .protocols import EXPERIMENTS
+from .protocols.intercept import LINEAR, largest_change_px
 from .settings import settings_path
 
 pd = lazy_module("pandas", __name__, "pd")
@@ -221,7 +222,19 @@ def point_setup(factors, x, base=None) -> tuple:
             overrides.setdefault(sec, {})[key] = value
         else:
             settings.setdefault(a.section, {})[a.key] = value
-    return base.with_overrides(overrides), settings
+    spec = base.with_overrides(overrides)
+    return spec, _shaped(spec, settings)
+
+
+def _shaped(spec, settings: dict) -> dict:
+    """The point's settings with the listing's change threshold clipped to one below the
+    point's own line displacement (``largest_change_px``): a design spans [1, 9], the top
+    only where the line is fast enough, so no point the ranges admit is refused."""
+    change = settings.get("intercept", {}).get("change_px")
+    if change is None:
+        return settings
+    top = largest_change_px(spec, LINEAR.default_settings(spec=spec))
+    return {**settings, "intercept": {**settings["intercept"], "change_px": min(int(change), top)}}
 
 
 def point_settings(exp, counts: dict, changes: dict, spec=None):

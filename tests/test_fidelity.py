@@ -80,28 +80,31 @@ def test_the_conditions_stay_within_the_thesis_s_figures(spec, key, value):
         spec.with_overrides({"targets": {key: value}})
 
 
-def test_a_change_threshold_at_the_motion_s_own_displacement_is_refused(spec):
+def test_a_change_threshold_at_the_line_s_own_displacement_is_refused_and_the_circle_s_is_not(spec):
     """The listing calls an object still when |DX| and |DY| (INTEGER, images 1 to 3) are
-    both below the threshold: it must sit below each motion's whole-pixel displacement,
-    the line's and the circle's larger component where it is least."""
+    both below the threshold: it must sit below the line's whole-pixel displacement (Table
+    4.2's linear rows are the estimate's), for a circular run too (one program); the circle
+    may be called still, which is what the threshold decides there."""
     from dataclasses import replace
 
     from p5cli.protocols.intercept import (LINEAR, check_change_threshold, circular_displacement_px,
-                                           linear_displacement_px)
+                                           largest_change_px, linear_displacement_px)
 
     look = LINEAR.default_settings()
     slow = spec.with_overrides({"targets": {"linear_speed_px_s": 31.7}})
     d13 = linear_displacement_px(slow, look)
     assert d13 == pytest.approx(31.7 * 2 * 17 / 60 / 2)  # two 17/60 s spacings, zoomed px
+    assert largest_change_px(slow, look) == 7
     check_change_threshold(slow, replace(look, change_px=7), ("linear-x",))
-    with pytest.raises(SpecError, match="would call the moving object still; use at most 7"):
-        check_change_threshold(slow, replace(look, change_px=8), ("linear-x",))
+    for motions in (("linear-x",), ("circular",)):
+        with pytest.raises(SpecError, match="would call the moving object still; use at most 7"):
+            check_change_threshold(slow, replace(look, change_px=8), motions)
+    fast = spec.with_overrides({"targets": {"linear_speed_px_s": 36.5}})
+    assert largest_change_px(fast, look) == 9  # the range's top: the fastest admissible line
     r = spec.targets.circle_radius_cm * spec.camera.px_per_cm_full / 2
     w = 2 * math.pi * spec.targets.circle_rpm / 60
     assert circular_displacement_px(spec, look) == pytest.approx(2 * r * math.sin(w * 17 / 60) / math.sqrt(2))
-    with pytest.raises(SpecError, match="circle's larger component"):  # ~5.1 px: 5 is not below it
-        check_change_threshold(spec, replace(look, change_px=5), ("circular",))
-    check_change_threshold(spec, replace(look, change_px=4), ("circular",))
+    check_change_threshold(spec, replace(look, change_px=6), ("circular",))  # above the circle's ~5.1 px: admitted
     check_change_threshold(slow, replace(look, change_px=9, estimator="cv"), ("linear-x", "circular"))  # not the listing
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 from ...experiment import Context, Experiment, Outcome
 from ...lazy import lazy_module
 from ...names import Table42Row
-from .look import (check_change_threshold, check_in_view, circular_displacement_px, field_room_cm,
+from .look import (check_change_threshold, check_in_view, circular_displacement_px, field_room_cm, largest_change_px,
                    in_view_start_box_cm, linear_displacement_px, look_duration_s, look_of, row_name, snap_spacing_s)
 from .settings import (AXES, check_estimator, check_horizons, check_images, check_interval, check_latency, ESTIMATORS,
                        horizon_error, IMAGES_RANGE, LookSettings, LOOPS, MAX_HORIZON_S, MAX_INTERVAL_S,
@@ -121,6 +121,7 @@ CIRCULAR = Intercept("intercept-circular", ("circular",),
 #: The package's names (the submodules' re-exported for the callers of the old module).
 __all__ = [
     "check_change_threshold", "check_in_view", "circular_displacement_px", "field_room_cm", "in_view_start_box_cm",
+    "largest_change_px",
     "linear_displacement_px", "look_duration_s", "look_of", "row_name", "snap_spacing_s", "check_estimator",
     "check_horizons", "imm_settings", "intercept_look",
     "check_images", "check_interval", "check_latency", "ESTIMATORS", "horizon_error", "IMAGES_RANGE",

@@ -93,23 +93,28 @@ def circular_displacement_px(spec: PlantSpec, look: LookSettings) -> float:
     return 2 * r_px * math.sin(2 * math.pi * tg.circle_rpm / 60 * t / 2) / math.sqrt(2)
 
 
+def largest_change_px(spec: PlantSpec, look: LookSettings) -> int:
+    """The largest change threshold the listing's test may have on ``spec``: one below the
+    line's whole-pixel displacement from image 1 to image 3 (a line must never be called
+    still: Table 4.2's linear rows are plainly the estimate's)."""
+    return math.floor(linear_displacement_px(spec, look)) - 1
+
+
 def check_change_threshold(spec: PlantSpec, look: LookSettings, motions) -> None:
-    """SpecError when the listing's change test would call a moving object still: "still"
-    is |DX| and |DY| both below the threshold, on INTEGER centres, so the threshold must be
-    below the smallest whole-pixel displacement each motion shows from image 1 to image 3:
-    floor of the linear motion's, floor of the circle's larger component where it is
-    least (one pixel lower still when a centre flickers)."""
+    """SpecError when the listing's change test would call a moving line still: "still" is
+    |DX| and |DY| both below the threshold, on INTEGER centres, so the threshold must be
+    below the line's whole-pixel displacement from image 1 to image 3 (``largest_change_px``).
+    The circle is not checked: its larger component moves 3-9 zoomed px over a look at the
+    admissible conditions, and whether the listing called it still (its catch-up branch,
+    which the thesis's circular means match) is what the threshold decides, for the fit and
+    the held-out rows to judge (each row's ``catch_up`` share in summary.csv).  The program
+    is one for both motions, so a circular run is held to the line's bound too (``motions``
+    is kept for the callers)."""
     if look.estimator != "thesis":
         return
-    checks = []
-    if any(m.startswith("linear") for m in motions):
-        checks.append(("linear motion's", linear_displacement_px(spec, look),
-                       f"targets.linear_speed_px_s = {spec.targets.linear_speed_px_s:g}"))
-    if "circular" in motions:
-        checks.append(("circle's larger component of", circular_displacement_px(spec, look),
-                       f"a {spec.targets.circle_radius_cm:g} cm circle at {spec.targets.circle_rpm:g} rpm"))
-    for what, d, why in checks:
-        if look.change_px >= math.floor(d):
-            raise SpecError(f"change_px = {look.change_px} is not below the {what} {d:.2f} zoomed px from image 1 to "
-                            f"image 3 ({why}), {math.floor(d)} in whole pixels: the listing's change test would call "
-                            f"the moving object still; use at most {math.floor(d) - 1}")
+    d = linear_displacement_px(spec, look)
+    if look.change_px > largest_change_px(spec, look):
+        raise SpecError(f"change_px = {look.change_px} is not below the linear motion's {d:.2f} zoomed px from image 1 "
+                        f"to image 3 (targets.linear_speed_px_s = {spec.targets.linear_speed_px_s:g}), "
+                        f"{math.floor(d)} in whole pixels: the listing's change test would call the moving object "
+                        f"still; use at most {largest_change_px(spec, look)}")
