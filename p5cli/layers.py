@@ -10,7 +10,7 @@ LAYERS = (
     ("infrastructure", ("p5cli.settings", "p5cli.output", "p5cli.provenance", "p5cli.plots", "p5cli.distributed", "p5cli.runner",
                         "p5cli.calibration", "p5cli.experiment")),
     ("experiments", ("p5cli.protocols",)),
-    ("studies", ("p5cli.sensitivity", "p5cli.identify", "p5cli.speed_curve", "p5cli.sweep")),
+    ("studies", ("p5cli.points", "p5cli.sensitivity", "p5cli.identify", "p5cli.speed_curve", "p5cli.sweep")),
     ("presentation", ("p5cli.report", "p5cli.record")),
     ("orchestration", ("p5cli.reproduce",)),
     ("interface", ("p5cli.cli",)),

@@ -192,7 +192,7 @@ def test_pruning_skips_the_interception_runs_of_a_candidate_that_cannot_be_best(
 
     stats = pd.Series({"repeatability | 100 trials | std_x": 100.0, "repeatability | 100 trials | std_y": 0.5})
     monkeypatch.setattr(identify, "run_plant_point", fake_run)
-    monkeypatch.setattr(identify, "point_statistics", lambda folder, exps, static_rows="average": stats)
+    monkeypatch.setattr(identify, "point_statistics", lambda folder, exps, static_rows="average", events=False: stats)
     monkeypatch.setattr(identify, "training_move_time", lambda folder, exps: 0.8)
     training = ["repeatability | 100 trials | std_x", "intercept-linear | linear y T=5 | std_x"]
     exps = {"repeatability": {}, "intercept-linear": {"horizons_s": (5.0,)}}

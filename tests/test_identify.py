@@ -143,7 +143,8 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
     spec = load_spec(p)
     assert spec.mount.natural_hz == pytest.approx(22.5) and spec.play.gear_hz == pytest.approx([35.0] * 3 + [40.0] * 2)
     assert spec.play.backlash_rad == pytest.approx([0.002] * 5)
-    assert spec.settings_for("intercept") == {"change_px": int(round(4.0))}
+    change = next(f for f in cfg.parameters if f.name == "settings.intercept.change_px")
+    assert spec.settings_for("intercept") == {"change_px": int(round((change.lower + change.upper) / 2))}
     assert spec.settings_for("static-imaging")["interval_s"] == pytest.approx((0.067 + 1.0) / 2)
     assert spec.arm.link_mass_kg == base.arm.link_mass_kg and spec.camera.fps == base.camera.fps
     text = p.read_text()
@@ -156,7 +157,7 @@ def test_the_identified_plant_file_is_plant_toml_with_the_fitted_values(tmp_path
 def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
     cfg = load_identify()
     values = {f.name: f.value((f.lower + f.upper) / 2) for f in cfg.parameters}
-    values["settings.intercept.change_px"] = 7
+    values["settings.intercept.change_px"] = 9  # the range's top, above this plant's line (34.1 px/s: 8 at most)
     values["plant.mount.natural_hz"] = 5.2
     params = parameters_table(cfg, pd.DataFrame([{"candidate": 0, "loss": 1.0, **values}]), [0.0] * len(cfg.parameters))
     at = params.set_index("name")
@@ -164,7 +165,8 @@ def test_a_value_at_a_bound_says_so_with_the_range_s_reason():
     assert not at.at["plant.mount.damping_ratio", "at_bound"] and at.at["plant.mount.damping_ratio", "comment"] == ""
     assert "a floppy plate to a stiff casting" in at.at["plant.mount.natural_hz", "comment"]
     text = identified_plant_text(cfg, params, load_spec("documented"))
-    assert "change_px = 7   # identified" in text and "each plant also refuses a threshold at or above" in text
+    assert "change_px = 8   # identified" in text  # clipped to one below the candidate's own line
+    assert "each plant refuses one at or above its own line" in text
     assert "natural_hz = 5.2   # identified (from the training set): was 12.0; at its lower bound" in text
 
 
@@ -247,3 +249,49 @@ def test_a_resumed_reproduction_keeps_only_what_the_same_plant_made(tmp_path):
     other = documented.with_overrides({"camera": {"read_noise_grey": 9.0}})
     write_json_atomic(tmp_path / "manifest.json", {"spec": documented.as_dict()})
     assert _made_by(tmp_path, documented) and not _made_by(tmp_path, other)
+
+
+def test_a_one_sided_limit_costs_nothing_below_it_and_its_binomial_excess_above():
+    from p5cli.identify.loss import limit_term, looks_behind
+
+    stat = "static-imaging | average | events_x"
+    limits = ((stat, 0.01, "the thesis's inactive axis"),)
+    counts = {"static_measurements": 10, "static_runs": ["A", "B"], "repeatability_trials": 2,
+              "intercept_trials": 2, "static_positions": 1, "static_bursts": 20, "replicates": 3}
+    assert looks_behind(stat, counts) == 1 * 2 * 20 * 3
+    for sim, term in ((0.0, 0.0), (0.01, 0.0), (0.05, 0.04 ** 2 / (0.01 * 0.99 / 120))):
+        t = loss_terms(pd.Series({stat: sim}), [stat], counts, limits)
+        assert t.term.iloc[0] == pytest.approx(term) and t.thesis.iloc[0] == 0.01
+        assert limit_term(sim, 0.01, 120) == pytest.approx(term)
+
+
+@pytest.mark.slow
+def test_replicates_samplers_and_fresh_seeds(tmp_path):
+    """Each candidate on two seeds (common to all), its loss the mean of theirs; two samplers
+    on the same budget, the documented plant evaluated once for both; the best and the
+    runner-up again on two fresh seeds; a limit on the still disk's burst events trained on."""
+    p = tmp_path / "i.toml"
+    text = TINY.replace("candidates = 3", "candidates = 2\nreplicates = 2\nsamplers = [\"tpe\", \"random\"]\n"
+                        "fresh_seeds = 2")
+    text = text.replace('training = ["static-imaging | average | std_x",',
+                        'training = ["static-imaging | average | std_x", "static-imaging | average | events_x",')
+    text = text.replace("[counts]\n", "[counts]\nstatic_bursts = 2\nstatic_positions = 1\n")
+    text += '[limits]\n"static-imaging | average | events_x" = [0.01, "about a look in a hundred"]\n'
+    p.write_text(text)
+    cfg = load_identify(p)
+    assert cfg.replicates == 2 and cfg.samplers == ("tpe", "random") and cfg.fresh == 2
+    out = tmp_path / "o"
+    run_identify(cfg, out, RunOptions(1, None, False), heldout=False)
+    cands = pd.read_csv(out / "candidates.csv")
+    assert list(cands.sampler) == ["tpe", "tpe", "random", "random"]
+    record = json.loads((out / "candidates" / "tpe" / "000" / "candidate.json").read_text())
+    assert set(record["seed_losses"]) == {"loss | seed 3", "loss | seed 4"}
+    assert record["loss"] == pytest.approx(np.mean(list(record["seed_losses"].values())))
+    assert (out / "candidates" / "tpe" / "000" / "seed-3" / "static-imaging" / "summary.csv").exists()
+    assert not (out / "candidates" / "random" / "000").exists()  # the documented plant: run once
+    assert cands.loss.iloc[2] == cands.loss.iloc[0] and math.isfinite(cands.loss_sd.iloc[0])
+    fresh = pd.read_csv(out / "fresh.csv")
+    assert list(fresh.role) == ["best", "runner-up"] and {"fresh_seed_1003", "fresh_seed_1004"} <= set(fresh)
+    assert fresh.fresh_mean.iloc[0] == pytest.approx(fresh[["fresh_seed_1003", "fresh_seed_1004"]].iloc[0].mean())
+    best = cands.loc[cands.loss.idxmin()]
+    assert fresh.fit_loss.iloc[0] == pytest.approx(best.loss)

@@ -14,8 +14,9 @@ from p5cli.cli import cli
 from p5cli.plant.spec import SpecError, reference_plant
 from p5cli.plant.spec import load_spec
 from p5cli.report import effects_sentence
-from p5cli.sensitivity import (design, inactive_statistics, load_sensitivity, point_setup,
-                               settings_path)
+from p5cli.points import point_setup
+from p5cli.sensitivity import design, inactive_statistics, load_sensitivity
+from p5cli.settings import settings_path
 
 TINY = """
 method = "morris"

@@ -111,9 +111,9 @@ def identify(settings_file, out, plant_file, write_plant, rewrite_plant, workers
     out_dir = output_folder(out, force, resume)
     t0 = time.perf_counter()
 
-    def done(i, total, loss, best):
-        click.echo(f"candidate {i + 1}/{total}: loss {loss:.4g}, best {best:.4g} [{time.perf_counter() - t0:.0f} s]",
-                   err=True)
+    def done(i, total, loss, best, sampler):
+        click.echo(f"{sampler} candidate {i + 1}/{total}: loss {loss:.4g}, best {best:.4g} "
+                   f"[{time.perf_counter() - t0:.0f} s]", err=True)
 
     params = run_identify(cfg, out_dir, RunOptions(workers, scheduler, resume), base=base, on_candidate=done,
                           plant_out=write_plant)

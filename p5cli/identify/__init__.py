@@ -5,24 +5,30 @@ The training set, the parameters and their spans (their admissible ranges) are f
 ``experiments/identify.toml`` before any fit.  A candidate is a plant (and the program's
 open settings: the listing's change threshold, the static program's sampling interval);
 it is calibrated and runs only the training experiments, at the file's reduced counts,
-with the file's seed (common random numbers: two candidates differ by their parameters,
-not by their noise).  Its loss is the sum over the training statistics of the squared log
-ratio simulated / thesis, each over the variance of that log ratio at the counts used (the
+on the file's ``replicates`` seeds (seed, seed + 1, ...: common random numbers, the same
+seeds for every candidate, so two candidates differ by their parameters, not by their
+noise).  A seed's loss is the sum over the training statistics of the squared log ratio
+simulated / thesis, each over the variance of that log ratio at the counts used (the
 simulation's and the thesis's own sampling uncertainty, ``log_variance``), so a
-statistic counts as much as it is known.
+statistic counts as much as it is known; a statistic the thesis implies a bound on
+(``[limits]``: a share of looks) adds a one-sided term.  The candidate's loss is the
+mean over its seeds (their sd beside it in candidates.csv).
 
-The optimiser is Optuna's TPE sampler (multivariate, with the constant liar for the
-batches): the objective is expensive (a candidate is a few hundred simulated trials),
-noisy in its parameters even under common random numbers (a centre's integer pixel flips),
-bounded and mixed (the change threshold is a whole number), and the budget is tens of
-evaluations (identify.toml's ``candidates``): TPE models where good candidates lie from
-that many; a differential evolution over 15 parameters needs a population of 150 per
-generation.  The sampler never sees the budget, so a fit's first N candidates are those
-of any longer fit with the same seed (a shorter budget is a prefix, never another fit).  Candidates
-are asked ``batch`` at a time, so the fit does not depend on the worker count; resume
-replays the study from its seed and reuses every candidate already run (a candidate's
-folder keeps its parameters and statistics), so a killed fit continues where it stopped
-and ends as an uninterrupted one would.
+The optimisers (``samplers``, each on the same budget, the best complete candidate of all
+kept): Optuna's TPE (multivariate, with the constant liar for the batches), CMA-ES
+(Optuna's CmaEsSampler) and random search.  The objective is expensive (a candidate is a
+few hundred simulated trials per seed), noisy in its parameters even under common random
+numbers (a centre's integer pixel flips), bounded and mixed (the change threshold is a
+whole number), and the budget is tens of evaluations (``candidates``); which of them
+does best on it is measured, not assumed (manifest.json's ``sampler_best``).  A sampler
+never sees the budget, so a fit's first N candidates are those of any longer fit with the
+same seed (a shorter budget is a prefix, never another fit).  Candidates are asked
+``batch`` at a time, so the fit does not depend on the worker count; resume replays the
+study from its seed and reuses every candidate already run (a candidate's folder keeps its
+parameters and statistics), so a killed fit continues where it stopped and ends as an
+uninterrupted one would.  The best candidate and the runner-up then run again on
+``fresh_seeds`` seeds no candidate saw (fresh.csv): a winner's fit-time loss is low by its
+luck among the candidates; the fresh mean is not.
 
 After the fit the best candidate and the documented plant both run every experiment at
 ``[heldout_counts]`` (the same seed): ``train.csv`` and ``heldout.csv`` set each statistic
@@ -32,8 +38,10 @@ beside the thesis's, ``claims.csv`` checks the thesis's qualitative findings on 
 candidate, and ``plant-identified.toml`` is plant.toml with the fitted values.
 
 The package: ``config`` (the fit's file), ``loss`` (the objective), ``claims`` (the thesis's
-qualitative findings), ``plantfile`` (the identified plant file); this module runs the
-candidates and the fit, and re-exports the rest."""
+qualitative findings), ``plantfile`` (the identified plant file, and ``carry_fit``: a fit's
+values written into a changed documented plant), ``tables`` (parameters.csv, the
+convergence figure, the samplers); this module runs the candidates and the fit, and
+re-exports the rest."""
 
 from __future__ import annotations
 
@@ -41,6 +49,8 @@ import json
 import math
 import time
 from pathlib import Path
+
+import numpy as np
 
 
 from ..calibration import CalibrationError
@@ -50,14 +60,15 @@ from ..lazy import lazy_module
 from ..plant.spec import load_spec
 from ..names import Statistic
 from ..protocols import of_table
-from ..sensitivity import point_setup, point_statistics, run_plant_point
+from ..points import point_setup, point_statistics, run_plant_point
 from ..settings import settings_path, shown_path
 from .claims import (_circle_over_diameter, _grows, _inactive_ratio, _ratio, _sigma_y_over_x, CLAIMS, claims_table,
                      THESIS_PX_PER_CM)
 from .config import _counts, AT_BOUND, COUNT_KEYS, IdentifyConfig, load_identify
 from .loss import (FAILED_LOSS, FLOOR, log_variance, loss_terms, MOVE_TIME, MOVE_TIME_CV, MOVE_TIME_ROWS,
                    thesis_statistics, THESIS_TRIALS)
-from .plantfile import _toml_value, identified_plant_text, range_reason
+from .plantfile import _toml_value, carry_fit, identified_plant_text, range_reason
+from .tables import make_sampler, parameters_table, plot_convergence
 
 pd = lazy_module("pandas", __name__, "pd")
 
@@ -88,30 +99,66 @@ def training_runs(training) -> dict[str, dict]:
     return runs
 
 
-def run_candidate(factors, x, counts: dict, experiments: dict, seed: int, folder: Path, run, base=None,
-                  training=(), prune_above: float = math.inf) -> tuple[pd.Series, bool]:
+def run_candidate(factors, x, counts: dict, experiments: dict, seed, folder: Path, run, base=None,
+                  training=(), prune_above: float = math.inf, limits=()) -> tuple[pd.Series, bool]:
     """A candidate's plant (``factors`` at ``x`` around ``base``) calibrated, then
     ``experiments`` at ``counts`` with ``seed``, into ``folder``; (its statistics, every
-    Table 4.1 run's sigmas included; whether it was pruned).  Finished experiments are kept
-    on resume.
+    Table 4.1 run's sigmas included; whether it was pruned).  ``seed`` may be a list of seeds
+    (the fit's replicates, into ``folder/seed-S`` each): the statistics are then the
+    replicates' means, with each replicate's training loss as ``loss | seed S``.  Finished
+    experiments are kept on resume.
 
     Pruning on a partial evaluation: the cheap experiments (the static and repeatability
-    runs) go first; when the loss of the ``training`` statistics they give already exceeds
-    ``prune_above`` (the best complete candidate's loss so far: every term is >= 0, so such
-    a candidate cannot be the best) the interception runs are skipped and the statistics
-    are those of the cheap runs alone.  Which candidate is best is unchanged."""
+    runs) go first; when the mean over the replicates of the loss of the ``training``
+    statistics they give already exceeds ``prune_above`` (the best complete candidate's loss
+    so far: every term is >= 0, so such a candidate cannot be the best) the interception
+    runs are skipped and the statistics are those of the cheap runs alone.  Which candidate
+    is best is unchanged."""
+    seeds = [seed] if isinstance(seed, int) else list(seed)
+    folders = [Path(folder)] if isinstance(seed, int) else [Path(folder) / f"seed-{s}" for s in seeds]
     cheap = {k: v for k, v in experiments.items() if k not in INTERCEPTION}
     rest = {k: v for k, v in experiments.items() if k in INTERCEPTION}
     if cheap and rest and math.isfinite(prune_above):
-        run_plant_point(factors, x, counts, cheap, seed, folder, run, base)
-        part = point_statistics(folder, cheap, static_rows="all")
-        given = [t for t in training if t in part.index and math.isfinite(part[t])]
-        if given and float(loss_terms(part, given, counts).term.sum()) > prune_above:
-            return part, True
-    run_plant_point(factors, x, counts, experiments, seed, folder, run, base)
-    stats = point_statistics(folder, experiments, static_rows="all")
-    stats[MOVE_TIME] = training_move_time(folder, experiments)
-    return stats, False
+        parts = []
+        for s, f in zip(seeds, folders):
+            run_plant_point(factors, x, counts, cheap, s, f, run, base)
+            parts.append(point_statistics(f, cheap, static_rows="all", events=True))
+        given = [t for t in training if all(t in p.index and math.isfinite(p[t]) for p in parts)]
+        if given and _mean_loss(parts, given, counts, limits, seeds)[0] > prune_above:
+            return _replicate_means(parts, given, counts, limits, seeds), True
+    stats = []
+    for s, f in zip(seeds, folders):
+        run_plant_point(factors, x, counts, experiments, s, f, run, base)
+        st = point_statistics(f, experiments, static_rows="all", events=True)
+        st[MOVE_TIME] = training_move_time(f, experiments)
+        stats.append(st)
+    if isinstance(seed, int):
+        return stats[0], False
+    return _replicate_means(stats, list(training), counts, limits, seeds), False
+
+
+def _mean_loss(stats: list, training, counts: dict, limits, seeds) -> tuple[float, list[float]]:
+    """The mean over the replicates of each one's training loss, and the losses."""
+    losses = [float(loss_terms(st, training, counts, limits).term.sum()) for st in stats]
+    return float(np.mean(losses)), losses
+
+
+def _replicate_means(stats: list, training, counts: dict, limits, seeds) -> pd.Series:
+    """The replicates' mean of every statistic, and each replicate's loss (``loss | seed S``)."""
+    out = pd.concat(stats, axis=1).mean(axis=1)
+    if training:
+        for s, v in zip(seeds, _mean_loss(stats, training, counts, limits, seeds)[1]):
+            out[f"loss | seed {s}"] = v
+    return out
+
+
+def candidate_loss(stats: pd.Series, training, counts: dict, limits=()) -> float:
+    """A candidate's loss: the mean of its replicates' losses where ``stats`` carries them
+    (``run_candidate`` with several seeds), else the loss of ``stats`` themselves."""
+    per_seed = [v for k, v in stats.items() if str(k).startswith("loss | seed ")]
+    if per_seed:
+        return float(np.mean(per_seed))
+    return float(loss_terms(stats, training, counts, limits).term.sum())
 
 
 def training_move_time(folder: Path, experiments) -> float:
@@ -180,48 +227,15 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     base = load_spec("documented") if base is None else base
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     runs = training_runs(cfg.training)
-    study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(
-        seed=cfg.seed, n_startup_trials=cfg.startup, multivariate=True, constant_liar=True))
-    study.enqueue_trial({f.name: v for f, v in zip(cfg.parameters, documented_values(cfg.parameters, base))})
-    records = []
-    k = 0
-    while k < cfg.candidates:
-        batch = [study.ask() for _ in range(min(cfg.batch, cfg.candidates - k))]
-        for trial in batch:
-            params = {f.name: (trial.suggest_int(f.name, int(f.lower), int(f.upper)) if f.integer
-                               else trial.suggest_float(f.name, f.lower, f.upper)) for f in cfg.parameters}
-            folder = out / "candidates" / f"{k:03d}"
-            key = _plant_key(cfg.parameters, params, base)
-            done = _read_candidate(folder, params, key) if run.resume else None
-            if done is None:
-                t_c = time.perf_counter()
-                failed, pruned = "", False
-                complete = [r["loss"] for r in records if not r["pruned"] and not r["failed"]]
-                try:
-                    stats, pruned = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs,
-                                                  cfg.seed, folder, run, base, cfg.training,
-                                                  min(complete) if complete else math.inf)
-                except CANDIDATE_ERRORS as exc:  # a plant the experiments refuse (its field, its reach): the worst loss
-                    stats, failed = pd.Series(dtype=float), f"{type(exc).__name__}: {exc}"
-                given = [t for t in cfg.training if t in stats.index] if pruned else list(cfg.training)
-                terms = loss_terms(stats, given, cfg.counts)
-                done = {"params": params, "plant_key": key, "loss": float(terms.term.sum()), "failed": failed,
-                        "pruned": pruned, "statistics": {s: float(stats.get(s, math.nan)) for s in cfg.training},
-                        "wall_s": round(time.perf_counter() - t_c, 2)}
-                folder.mkdir(parents=True, exist_ok=True)
-                write_json_atomic(folder / "candidate.json", done)
-            records.append({"candidate": k, "loss": done["loss"], "pruned": bool(done.get("pruned", False)),
-                            "failed": bool(done["failed"]), **params, **done["statistics"],
-                            "wall_s": done["wall_s"]})  # a failed candidate: its loss, and why in candidate.json
-            study.tell(trial, done["loss"])
-            if on_candidate:
-                on_candidate(k, cfg.candidates, done["loss"], min(r["loss"] for r in records))
-            k += 1
+    seeds = replicate_seeds(cfg)
+    records, cache = [], {}
+    for name in cfg.samplers:
+        records += _fit_with(name, cfg, out, run, base, runs, seeds, records, cache, on_candidate)
     cands = pd.DataFrame(records)
     write_csv(out / "candidates.csv", cands)
     fit_wall = float(cands.wall_s.sum())
 
-    best_i = int(cands.loss.idxmin())
+    best_i = int(cands.loss.idxmin())  # a pruned candidate's loss is NaN (its lower bound is beside it)
     x_doc = documented_values(cfg.parameters, base)
     params = parameters_table(cfg, cands, x_doc)
     write_csv(out / "parameters.csv", params)
@@ -231,10 +245,13 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     spec_id = load_spec(out / "plant-identified.toml")  # the written file is a valid plant, and what runs below
     if plant_out is not None:
         Path(plant_out).write_text(text)
+    fresh = fresh_evaluations(cfg, cands, out, run, base, runs)
+    if not fresh.empty:
+        write_csv(out / "fresh.csv", fresh)
     if not heldout:
         return params
     # held out: both plants as their files give them, every experiment, every row, the same seed
-    from ..sensitivity import POINT_EXPERIMENTS, points_wall_s
+    from ..points import POINT_EXPERIMENTS, points_wall_s
 
     every = {name: {} for name in POINT_EXPERIMENTS}
     stats_doc, _ = run_candidate((), [], cfg.heldout_counts, every, cfg.seed, out / "heldout" / "documented", run, base)
@@ -267,77 +284,116 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
         "startup": cfg.startup, "best": cfg.best, "training": list(cfg.training), "counts": cfg.counts,
         "heldout_counts": cfg.heldout_counts,
         "parameters": {f.name: [f.lower, f.upper] for f in cfg.parameters},
-        "best_candidate": best_i, "best_loss": float(cands.loss[best_i]), "documented_loss": float(cands.loss[0]),
+        "replicates": cfg.replicates, "samplers": list(cfg.samplers), "limits": {n: v for n, v, _ in cfg.limits},
+        "best_candidate": int(cands.candidate[best_i]), "best_sampler": str(cands.sampler[best_i]),
+        "best_loss": float(cands.loss[best_i]), "documented_loss": float(cands.loss[0]),
+        "sampler_best": {n: float(g.loss.min()) for n, g in cands.groupby("sampler")},
+        "fresh": fresh.to_dict(orient="records"),
         "plausible": bool(not params.at_bound.any()),
         # the candidates' own wall seconds (so a resumed fit counts what its candidates took) and the held-out runs'
-        "fit_wall_s": round(fit_wall, 1), "heldout_wall_s": round(heldout_wall, 1),
-        "wall_seconds": round(fit_wall + heldout_wall, 1), "spec": base.as_dict(),
+        "fit_wall_s": round(fit_wall, 1), "fresh_wall_s": round(float(fresh.wall_s.sum()) if len(fresh) else 0.0, 1),
+        "heldout_wall_s": round(heldout_wall, 1),
+        "wall_seconds": round(fit_wall + (float(fresh.wall_s.sum()) if len(fresh) else 0.0) + heldout_wall, 1),
+        "spec": base.as_dict(),
         "identified_spec": spec_id.as_dict(),
         **run.info(), **provenance()})
     return params
 
 
-def carry_fit(cfg: IdentifyConfig, out: Path, base, plant_out: Path | None = None) -> str:
-    """The identified plant file again, without a fit: the fitted values of ``out``'s
-    parameters.csv written into plant ``base`` (the documented plant as it is now).  For a
-    plant change that adds a parameter the committed fit has not seen: every key the fit
-    did not have keeps ``base``'s documented value, and the file's header says the values
-    were carried, not fitted on this plant.  Returns the text (also into ``out`` and
-    ``plant_out``); refuses a parameters.csv whose parameters are not ``cfg``'s."""
-    params = pd.read_csv(Path(out) / "parameters.csv")
-    if list(params.name) != [f.name for f in cfg.parameters]:
-        raise ValueError(f"{out}/parameters.csv holds other parameters than {shown_path(cfg.source)}: "
-                         "run p5 identify to fit them")
-    params["comment"] = params["comment"].fillna("")
-    params["fitted"] = [f.value(v) for f, v in zip(cfg.parameters, params.fitted)]
-    text = identified_plant_text(cfg, params, base)
-    mark = "# Written by p5 identify"
-    text = text.replace(mark, "# Carried: the committed fit's values written into the documented plant as it is now, "
-                        "without a new fit;\n# every key that fit did not have keeps its documented value (p5 identify "
-                        "--rewrite-plant).\n" + mark, 1)
-    (Path(out) / "plant-identified.toml").write_text(text)
-    load_spec(Path(out) / "plant-identified.toml")  # a valid plant
-    if plant_out is not None:
-        Path(plant_out).write_text(text)
-    return text
+#: Fresh seeds start here above the fit's seed: none of them is a replicate's.
+FRESH_SEED_OFFSET = 1000
 
 
-def parameters_table(cfg: IdentifyConfig, cands: pd.DataFrame, x_doc) -> pd.DataFrame:
-    """name, lower, upper, documented, fitted, the spread over the ``best`` candidates (min,
-    max, and its width over the range: how loosely the data fix the value), whether the
-    fitted value sits at a bound, and then a comment: the range's own reason, why it is
-    kept rather than widened."""
-    complete = cands[~cands.pruned.astype(bool)] if "pruned" in cands else cands  # a pruned loss is a lower bound
-    top = complete.nsmallest(cfg.best, "loss")
+def fresh_evaluations(cfg: IdentifyConfig, cands: pd.DataFrame, out: Path, run, base, runs) -> pd.DataFrame:
+    """The best complete candidate and the runner-up evaluated again on ``cfg.fresh`` seeds
+    none of the fit saw (``FRESH_SEED_OFFSET`` above its seed), into ``out/fresh/``: one
+    line each with the fit-time loss (the mean over its replicates, and their sd) beside the
+    fresh seeds' losses, their mean and sd.  A winner's fit-time loss is low by its luck
+    among the candidates; the fresh mean is not.  Empty when ``cfg.fresh`` is 0."""
+    if cfg.fresh == 0:
+        return pd.DataFrame()
+    seeds = [cfg.seed + FRESH_SEED_OFFSET + r for r in range(cfg.fresh)]
+    complete = cands[~cands.pruned.astype(bool) & ~cands.failed.astype(bool)].nsmallest(2, "loss")
     rows = []
-    best = cands.loc[cands.loss.idxmin()]
-    for f, doc in zip(cfg.parameters, x_doc):
-        v = float(best[f.name])
-        lo, hi = float(top[f.name].min()), float(top[f.name].max())
-        span = f.upper - f.lower
-        at = "lower" if v - f.lower <= AT_BOUND * span else "upper" if f.upper - v <= AT_BOUND * span else ""
-        comment = (f"at its {at} bound: the training set pushes it past the admissible range, which is kept "
-                   f"({range_reason(f.name) or 'the range its file gives'})") if at else ""
-        rows.append({"name": f.name, "lower": f.lower, "upper": f.upper, "documented": doc, "fitted": f.value(v),
-                     "best_min": lo, "best_max": hi, "best_spread": (hi - lo) / span, "at_bound": bool(at),
-                     "bound": at, "comment": comment})
+    for role, (_, c) in zip(("best", "runner-up"), complete.iterrows()):
+        params = {f.name: c[f.name] for f in cfg.parameters}
+        t0 = time.perf_counter()
+        folder = out / "fresh" / role
+        stats, _ = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs, seeds, folder,
+                                 run, base, cfg.training, math.inf, cfg.limits)
+        losses = [float(stats[f"loss | seed {s}"]) for s in seeds]
+        rows.append({"role": role, "sampler": c.sampler, "candidate": int(c.candidate), "fit_loss": float(c.loss),
+                     "fit_loss_sd": float(c.loss_sd), "fresh_mean": float(np.mean(losses)),
+                     "fresh_sd": float(np.std(losses, ddof=1)) if len(losses) > 1 else math.nan,
+                     **{f"fresh_seed_{s}": v for s, v in zip(seeds, losses)},
+                     "wall_s": round(time.perf_counter() - t0, 2)})
     return pd.DataFrame(rows)
 
 
-def plot_convergence(cands: pd.DataFrame, path: Path) -> None:
-    """Each candidate's loss and the best so far, against the candidate's index."""
-    from ..plots import pyplot, save
+def replicate_seeds(cfg: IdentifyConfig) -> list[int] | int:
+    """The seeds every candidate runs on (common random numbers): the file's seed alone, or
+    ``replicates`` seeds from it."""
+    return cfg.seed if cfg.replicates == 1 else [cfg.seed + r for r in range(cfg.replicates)]
 
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    ax.semilogy(cands.candidate, cands.loss, ".", color="0.6", label="candidate")
-    ax.semilogy(cands.candidate, cands.loss.cummin(), "-", color="C3", label="best so far")
-    ax.semilogy([0], [cands.loss.iloc[0]], "o", color="C0", label="the documented plant (candidate 0)")
-    ax.set_xlabel("candidate")
-    ax.set_ylabel("loss: sum of (log ratio)^2 / its variance")
-    ax.set_title("p5 identify: TPE on common random numbers")
-    ax.legend(fontsize=8)
-    save(fig, path)
+
+def _fit_with(sampler: str, cfg: IdentifyConfig, out: Path, run, base, runs, seeds, earlier: list, cache: dict,
+              on_candidate) -> list[dict]:
+    """One sampler's fit of ``cfg.candidates`` candidates, the documented plant first, into
+    ``out/candidates/NNN`` (``out/candidates/SAMPLER/NNN`` when the file compares several).
+    A plant already evaluated (``cache``, by its plant key: the documented plant every
+    sampler starts from) is not run again.  Pruning compares with the best complete
+    candidate of every sampler so far (``earlier`` and this one's)."""
+    import optuna
+
+    from ..output import write_json_atomic
+
+    study = optuna.create_study(direction="minimize", sampler=make_sampler(sampler, cfg))
+    study.enqueue_trial({f.name: v for f, v in zip(cfg.parameters, documented_values(cfg.parameters, base))})
+    root = out / "candidates" if len(cfg.samplers) == 1 else out / "candidates" / sampler
+    records = []
+    k = 0
+    while k < cfg.candidates:
+        batch = [study.ask() for _ in range(min(cfg.batch, cfg.candidates - k))]
+        for trial in batch:
+            params = {f.name: (trial.suggest_int(f.name, int(f.lower), int(f.upper)) if f.integer
+                               else trial.suggest_float(f.name, f.lower, f.upper)) for f in cfg.parameters}
+            folder = root / f"{k:03d}"
+            key = _plant_key(cfg.parameters, params, base)
+            done = cache.get(key) or (_read_candidate(folder, params, key) if run.resume else None)
+            if done is None:
+                t_c = time.perf_counter()
+                failed, pruned = "", False
+                complete = [r["loss"] for r in earlier + records if not r["pruned"] and not r["failed"]]
+                try:
+                    stats, pruned = run_candidate(cfg.parameters, _values(cfg.parameters, params), cfg.counts, runs,
+                                                  seeds, folder, run, base, cfg.training,
+                                                  min(complete) if complete else math.inf, cfg.limits)
+                except CANDIDATE_ERRORS as exc:  # a plant the experiments refuse (its field, its reach): the worst loss
+                    stats, failed = pd.Series(dtype=float), f"{type(exc).__name__}: {exc}"
+                given = [t for t in cfg.training if t in stats.index] if pruned else list(cfg.training)
+                loss = candidate_loss(stats, given, cfg.counts, cfg.limits)
+                per_seed = {k2: float(v) for k2, v in stats.items() if str(k2).startswith("loss | seed ")}
+                done = {"params": params, "plant_key": key, "loss": loss, "failed": failed, "pruned": pruned,
+                        "loss_sd": float(np.std(list(per_seed.values()), ddof=1)) if len(per_seed) > 1 else math.nan,
+                        "statistics": {s: float(stats.get(s, math.nan)) for s in cfg.training},
+                        "seed_losses": per_seed, "wall_s": round(time.perf_counter() - t_c, 2)}
+                folder.mkdir(parents=True, exist_ok=True)
+                write_json_atomic(folder / "candidate.json", done)
+            cache.setdefault(key, done)
+            pruned = bool(done.get("pruned", False))
+            # a pruned candidate's sum is a lower bound, not a loss: it stands as lower_bound, its loss empty
+            records.append({"sampler": sampler, "candidate": k, "loss": math.nan if pruned else done["loss"],
+                            "lower_bound": done["loss"] if pruned else math.nan,
+                            "loss_sd": done.get("loss_sd", math.nan), "pruned": pruned,
+                            "failed": bool(done["failed"]), **params, **done["statistics"],
+                            "wall_s": done["wall_s"]})  # a failed candidate: its loss, and why in candidate.json
+            study.tell(trial, done["loss"])  # the sampler is told the bound: above the best, so never the best
+            if on_candidate:
+                on_candidate(k, cfg.candidates, done["loss"],
+                             min(r["loss"] for r in earlier + records if not math.isnan(r["loss"])), sampler)
+            k += 1
+    return records
+
 
 #: The submodules' names, re-exported for the callers of the old module.
 __all__ = [

@@ -51,7 +51,7 @@ def thesis_statistics() -> dict[str, float]:
     interception's linear and circular blocks split by their rows' motion)."""
     from ..protocols import EXPERIMENTS
     from ..reference import thesis_tables
-    from ..sensitivity import POINT_EXPERIMENTS
+    from ..points import POINT_EXPERIMENTS
 
     t = thesis_tables()
     out = {}
@@ -78,8 +78,10 @@ def log_variance(stat: str, counts: dict) -> float:
         per_run = [math.log(thesis[str(o)]) for o in runs
                    if o.experiment == st.experiment and o.quantity == q and o.row != "average"]
         v = float(np.var(per_run, ddof=1))
-        return v / (5 * len(counts["static_runs"])) + v / len(per_run)
-    n = counts["repeatability_trials"] if table == "repeatability" else counts["intercept_trials"]
+        runs = counts.get("static_positions", 5) * len(counts["static_runs"]) * counts.get("replicates", 1)
+        return v / runs + v / len(per_run)
+    n = (counts["repeatability_trials"] if table == "repeatability" else counts["intercept_trials"]) \
+        * counts.get("replicates", 1)
     if stat == MOVE_TIME:
         return MOVE_TIME_CV ** 2 * (1 / n + 1 / 1000) + MOVE_TIME_ROWS ** 2
     if q.startswith("std"):
@@ -90,21 +92,46 @@ def log_variance(stat: str, counts: dict) -> float:
     raise SpecError(f"no sampling variance known for training statistic {stat!r}")
 
 
-def loss_terms(stats: pd.Series, training, counts: dict) -> pd.DataFrame:
+def looks_behind(stat: str, counts: dict) -> int:
+    """How many looks a share of looks (an [limits] statistic) is taken over at ``counts``:
+    Table 4.1's bursts of the still disk (positions x runs x bursts), a Table 4.2 row's trials;
+    times the replicate seeds."""
+    from ..protocols import EXPERIMENTS
+
+    st = Statistic.parse(stat)
+    if EXPERIMENTS[st.experiment].table == "4.1":
+        n = counts.get("static_positions", 5) * len(counts["static_runs"]) * counts.get("static_bursts", 0)
+    else:
+        n = counts["intercept_trials"]
+    return max(1, n * counts.get("replicates", 1))
+
+
+def limit_term(sim: float, limit: float, n: int) -> float:
+    """A one-sided term: 0 at or below ``limit``, else the excess squared over the binomial
+    variance of a share ``limit`` over ``n`` looks (a share at most this is what the thesis
+    implies; lower is never penalised)."""
+    return max(0.0, sim - limit) ** 2 / (limit * (1 - limit) / n)
+
+
+def loss_terms(stats: pd.Series, training, counts: dict, limits=()) -> pd.DataFrame:
     """One line per training statistic: simulated, thesis, ratio, log-variance, and the term
-    (log ratio)^2 / variance; a statistic the candidate could not give has term FAILED_LOSS."""
+    (log ratio)^2 / variance; a statistic the candidate could not give has term FAILED_LOSS.
+    A statistic of ``limits`` ((name, at most, why), the fit's [limits]) is one-sided
+    (``limit_term``): its "thesis" column is the limit, its variance the binomial one."""
     thesis = thesis_statistics()
+    bound = {name: at_most for name, at_most, _ in limits}
     rows = []
     for stat in training:
         sim = float(stats.get(stat, math.nan))
-        th = thesis[stat]
-        var = log_variance(stat, counts)
-        if not math.isfinite(sim):
-            term = FAILED_LOSS
+        if stat in bound:
+            n = looks_behind(stat, counts)
+            th, var = bound[stat], bound[stat] * (1 - bound[stat]) / n
+            term = limit_term(sim, th, n) if math.isfinite(sim) else FAILED_LOSS
         else:
+            th, var = thesis[stat], log_variance(stat, counts)
             # a statistic below a tenth of the thesis's (a zero scatter: an integer centre that never flipped)
             # counts as a tenth: far off, yet finite and not outweighing every other term
-            term = math.log(max(sim, FLOOR * th) / th) ** 2 / var
+            term = math.log(max(sim, FLOOR * th) / th) ** 2 / var if math.isfinite(sim) else FAILED_LOSS
         st = Statistic.parse(stat)
         rows.append({"experiment": st.experiment, "row": st.row, "quantity": st.quantity, "simulated": sim, "thesis": th,
                      "ratio": sim / th if math.isfinite(sim) else math.nan, "log_variance": var, "term": term})

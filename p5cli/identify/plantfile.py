@@ -9,9 +9,9 @@ from pathlib import Path
 
 from ..config import read_toml
 from ..lazy import lazy_module
-from ..plant.spec import DOCUMENTED_PLANT_TOML
+from ..plant.spec import DOCUMENTED_PLANT_TOML, load_spec
 from ..names import Address
-from ..sensitivity import point_setup
+from ..points import point_setup
 from ..settings import settings_path, shown_path
 from .config import IdentifyConfig
 
@@ -93,3 +93,28 @@ def identified_plant_text(cfg: IdentifyConfig, params: pd.DataFrame, base) -> st
                 out.append(f"{key} = {_toml_value(value)}   # identified (from the training set): {name}.toml has "
                            f"{_toml_value(was)}" + (f"; {bounds}" if bounds else ""))
     return "\n".join(out) + "\n"
+
+
+def carry_fit(cfg: IdentifyConfig, out: Path, base, plant_out: Path | None = None) -> str:
+    """The identified plant file again, without a fit: the fitted values of ``out``'s
+    parameters.csv written into plant ``base`` (the documented plant as it is now).  For a
+    plant change that adds a parameter the committed fit has not seen: every key the fit
+    did not have keeps ``base``'s documented value, and the file's header says the values
+    were carried, not fitted on this plant.  Returns the text (also into ``out`` and
+    ``plant_out``); refuses a parameters.csv whose parameters are not ``cfg``'s."""
+    params = pd.read_csv(Path(out) / "parameters.csv")
+    if list(params.name) != [f.name for f in cfg.parameters]:
+        raise ValueError(f"{out}/parameters.csv holds other parameters than {shown_path(cfg.source)}: "
+                         "run p5 identify to fit them")
+    params["comment"] = params["comment"].fillna("")
+    params["fitted"] = [f.value(v) for f, v in zip(cfg.parameters, params.fitted)]
+    text = identified_plant_text(cfg, params, base)
+    mark = "# Written by p5 identify"
+    text = text.replace(mark, "# Carried: the committed fit's values written into the documented plant as it is now, "
+                        "without a new fit;\n# every key that fit did not have keeps its documented value (p5 identify "
+                        "--rewrite-plant).\n" + mark, 1)
+    (Path(out) / "plant-identified.toml").write_text(text)
+    load_spec(Path(out) / "plant-identified.toml")  # a valid plant
+    if plant_out is not None:
+        Path(plant_out).write_text(text)
+    return text

@@ -379,10 +379,13 @@ class StaticImaging(Experiment):
                                     "bursts": bursts}, "--trials")
 
     def study_settings(self, settings, counts):
-        """The studies' Table 4.1: their measurements and runs, the cross-hairs alone, no
-        held-pose series and no bursts (the statistics are the runs' sigmas)."""
+        """The studies' Table 4.1: their measurements, runs and positions (default all five),
+        the cross-hairs alone, no held-pose series, and bursts of the still disk only where
+        asked (``static_bursts``: their event fractions are then statistics too)."""
         return replace(settings, {"measurements": counts["static_measurements"], "runs": tuple(counts["static_runs"]),
-                                  "methods": ("crosshairs",), "held_series_s": (0.0, 0.0), "bursts": 0}, "[counts]")
+                                  "positions": int(counts.get("static_positions", settings.positions)),
+                                  "methods": ("crosshairs",), "held_series_s": (0.0, 0.0),
+                                  "bursts": int(counts.get("static_bursts", 0))}, "[counts]")
 
     def study_statistics(self, comparison, every_row=False):
         """The sigmas (the means are where the disk was put), of the average unless ``every_row``."""
