@@ -230,14 +230,14 @@ def test_the_rows_outside_the_statistics_are_said_even_where_a_count_is_missing(
     assert LINEAR.echo(summary) == ["  linear x T=3: 3 of 4 trials measured; 1 faults"]
 
 
-def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the_backlash(monkeypatch):
+def test_the_worst_line_look_replays_with_the_base_link_held_in_its_backlash(monkeypatch):
     """The committed compare-estimators' line-x trial at 8 images and T = 9 s whose look's y
-    errors span most among the trials that moved the arm (more than twice any other's; the
-    trial the IMM missed most by when the mechanism was found; the cell's looks alone hold
-    three more that bend by 1.9 to 2.6 px), replayed from its seed: the same look comes back, no hold
-    correction began during it, and its y errors stay flat while the base link floats in its
-    gear's dead band, then rise by more than 1.5 px once the band closes (the link taken up
-    by its drifting motor): a knee in the look, which the IMM reads as a manoeuvre."""
+    errors span most among the trials that moved the arm, replayed from its seed: the same
+    look comes back.  Before the links had bearing friction this look held a knee (its base
+    link floated in its gear's dead band until the drifting motor took it up, and the IMM
+    read the knee as a manoeuvre, one look spanning twice any other's); now the base link
+    stands where its bearing holds it while the motor creeps through the band, and moves
+    only once the teeth take it up, so no look bends beyond the others' scatter."""
     from dataclasses import replace
     from pathlib import Path
 
@@ -253,7 +253,7 @@ def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the
     looks = cell[(cell.estimator == "truth") & (cell.status != "look-only")].set_index("trial")  # the 32 that moved
     span = looks.look_err_y.map(lambda v: float(np.ptp(np.array(v.split(), dtype=float)))).sort_values()
     worst = int(span.index[-1])
-    assert span.iloc[-1] > 2 * span.iloc[-2], span.tail()  # one look bends, well beyond the others' scatter
+    assert span.iloc[-1] < 2 * span.iloc[-2], span.tail()  # no look bends beyond the others' scatter
     truth = looks.loc[worst]
     exp = EXPERIMENTS["compare-estimators"]
     spec = load_spec()
@@ -271,6 +271,7 @@ def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the
 
         def snap_clean(*args):
             seen["delta"].append(float(d.arm_positions()[0] - d.motor_positions()[0]))
+            seen.setdefault("link", []).append(float(d.arm_positions()[0]))
             return snap(*args)
 
         plant.snap_clean = snap_clean
@@ -285,11 +286,11 @@ def test_the_imm_s_worst_line_trial_replays_as_a_hold_drift_taken_up_through_the
     rec, _ = trial_module._intercept(replace(task, settings=replace(task.settings, estimator="truth")), None)
     ey = np.array(rec.look_err_y.split(), dtype=float)
     assert np.allclose(ey, np.array(truth.look_err_y.split(), dtype=float), atol=1e-3)
-    assert seen["corrections"] == 0 and not truth.look_correction
-    closed = np.abs(seen["delta"]) >= 0.995 * seen["h"]
-    k = int(np.argmax(closed))
-    assert not closed[0] and closed[k] and 1 <= k <= 6, seen["delta"]
-    assert np.ptp(ey[:k]) < 0.5 and ey[-1] - ey[k - 1] > 1.5, ey
+    # the motor may creep (its tachometer's offset) through the dead band; the link stays where its
+    # bearing holds it while the band is open, and moves only once the teeth take it up
+    delta, link = np.abs(seen["delta"]), np.array(seen["link"])
+    open_band = delta < 0.995 * seen["h"]
+    assert open_band[0] and np.ptp(link[open_band]) < 1e-5, (seen["delta"], seen["link"])
 
 
 def test_a_look_alone_predicts_what_its_moving_trial_predicted():

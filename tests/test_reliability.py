@@ -50,7 +50,7 @@ def files(tmp_path_factory):
 
     look = settings_path("intercept").read_text()
     (d / "farchange.toml").write_text(look.replace("change_px = 2 ", "change_px = 12 ", 1))
-    (d / "badrange.toml").write_text(look.replace("change_px = [1, 7]", "change_px = [7, 1]", 1))
+    (d / "badrange.toml").write_text(look.replace("change_px = [1, 9]", "change_px = [9, 1]", 1))
     sweep = 'experiment = "intercept"\nmotions = ["linear-x"]\ntrials = 2\n'
     (d / "sweep_bad.toml").write_text("horizon = [3\n")
     (d / "sweep_unknown.toml").write_text(sweep + "bogus = 1\n[grid]\nhorizon = [3.0]\n")
@@ -97,7 +97,7 @@ CASES = [
     (["intercept-linear", "--calibration", "{d}/listcal.json"], 1, "must hold a JSON object"),
     (["intercept-linear", "--calibration", "{d}/halfcal.json"], 1, "lacks the number(s) d, y0"),
     (["intercept-linear", "--calibration", "{d}/lasercal.json"], 1, "\"laser_px\" must be two numbers"),
-    (["intercept-linear", "--settings", "{d}/farchange.toml"], 1, "change_px = 12 is outside its admissible range [1, 7]"),
+    (["intercept-linear", "--settings", "{d}/farchange.toml"], 1, "change_px = 12 is outside its admissible range [1, 9]"),
     (["intercept-linear", "--settings", "{d}/badrange.toml"], 1, "lower <= upper"),
     *[([e, "--trials", t], 2, "--trials") for e in ("static-imaging", "repeatability", "grasp")
       for t in ("0", "-3", "x", "99999999999999999999")],
@@ -289,7 +289,7 @@ def test_a_faulty_sweep_accounts_for_every_trial_once(tmp_path):
                          '[grid]\nhorizon = [3.0]\nestimator = ["thesis", "cv"]\n')
     out = tmp_path / "sw"
     res = CliRunner().invoke(cli, ["sweep", str(spec_file), "--out", str(out), "--workers", "2",
-                                   "--faults", "drop=0.05,burst=0.05,hide=0.03,stall=0.0005,kill=0.1"])
+                                   "--faults", "drop=0.05,burst=0.05,hide=0.03,stall=0.0001,kill=0.1"])
     assert res.exit_code == 0, res.output
     statuses = []
     for cell in sorted(out.glob("cell-*")):

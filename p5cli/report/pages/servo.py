@@ -10,7 +10,7 @@ import numpy as np
 from ...lazy import lazy_module
 from ...protocols.servo import LOOK_THEN_MOVE, Servo, depth_pct
 from ...reference import thesis_tables
-from ..format import fmt
+from ..format import fmt, num
 from .base import Page, page
 
 pd = lazy_module("pandas", __name__, "pd")
@@ -54,12 +54,12 @@ class ServoPage(Page):
             if not len(g):
                 continue
             text += (f" At the thesis's speeds {what} holds the moving targets to "
-                     f"{g.steady_rms_px.min():.2g}-{g.steady_rms_px.max():.2g} px steady RMS, its depth estimate "
+                     f"{num(g.steady_rms_px.min())}-{num(g.steady_rms_px.max())} px steady RMS, its depth estimate "
                      f"off by "
                      f"at most {depth_pct(g.depth_err_after_1s_pct.max())} after the first second")
             fast = s[(s.law == law) & (s.target != "static") & (s.speed > 1.0)]
             if len(fast):
-                text += (f" ({fast.steady_rms_px.min():.2g}-{fast.steady_rms_px.max():.2g} px and "
+                text += (f" ({num(fast.steady_rms_px.min())}-{num(fast.steady_rms_px.max())} px and "
                          f"{depth_pct(fast.depth_err_after_1s_pct.max())} at "
                          + ", ".join(f"{v:g}x" for v in sorted(set(fast.speed))) + ")")
             text += "."
