@@ -49,12 +49,18 @@ def test_the_default_fit_is_the_fixed_training_set_over_admissible_ranges():
         "timing | 1000 runs | robot_move_time",
         *(f"intercept-linear | linear {m} T=5 | {q}" for m in "xy"
           for q in ("mean_err_x", "mean_err_y", "std_x", "std_y")),
-        "intercept-circular | circular T=3 | mean_err_x", "intercept-circular | circular T=3 | mean_err_y"}
+        "intercept-circular | circular T=3 | mean_err_x", "intercept-circular | circular T=3 | mean_err_y",
+        "static-imaging | average | events_x", "static-imaging | average | events_y"}
+    # the events are bounded, one-sided, by what the thesis's inactive axis implies; Table 4.1 runs at its own length
+    assert {name for name, _, _ in cfg.limits} == {"static-imaging | average | events_x",
+                                                    "static-imaging | average | events_y"}
+    assert cfg.counts["static_measurements"] == 1000 and cfg.counts["static_runs"] == ["A", "B"]
+    assert cfg.counts["static_bursts"] > 0 and cfg.replicates >= 3
     ranges = reference_plant()["ranges"]
     names = {f.name for f in cfg.parameters}
     # the drive's law and the conditions as the thesis measured them are fitted with the rest
     assert {"plant.controller.v_max_rad_s", "plant.controller.tolerance_counts", "plant.targets.linear_speed_px_s",
-            "plant.targets.circle_radius_cm", "plant.targets.circle_rpm"} <= names
+            "plant.targets.circle_radius_cm", "plant.targets.circle_rpm", "plant.arm.bearing_friction_frac"} <= names
     assert "plant.targets.circle_centre_xy_cm" not in names  # where the shaft stood is a condition, not an unknown
     for f in cfg.parameters:
         key = f.name.split(".")[2].split("[")[0]
@@ -213,7 +219,12 @@ def test_a_candidate_the_experiments_refuse_gets_the_worst_loss(tmp_path, monkey
 @pytest.mark.slow
 def test_p5_identify_writes_the_fit_and_the_predictions(tmp_path):
     p = tmp_path / "i.toml"
-    p.write_text(TINY.replace("candidates = 3", "candidates = 2"))
+    text = TINY.replace("candidates = 3", "candidates = 2").replace(
+        'training = ["static-imaging | average | std_x",',
+        'training = ["static-imaging | average | std_x", "static-imaging | average | events_y",')
+    text = text.replace("[counts]\n", "[counts]\nstatic_bursts = 2\n").replace("[heldout_counts]\n",
+                                                                          "[heldout_counts]\nstatic_bursts = 2\n")
+    p.write_text(text + '[limits]\n"static-imaging | average | events_y" = [0.01, "a look in a hundred"]\n')
     out, plant = tmp_path / "o", tmp_path / "plant-identified.toml"
     res = CliRunner().invoke(cli, ["identify", "--settings", str(p), "--out", str(out), "--workers", "1",
                                    "--write-plant", str(plant)])
@@ -229,6 +240,8 @@ def test_p5_identify_writes_the_fit_and_the_predictions(tmp_path):
     assert "timing | 1000 runs | robot_move_time" in names(held)
     assert "static-imaging | 1B | std_x" in names(held)  # the per-run sigmas are held out
     assert np.allclose(train.ratio, train.simulated / train.thesis, equal_nan=True)
+    limit = train[train.quantity == "events_y"].iloc[0]  # a bounded statistic: its bound as the "thesis", at most
+    assert limit.thesis == 0.01 and limit.bound == "at most" and 0 <= limit.simulated <= 1
     man = json.loads((out / "manifest.json").read_text())
     assert man["identified_spec"] == load_spec(plant).as_dict()
     claims = pd.read_csv(out / "claims.csv")

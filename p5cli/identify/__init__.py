@@ -65,8 +65,8 @@ from ..settings import settings_path, shown_path
 from .claims import (_circle_over_diameter, _grows, _inactive_ratio, _ratio, _sigma_y_over_x, CLAIMS, claims_table,
                      THESIS_PX_PER_CM)
 from .config import _counts, AT_BOUND, COUNT_KEYS, IdentifyConfig, load_identify
-from .loss import (FAILED_LOSS, FLOOR, log_variance, loss_terms, MOVE_TIME, MOVE_TIME_CV, MOVE_TIME_ROWS,
-                   thesis_statistics, THESIS_TRIALS)
+from .loss import (FAILED_LOSS, FLOOR, log_variance, looks_behind, loss_terms, MOVE_TIME, MOVE_TIME_CV,
+                   MOVE_TIME_ROWS, thesis_statistics, THESIS_TRIALS)
 from .plantfile import _toml_value, carry_fit, identified_plant_text, range_reason
 from .tables import make_sampler, parameters_table, plot_convergence
 
@@ -261,18 +261,22 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
 
     thesis = thesis_statistics()
 
+    bounds = {name: at_most for name, at_most, _ in cfg.limits}
+
     def table(names, role):
         rows = []
         for s in names:
             st = Statistic.parse(s)
-            sim, doc, th = float(stats_id.get(s, math.nan)), float(stats_doc.get(s, math.nan)), thesis[s]
+            th = bounds[s] if s in bounds else thesis[s]  # a [limits] statistic: its bound, "at most"
+            sim, doc = float(stats_id.get(s, math.nan)), float(stats_doc.get(s, math.nan))
             rows.append({"experiment": st.experiment, "row": st.row, "quantity": st.quantity, "role": role, "simulated": sim,
                          "thesis": th, "ratio": sim / th if th else math.nan, "documented": doc,
-                         "documented_ratio": doc / th if th else math.nan})
+                         "documented_ratio": doc / th if th else math.nan, "bound": "at most" if s in bounds else ""})
         return pd.DataFrame(rows)
 
     train = table(cfg.training, "train")
-    train["log_variance"] = [log_variance(s, cfg.counts) for s in cfg.training]
+    train["log_variance"] = [bounds[s] * (1 - bounds[s]) / looks_behind(s, cfg.counts) if s in bounds
+                             else log_variance(s, cfg.counts) for s in cfg.training]
     held_names = [s for s in stats_id.index if s in thesis and s not in cfg.training]
     heldout = table(held_names, "heldout")
     write_csv(out / "train.csv", train)

@@ -144,7 +144,9 @@ def identify_section(root: Path) -> list[str]:
         role = "**train**" if r.role == "train" else "*held out*"
         t = this.get((r.experiment, r.row, r.quantity))
         cell = (lambda v: f"{fmt(v)} ({fmt(v / r.thesis)})" if pd.notna(v) and r.thesis else fmt(v))
-        lines.append(f"| {r.experiment}: {r.row} {r.quantity} | {role} | {fmt(r.thesis)} | {cell(r.documented)} | "
+        bound = isinstance(getattr(r, "bound", ""), str) and getattr(r, "bound", "") == "at most"
+        thesis_cell = f"at most {fmt(r.thesis)} (implied)" if bound else fmt(r.thesis)
+        lines.append(f"| {r.experiment}: {r.row} {r.quantity} | {role} | {thesis_cell} | {cell(r.documented)} | "
                      f"{cell(r.simulated)} | {cell(t)} |")
     claims = pd.read_csv(d / "claims.csv")
     lines += ["\nThe thesis's qualitative findings (held out), on the thesis's numbers and both plants:\n",
