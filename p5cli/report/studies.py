@@ -166,9 +166,28 @@ def identify_section(root: Path) -> list[str]:
     for p in params.itertuples():
         if isinstance(getattr(p, "comment", ""), str) and p.comment:
             lines.append(f"\n- {p.name.split('.', 1)[1]}: {p.comment}.")
-    lines.append("\n" + unreached_sentence(root, held) + "\n")
+    lines.append("\n" + fresh_sentence(d, man) + unreached_sentence(root, held) + "\n")
     lines.append("![convergence.png](identify/convergence.png)\n")
     return ["\n".join(lines) + "\n"]
+
+
+def fresh_sentence(d: Path, man: dict) -> str:
+    """How the fit's candidates were scored (seeds per candidate, samplers) and, where the
+    fit ran them (fresh.csv), the best candidate's and the runner-up's losses on seeds no
+    candidate saw beside their fit-time losses ("" for a fit that predates them)."""
+    reps, samplers = man.get("replicates", 1), man.get("samplers", ["tpe"])
+    text = (f"Each candidate ran on {reps} seed{'s' if reps > 1 else ''} common to every candidate"
+            + (", its loss their mean" if reps > 1 else "") + "; "
+            + ("samplers " + ", ".join(f"{n} (best {num(v)})" for n, v in man.get("sampler_best", {}).items())
+               if len(samplers) > 1 else f"one sampler, {samplers[0]}") + ". ")
+    f = d / "fresh.csv"
+    if not f.exists():
+        return text
+    for r in pd.read_csv(f).itertuples():
+        text += (f"The {r.role} (candidate {r.candidate}) on {len([c for c in r._fields if c.startswith('fresh_seed')])} "
+                 f"fresh seeds: loss {num(r.fresh_mean)} (sd {num(r.fresh_sd)}) against {num(r.fit_loss)} "
+                 f"(sd {num(r.fit_loss_sd)}) at fit time. ")
+    return text
 
 
 def unreached_sentence(root: Path, held: pd.DataFrame) -> str:
