@@ -308,3 +308,30 @@ def test_replicates_samplers_and_fresh_seeds(tmp_path):
     assert fresh.fresh_mean.iloc[0] == pytest.approx(fresh[["fresh_seed_1003", "fresh_seed_1004"]].iloc[0].mean())
     best = cands.loc[cands.loss.idxmin()]
     assert fresh.fit_loss.iloc[0] == pytest.approx(best.loss)
+
+
+def test_a_fit_is_carried_onto_a_changed_plant_without_refitting(tmp_path):
+    """--rewrite-plant: the committed fit's values written into the documented plant as it
+    is now; a parameter the file added since the fit keeps its documented value; the header
+    says the values were carried; a parameters.csv with a parameter the file lacks is refused."""
+    from p5cli.identify import carry_fit
+
+    cfg = load_identify()
+    fit = [f for f in cfg.parameters if f.name != "plant.arm.bearing_friction_frac"]  # a fit that predates it
+    values = {f.name: f.value(f.lower + 0.25 * (f.upper - f.lower)) for f in fit}
+    params = parameters_table(cfg.__class__(**{**cfg.__dict__, "parameters": tuple(fit)}),
+                              pd.DataFrame([{"candidate": 0, "loss": 1.0, **values}]), [0.0] * len(fit))
+    out = tmp_path / "identify"
+    out.mkdir()
+    params.to_csv(out / "parameters.csv", index=False)
+    (out / "manifest.json").write_text(json.dumps({"training": list(cfg.training[:3])}))
+    base = load_spec("documented")
+    text = carry_fit(cfg, out, base, tmp_path / "plant.toml")
+    spec = load_spec(tmp_path / "plant.toml")
+    assert "# Carried: the committed fit's values" in text and "(3 in all" in text
+    assert spec.mount.natural_hz == pytest.approx(values["plant.mount.natural_hz"])
+    assert spec.arm.bearing_friction_frac == base.arm.bearing_friction_frac  # not in the fit: documented
+    params.loc[0, "name"] = "plant.camera.fps"
+    params.to_csv(out / "parameters.csv", index=False)
+    with pytest.raises(ValueError, match="plant.camera.fps"):
+        carry_fit(cfg, out, base)

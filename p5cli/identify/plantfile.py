@@ -3,6 +3,8 @@ range's reason."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import re
 from pathlib import Path
 
@@ -103,12 +105,18 @@ def carry_fit(cfg: IdentifyConfig, out: Path, base, plant_out: Path | None = Non
     were carried, not fitted on this plant.  Returns the text (also into ``out`` and
     ``plant_out``); refuses a parameters.csv whose parameters are not ``cfg``'s."""
     params = pd.read_csv(Path(out) / "parameters.csv")
-    if list(params.name) != [f.name for f in cfg.parameters]:
-        raise ValueError(f"{out}/parameters.csv holds other parameters than {shown_path(cfg.source)}: "
-                         "run p5 identify to fit them")
-    params["comment"] = params["comment"].fillna("")
-    params["fitted"] = [f.value(v) for f, v in zip(cfg.parameters, params.fitted)]
-    text = identified_plant_text(cfg, params, base)
+    known = {f.name: f for f in cfg.parameters}
+    unknown = [n for n in params.name if n not in known]
+    if unknown:
+        raise ValueError(f"{out}/parameters.csv holds parameters {shown_path(cfg.source)} does not: "
+                         f"{', '.join(unknown)}; run p5 identify to fit them")
+    # the fit's parameters, in its order; one the file added since keeps its documented value
+    man = Path(out) / "manifest.json"
+    training = json.loads(man.read_text())["training"] if man.exists() else cfg.training  # the set it was fitted to
+    fit = dataclasses.replace(cfg, parameters=tuple(known[n] for n in params.name), training=tuple(training))
+    params["comment"] = params["comment"].astype(object).fillna("")
+    params["fitted"] = [f.value(v) for f, v in zip(fit.parameters, params.fitted)]
+    text = identified_plant_text(fit, params, base)
     mark = "# Written by p5 identify"
     text = text.replace(mark, "# Carried: the committed fit's values written into the documented plant as it is now, "
                         "without a new fit;\n# every key that fit did not have keeps its documented value (p5 identify "
