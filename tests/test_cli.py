@@ -278,14 +278,21 @@ def test_report_marks_what_the_run_s_plant_was_fitted_to(tmp_path):
     from p5cli.plant import load_spec
     from p5cli.report import fitted_statistics
 
+    from p5cli.identify import load_identify
+
     d = tmp_path / "intercept-linear"
     d.mkdir()
-    for plant, n in (("identified", 15), ("documented", 0)):
+    for plant, n in (("identified", len(load_identify().training)), ("documented", 0)):
         (d / "manifest.json").write_text(json.dumps({"spec": load_spec(plant).as_dict()}))
         fitted = fitted_statistics(tmp_path)
         assert len(fitted) == n, plant
     (d / "manifest.json").write_text(json.dumps({"spec": load_spec("identified").as_dict()}))
     assert Statistic("intercept-circular", "circular T=3", "mean_err_x") in fitted_statistics(tmp_path)
+    # the fit the run's folder holds says what the plant was fitted to, whatever identify.toml says now
+    (tmp_path / "identify").mkdir()
+    (tmp_path / "identify" / "manifest.json").write_text(json.dumps(
+        {"training": ["repeatability | 100 trials | std_x"]}))
+    assert fitted_statistics(tmp_path) == {Statistic("repeatability", "100 trials", "std_x")}
 
 
 def test_p5_run_name_is_p5_name_for_every_command():

@@ -96,11 +96,11 @@ def test_move_rings_the_mount(spec):
 
 
 def test_held_pose_hunts_slowly(spec):
-    # hold = "tolerance": with a tachometer offset, a held joint creeps across the tolerance
+    # hold = "tolerance": with a tachometer offset (its range's top), a held joint creeps across the tolerance
     # band and is driven back at the ratio law's speed, overshooting by its coast: the encoder
     # error wanders, but never further outside the band than one correction's overshoot
     errs = []
-    sp = spec.with_overrides({"disturbance": {"tach_bias_std_rad_s": 0.002}})
+    sp = spec.with_overrides({"disturbance": {"tach_bias_std_rad_s": 0.0005}})
     with Plant(seed=0, spec=sp) as plant:
         for _ in range(240):
             plant.step(0.025)
@@ -252,7 +252,7 @@ def test_a_continuous_hold_corrects_every_count_a_deadband_only_past_the_toleran
     band's edge."""
     def held(hold):
         sp = spec.with_overrides({"controller": {"hold": hold, "ramp_rad": 0.15, "v_max_rad_s": 1.0},
-                                  "disturbance": {"tach_bias_std_rad_s": 0.0006}})
+                                  "disturbance": {"tach_bias_std_rad_s": 0.0005}})
         with Plant(seed=4, spec=sp) as plant:
             plant.step(1.0)
             v, err = [], []

@@ -3,6 +3,8 @@ fitted to), its counts, and the settings fitted with the plant."""
 
 from __future__ import annotations
 
+import json
+
 from pathlib import Path
 
 from ..config import read_toml, settings_path
@@ -30,14 +32,26 @@ def fitted_statistics(root: Path) -> frozenset:
     (whose fit, if any, this project cannot know)."""
     if plant_name(run_spec(root)) != "identified":
         return frozenset()
-    return frozenset(Statistic.parse(stat) for stat in load_identify().training)
+    return frozenset(Statistic.parse(stat) for stat in fit_training(root))
+
+
+def fit_training(root: Path) -> tuple[str, ...]:
+    """The training set of the fit that made the identified plant: the one ``root/identify``
+    records (its manifest), where the run's folder holds it, else experiments/identify.toml's
+    (the file changes before its next fit lands; the fit is what the plant was fitted to)."""
+    man = Path(root) / "identify" / "manifest.json"
+    if man.exists():
+        training = json.loads(man.read_text()).get("training")
+        if training:
+            return tuple(training)
+    return tuple(load_identify().training)
 
 
 def plant_words(root: Path) -> str:
     """The run's plant in words, for REPORT.md's head."""
     name = plant_name(run_spec(root))
     if name == "identified":
-        n = len(load_identify().training)
+        n = len(fit_training(root))
         return (f"the identified plant (`--plant identified`, the default: experiments/plant-identified.toml, the "
                 f"documented plant.toml with its open parameters fitted by `p5 identify` to {n} training statistics "
                 f"of the thesis; the cells marked {FIT_MARK} are those statistics, every other number is a "
