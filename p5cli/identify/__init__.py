@@ -65,8 +65,8 @@ from ..settings import settings_path, shown_path
 from .claims import (_circle_over_diameter, _grows, _inactive_ratio, _ratio, _sigma_y_over_x, CLAIMS, claims_table,
                      THESIS_PX_PER_CM)
 from .config import _counts, AT_BOUND, COUNT_KEYS, IdentifyConfig, load_identify
-from .loss import (FAILED_LOSS, FLOOR, log_variance, looks_behind, loss_terms, MOVE_TIME, MOVE_TIME_CV,
-                   MOVE_TIME_ROWS, thesis_statistics, THESIS_TRIALS)
+from .loss import (FAILED_LOSS, FLOOR, log_variance, loss_terms, MOVE_TIME, MOVE_TIME_CV, MOVE_TIME_ROWS,
+                   thesis_statistics, THESIS_TRIALS)
 from .plantfile import _toml_value, carry_fit, identified_plant_text, range_reason
 from .tables import make_sampler, parameters_table, plot_convergence
 
@@ -124,7 +124,7 @@ def run_candidate(factors, x, counts: dict, experiments: dict, seed, folder: Pat
             run_plant_point(factors, x, counts, cheap, s, f, run, base)
             parts.append(point_statistics(f, cheap, static_rows="all", events=True))
         given = [t for t in training if all(t in p.index and math.isfinite(p[t]) for p in parts)]
-        if given and _mean_loss(parts, given, counts, limits, seeds)[0] > prune_above:
+        if given and _mean_loss(parts, given, counts, limits)[0] > prune_above:
             return _replicate_means(parts, given, counts, limits, seeds), True
     stats = []
     for s, f in zip(seeds, folders):
@@ -137,7 +137,7 @@ def run_candidate(factors, x, counts: dict, experiments: dict, seed, folder: Pat
     return _replicate_means(stats, list(training), counts, limits, seeds), False
 
 
-def _mean_loss(stats: list, training, counts: dict, limits, seeds) -> tuple[float, list[float]]:
+def _mean_loss(stats: list, training, counts: dict, limits) -> tuple[float, list[float]]:
     """The mean over the replicates of each one's training loss, and the losses."""
     losses = [float(loss_terms(st, training, counts, limits).term.sum()) for st in stats]
     return float(np.mean(losses)), losses
@@ -147,7 +147,7 @@ def _replicate_means(stats: list, training, counts: dict, limits, seeds) -> pd.S
     """The replicates' mean of every statistic, and each replicate's loss (``loss | seed S``)."""
     out = pd.concat(stats, axis=1).mean(axis=1)
     if training:
-        for s, v in zip(seeds, _mean_loss(stats, training, counts, limits, seeds)[1]):
+        for s, v in zip(seeds, _mean_loss(stats, training, counts, limits)[1]):
             out[f"loss | seed {s}"] = v
     return out
 
@@ -246,6 +246,7 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
     if plant_out is not None:
         Path(plant_out).write_text(text)
     fresh = fresh_evaluations(cfg, cands, out, run, base, runs)
+    fresh_wall = float(fresh.wall_s.sum()) if len(fresh) else 0.0
     if not fresh.empty:
         write_csv(out / "fresh.csv", fresh)
     if not heldout:
@@ -275,8 +276,7 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
         return pd.DataFrame(rows)
 
     train = table(cfg.training, "train")
-    train["log_variance"] = [bounds[s] * (1 - bounds[s]) / looks_behind(s, cfg.counts) if s in bounds
-                             else log_variance(s, cfg.counts) for s in cfg.training]
+    train["log_variance"] = loss_terms(stats_id, cfg.training, cfg.counts, cfg.limits).log_variance.to_numpy()
     held_names = [s for s in stats_id.index if s in thesis and s not in cfg.training]
     heldout = table(held_names, "heldout")
     write_csv(out / "train.csv", train)
@@ -295,9 +295,8 @@ def run_identify(cfg: IdentifyConfig, out: Path, run, base=None, on_candidate=No
         "fresh": fresh.to_dict(orient="records"),
         "plausible": bool(not params.at_bound.any()),
         # the candidates' own wall seconds (so a resumed fit counts what its candidates took) and the held-out runs'
-        "fit_wall_s": round(fit_wall, 1), "fresh_wall_s": round(float(fresh.wall_s.sum()) if len(fresh) else 0.0, 1),
-        "heldout_wall_s": round(heldout_wall, 1),
-        "wall_seconds": round(fit_wall + (float(fresh.wall_s.sum()) if len(fresh) else 0.0) + heldout_wall, 1),
+        "fit_wall_s": round(fit_wall, 1), "fresh_wall_s": round(fresh_wall, 1),
+        "heldout_wall_s": round(heldout_wall, 1), "wall_seconds": round(fit_wall + fresh_wall + heldout_wall, 1),
         "spec": base.as_dict(),
         "identified_spec": spec_id.as_dict(),
         **run.info(), **provenance()})
